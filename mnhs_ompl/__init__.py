@@ -1,0 +1,30 @@
+"""mnhs-ompl: Hierarchical Multi Neuron Heuristic Search with probability-based fitness.
+
+The public surface is listed in ``__all__``; ``tests/test_public_api.py`` keeps it honest.
+The OMPL planner lives in ``mnhs_ompl.ompl_bridge`` and is imported lazily (``mnhs_ompl.HMNHS``) so that
+the map and the search core import without OMPL.
+"""
+from __future__ import annotations
+
+from mnhs_ompl.cells import CellMap
+from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, WorldError
+from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.worlds import Obstacle, Pose, Robot, World, bundled_worlds, load_world
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "CellMap",
+    "CSpaceGrid",
+    "InvalidEndpointError",
+    "MnhsError",
+    "NoPathError",
+    "Obstacle",
+    "Pose",
+    "Robot",
+    "World",
+    "WorldError",
+    "bundled_worlds",
+    "load_world",
+    "__version__",
+]

@@ -1,0 +1,181 @@
+"""CellMap: the probabilistic map of variable-size cells (paper 3.1 and 3.3, eq. 2-3, figures 2 and 5).
+
+The map starts as M x N chunks of ``chunk`` unit cells (border chunks may be smaller); any leaf can be
+decomposed into 4 (floor/ceil halves, 2 for a 1 x k cell); unit cells do not decompose. Leaves are the
+vertices of the search graph; two leaves are adjacent when they share an edge or a corner, across sizes
+(figure 2), and each adjacency has a *portal*, the shared boundary segment (a point for corners).
+
+All records live in flat numpy arrays indexed by cell id so that the numba search kernels can read them;
+ids are stable (a decomposed cell keeps its id, marked not alive, and points at its children).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from mnhs_ompl.cells import _kernels as K
+from mnhs_ompl.grid import CSpaceGrid
+
+
+class CellMap:
+    """Leaf cells over a ``CSpaceGrid``. Cheap to copy with ``copy()``; grids are shared, not copied."""
+
+    def __init__(self, grid: CSpaceGrid, chunk: int | tuple[int, int] = 50):
+        if isinstance(chunk, (tuple, list)):
+            cx, cy = int(chunk[0]), int(chunk[1])
+        else:
+            cx = cy = int(chunk)
+        if cx < 1 or cy < 1:
+            raise ValueError(f"chunk size must be >= 1, got {chunk!r}")
+        self.grid = grid
+        self.chunk = (cx, cy)
+        ny, nx = grid.shape
+        mx = -(-nx // cx)
+        my = -(-ny // cy)
+        n0 = mx * my
+        cap = max(64, 4 * n0)
+        self._alloc(cap)
+        jj, ii = np.meshgrid(np.arange(my), np.arange(mx), indexing="ij")
+        ii = ii.ravel()
+        jj = jj.ravel()
+        self.x0[:n0] = ii * cx
+        self.y0[:n0] = jj * cy
+        self.w[:n0] = np.minimum(cx, nx - ii * cx)
+        self.h[:n0] = np.minimum(cy, ny - jj * cy)
+        self.gray[:n0] = grid.grayness(self.x0[:n0], self.y0[:n0], self.w[:n0], self.h[:n0])
+        self.alive[:n0] = 1
+        self.n = n0
+        xs = np.arange(nx) // cx
+        ys = np.arange(ny) // cy
+        self.owner = (ys[:, None] * mx + xs[None, :]).astype(np.int32)
+        self._stamp = 0
+
+    # -- storage -------------------------------------------------------------------------------------
+    def _alloc(self, cap: int) -> None:
+        self.x0 = np.zeros(cap, np.int32)
+        self.y0 = np.zeros(cap, np.int32)
+        self.w = np.zeros(cap, np.int32)
+        self.h = np.zeros(cap, np.int32)
+        self.gray = np.zeros(cap, np.float64)
+        self.alive = np.zeros(cap, np.uint8)
+        self.first_child = np.full(cap, -1, np.int32)
+        self.n_child = np.zeros(cap, np.int8)
+        self.parent = np.full(cap, -1, np.int32)
+        self.mark = np.zeros(cap, np.int64)
+
+    def _reserve(self, extra: int) -> None:
+        need = self.n + extra
+        cap = self.x0.shape[0]
+        if need <= cap:
+            return
+        new = max(need, 2 * cap)
+        for name in ("x0", "y0", "w", "h", "gray", "alive", "first_child", "n_child", "parent", "mark"):
+            old = getattr(self, name)
+            arr = np.zeros(new, old.dtype)
+            if name in ("first_child", "parent"):
+                arr[:] = -1
+            arr[: old.shape[0]] = old
+            setattr(self, name, arr)
+
+    @property
+    def capacity(self) -> int:
+        return int(self.x0.shape[0])
+
+    def copy(self) -> CellMap:
+        new = object.__new__(CellMap)
+        new.grid = self.grid
+        new.chunk = self.chunk
+        for name in ("x0", "y0", "w", "h", "gray", "alive", "first_child", "n_child", "parent", "mark",
+                     "owner"):
+            setattr(new, name, getattr(self, name).copy())
+        new.n = self.n
+        new._stamp = self._stamp
+        return new
+
+    # -- queries -------------------------------------------------------------------------------------
+    @property
+    def n_leaves(self) -> int:
+        return int(self.alive[: self.n].sum())
+
+    def leaf_ids(self) -> np.ndarray:
+        return np.flatnonzero(self.alive[: self.n]).astype(np.int32)
+
+    def leaves(self) -> dict[str, np.ndarray]:
+        """Leaf records as plain arrays: ``id, x0, y0, w, h, gray``."""
+        ids = self.leaf_ids()
+        return {"id": ids, "x0": self.x0[ids].copy(), "y0": self.y0[ids].copy(), "w": self.w[ids].copy(),
+                "h": self.h[ids].copy(), "gray": self.gray[ids].copy()}
+
+    def rect(self, c: int) -> tuple[int, int, int, int]:
+        return (int(self.x0[c]), int(self.y0[c]), int(self.w[c]), int(self.h[c]))
+
+    def is_leaf(self, c: int) -> bool:
+        return 0 <= c < self.n and bool(self.alive[c])
+
+    def grayness(self, c: int) -> float:
+        return float(self.gray[c])
+
+    def center(self, c: int) -> tuple[float, float]:
+        return (self.x0[c] + 0.5 * self.w[c], self.y0[c] + 0.5 * self.h[c])
+
+    def leaf_at(self, u: float, v: float) -> int:
+        """Leaf containing the point (u, v) in grid units (points on the far border map inside)."""
+        ny, nx = self.owner.shape
+        if not (0.0 <= u <= nx and 0.0 <= v <= ny):
+            raise ValueError(f"point ({u}, {v}) is outside the grid [0, {nx}] x [0, {ny}]")
+        ix = min(int(u), nx - 1)
+        iy = min(int(v), ny - 1)
+        return int(self.owner[iy, ix])
+
+    def leaf_at_cell(self, ix: int, iy: int) -> int:
+        return int(self.owner[iy, ix])
+
+    def neighbors(self, c: int) -> np.ndarray:
+        """Leaves sharing an edge or a corner with leaf ``c`` (corner moves obey no-corner-cutting)."""
+        if not self.is_leaf(c):
+            raise ValueError(f"cell {c} is not a leaf")
+        self._stamp += 1
+        out = np.empty(2 * (self.w[c] + self.h[c]) + 4, np.int32)
+        k = K.neighbors(c, self.x0, self.y0, self.w, self.h, self.owner, self.grid.blocked, self.mark,
+                        self._stamp, out)
+        return out[:k]
+
+    def portal(self, a: int, b: int) -> tuple[float, float, float, float]:
+        """Shared boundary of adjacent leaves a and b: (x0, y0, x1, y1) in grid units."""
+        out = np.empty(4, np.float64)
+        K.portal(a, b, self.x0, self.y0, self.w, self.h, out)
+        return (out[0], out[1], out[2], out[3])
+
+    def children(self, c: int) -> np.ndarray:
+        """Cells that replaced a decomposed cell (empty for a leaf)."""
+        f = int(self.first_child[c])
+        if f < 0:
+            return np.empty(0, np.int32)
+        return np.arange(f, f + int(self.n_child[c]), dtype=np.int32)
+
+    def descendant_leaves(self, c: int) -> list[int]:
+        """The leaves that now cover cell ``c`` (``[c]`` if it is still a leaf)."""
+        out: list[int] = []
+        stack = [int(c)]
+        while stack:
+            x = stack.pop()
+            if self.alive[x]:
+                out.append(x)
+            else:
+                stack.extend(int(k) for k in self.children(x))
+        return out
+
+    def is_decomposable(self, c: int) -> bool:
+        return self.w[c] > 1 or self.h[c] > 1
+
+    # -- changes -------------------------------------------------------------------------------------
+    def decompose(self, cells) -> np.ndarray:
+        """Decompose each given leaf into 4 (unit cells and non-leaves are skipped). Returns new ids."""
+        ids = np.unique(np.asarray(cells, dtype=np.int32).ravel())
+        if ids.size and (ids.min() < 0 or ids.max() >= self.n):
+            raise ValueError(f"cell ids out of range [0, {self.n}): {ids.min()}..{ids.max()}")
+        self._reserve(4 * ids.size)
+        start = self.n
+        self.n = int(K.split_cells(ids, self.x0, self.y0, self.w, self.h, self.gray, self.alive,
+                                   self.first_child, self.n_child, self.parent, self.owner, self.grid.sat,
+                                   self.n))
+        return np.arange(start, self.n, dtype=np.int32)

@@ -1,0 +1,40 @@
+"""Typed errors of the package.
+
+Every error a user can cause by bad input is a ``MnhsError``; the CLI prints its message on one line and
+exits non-zero. Search failures are typed too (``NoPathError``) so callers never test for ``None``.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+
+class MnhsError(Exception):
+    """Base class of all errors the package raises on purpose."""
+
+
+class WorldError(MnhsError, ValueError):
+    """A world file (or world definition) is invalid: names the file, the field and the value."""
+
+    def __init__(self, file: str | Path | None, field: str | None, value: Any, problem: str):
+        self.file = str(file) if file is not None else "<world>"
+        self.field = field
+        self.value = value
+        self.problem = problem
+        where = self.file if field is None else f"{self.file}: field '{field}'"
+        shown = repr(value)
+        if len(shown) > 80:
+            shown = shown[:77] + "..."
+        super().__init__(f"{where}: {problem} (value: {shown})")
+
+
+class NoPathError(MnhsError):
+    """The search proved that no path exists between start and goal at the unit resolution."""
+
+
+class InvalidEndpointError(MnhsError, ValueError):
+    """Start or goal is outside the workspace or in collision."""
+
+    def __init__(self, which: str, problem: str):
+        self.which = which
+        super().__init__(f"{which} {problem}")

@@ -1,0 +1,126 @@
+"""Exact rasterisation of world geometry onto the unit grid, and C-space inflation.
+
+A unit cell is *blocked in the occupancy grid* when an obstacle overlaps its interior, and *blocked in
+C-space* when some point of the closed cell square lies closer than the robot's inflation radius ``r`` to
+an obstacle. This is conservative in the useful direction: every point of a free C-space cell has
+clearance >= r, so any polyline that stays in the closure of free cells is collision-free for the disc
+robot. Circles are tested analytically; polygons with shapely's exact distance, after two cheap
+point-in-polygon filters (certainly blocked / certainly free) so that only a band of cells around each
+obstacle's boundary needs the exact test.
+"""
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import shapely
+
+if TYPE_CHECKING:
+    from mnhs_ompl.worlds.model import World
+
+
+def _candidate_window(world: World, bounds: tuple[float, float, float, float], r: float):
+    ox, oy = world.origin
+    res = world.resolution
+    x0, y0, x1, y1 = bounds
+    ix0 = max(int(math.floor((x0 - r - ox) / res)) - 1, 0)
+    iy0 = max(int(math.floor((y0 - r - oy) / res)) - 1, 0)
+    ix1 = min(int(math.ceil((x1 + r - ox) / res)) + 1, world.nx)
+    iy1 = min(int(math.ceil((y1 + r - oy) / res)) + 1, world.ny)
+    return ix0, iy0, ix1, iy1
+
+
+def rasterize_obstacles(world: World, inflation: float) -> np.ndarray:
+    """Boolean grid ``[iy, ix]`` of cells blocked by the world's obstacles grown by ``inflation``."""
+    ny, nx = world.shape
+    res = world.resolution
+    ox, oy = world.origin
+    out = np.zeros((ny, nx), dtype=bool)
+    r = float(inflation)
+    for ob in world.obstacles:
+        ix0, iy0, ix1, iy1 = _candidate_window(world, ob.geometry.bounds, r)
+        if ix0 >= ix1 or iy0 >= iy1:
+            continue
+        cx = ox + (np.arange(ix0, ix1) + 0.5) * res
+        cy = oy + (np.arange(iy0, iy1) + 0.5) * res
+        X, Y = np.meshgrid(cx, cy)
+        if ob.kind == "circle":
+            assert ob.center is not None and ob.radius is not None
+            # distance from the circle centre to the closed square, minus the radius
+            dx = np.maximum(np.abs(X - ob.center[0]) - 0.5 * res, 0.0)
+            dy = np.maximum(np.abs(Y - ob.center[1]) - 0.5 * res, 0.0)
+            hit = np.hypot(dx, dy) < ob.radius + r
+        else:
+            geom = ob.geometry
+            inner = geom if r == 0.0 else geom.buffer(r, quad_segs=8)
+            # buffered polygons are inscribed in the true offset, so "inside" is certain
+            hit = shapely.contains_xy(inner, X, Y)
+            margin = 0.7072 * res + 0.002 * (r + res) + 1e-9
+            outer = geom.buffer(r + margin, quad_segs=8)
+            maybe = shapely.contains_xy(outer, X, Y) & ~hit
+            if maybe.any():
+                bx = X[maybe]
+                by = Y[maybe]
+                boxes = shapely.box(bx - 0.5 * res, by - 0.5 * res, bx + 0.5 * res, by + 0.5 * res)
+                shapely.prepare(geom)
+                if r == 0.0:
+                    exact = shapely.intersects(boxes, geom) & ~shapely.touches(boxes, geom)
+                else:
+                    exact = shapely.distance(boxes, geom) < r
+                sub = hit[maybe]
+                sub |= exact
+                hit[maybe] = sub
+        out[iy0:iy1, ix0:ix1] |= hit
+    return out
+
+
+def dilate_cells(blocked: np.ndarray, inflation_cells: float) -> np.ndarray:
+    """Grow blocked unit squares by a disc: cell c is blocked if some blocked square is closer than r.
+
+    The distance between the closed squares of cells offset by (dx, dy) is
+    ``hypot(max(|dx|-1, 0), max(|dy|-1, 0))``; the structuring element is every offset closer than r.
+    Each row offset is one horizontal max-filter done with a cumulative sum, so the cost is O(r * area).
+    """
+    r = float(inflation_cells)
+    if r <= 0.0:
+        return blocked.copy()
+    ny, nx = blocked.shape
+    R = int(math.ceil(r)) + 1
+    out = blocked.copy()
+    b = blocked.astype(np.int32)
+    for dy in range(-R, R + 1):
+        ey = max(abs(dy) - 1, 0)
+        if ey >= r:
+            continue
+        # largest |dx| with hypot(max(|dx|-1,0), ey) < r
+        k = int(math.floor(math.sqrt(max(r * r - ey * ey, 0.0)))) + 1
+        while k > 0 and math.hypot(max(k - 1, 0), ey) >= r:
+            k -= 1
+        # shift rows by dy
+        src = np.zeros_like(b)
+        if dy >= 0:
+            src[dy:, :] = b[: ny - dy, :] if dy else b
+        else:
+            src[:dy, :] = b[-dy:, :]
+        cs = np.zeros((ny, nx + 2 * k + 1), dtype=np.int32)
+        np.cumsum(np.pad(src, ((0, 0), (k, k))), axis=1, out=cs[:, 1:])
+        window = cs[:, 2 * k + 1 :] - cs[:, : nx]
+        out |= window > 0
+    return out
+
+
+def border_band(shape: tuple[int, int], inflation_cells: float) -> np.ndarray:
+    """Cells whose square comes closer than r (in cells) to the outside of the grid."""
+    ny, nx = shape
+    out = np.zeros(shape, dtype=bool)
+    if inflation_cells <= 0.0:
+        return out
+    k = int(math.ceil(inflation_cells - 1e-12))
+    # cell ix is closer than r to the left border when ix < r
+    k = min(k, max(nx, ny))
+    out[:, :k] = True
+    out[:, max(nx - k, 0):] = True
+    out[:k, :] = True
+    out[max(ny - k, 0):, :] = True
+    return out
