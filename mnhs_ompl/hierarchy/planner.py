@@ -1,0 +1,216 @@
+"""Hierarchical MNHS (paper sections 3-5): generations of MNHS on a refining probabilistic cell map.
+
+Generation 1 searches the initial chunk map with MNHS and the probability-based fitness (eq. 4-5).
+After each generation every decomposable cell of the found path is split into 4 and its grayness
+recomputed (3.3); beta open-list points are carried to the next generation through a local A* over the
+reduced graph set (3.4, ``transfer``); the next MNHS continues from those seeds, so the other beta paths
+are the *backup paths* when refinement shows the best path blocked. The loop stops when no cell of the
+path can be decomposed, when ``stop()`` says so (anytime: the best path so far is returned), or when the
+open list runs empty (no path exists: the leaf graph over-approximates the free unit grid, since any
+free unit path visits only cells of grayness > 0 that are adjacent in sequence).
+
+Deliberate deviations from the paper (the default; ``HMNHSParams.paper_literal()`` restores the text):
+- *Fully free cells (grayness 1) are not decomposed* (``refine_free=False``). The paper refines every path
+  cell down to unit cells; splitting a free cell changes no grayness, only the cell-centre distance
+  estimate, and that is what the final funnel + line-of-sight shortening on the unit grid replaces.
+  Refining them made generations thrash between near-equal routes (hundreds of generations).
+  ``free_split_above=S`` splits free cells larger than S unit cells if finer distances are wanted.
+- *f is normalised as f_n = 1 - exp(-f/K)* (``fitness="log"``), which makes eq. 5 rank vertices like the
+  additive cost f/K + sum(-ln Grey) (see ``fitness``). The literal min(1, f/f_max) is ``fitness="literal"``.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from mnhs_ompl.cells import CellMap
+from mnhs_ompl.errors import NoPathError
+from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.hierarchy.fitness import path_fitness
+from mnhs_ompl.hierarchy.trace import GenerationTrace
+from mnhs_ompl.hierarchy.transfer import reduced_graph_set, select_beta, traced_cells
+from mnhs_ompl.paths import geometric_path, polyline_length, raw_path
+from mnhs_ompl.search import _mnhs as K
+from mnhs_ompl.search.mnhs import SearchState, SearchStopped, _check_endpoints, _fmax
+
+
+@dataclass(frozen=True)
+class HMNHSParams:
+    """Settings of hierarchical MNHS; defaults as in the paper's experiments (alpha 5, beta 10, chunk 50)."""
+
+    alpha: int = 5
+    beta: int = 10
+    chunk: int = 50
+    fitness: str = "log"  # "log" | "literal" | "distance"
+    fitness_scale: float | None = None  # K in grid units; None: 4 x chunk
+    refine_free: bool = False
+    free_split_above: int | None = None
+    max_generations: int = 100_000
+    shorten: bool = True
+    record_leaves: bool = False
+    budget: int = 256  # MNHS rounds between two calls of stop()
+
+    def __post_init__(self) -> None:
+        if self.alpha < 1:
+            raise ValueError(f"alpha must be >= 1, got {self.alpha}")
+        if self.beta < 0:
+            raise ValueError(f"beta must be >= 0, got {self.beta}")
+        if self.chunk < 1:
+            raise ValueError(f"chunk must be >= 1, got {self.chunk}")
+        if self.fitness not in ("log", "literal", "distance"):
+            raise ValueError(f"fitness must be log, literal or distance, got {self.fitness!r}")
+        if self.fitness_scale is not None and not self.fitness_scale > 0:
+            raise ValueError(f"fitness_scale must be positive, got {self.fitness_scale}")
+        if self.max_generations < 1:
+            raise ValueError(f"max_generations must be >= 1, got {self.max_generations}")
+
+    @classmethod
+    def paper_literal(cls, **kw) -> HMNHSParams:
+        """The algorithm as the paper words it: refine every path cell to unit size, f_n = f / f_max."""
+        kw.setdefault("fitness", "literal")
+        kw.setdefault("refine_free", True)
+        return cls(**kw)
+
+    @property
+    def scale(self) -> float:
+        return float(self.fitness_scale) if self.fitness_scale is not None else 4.0 * self.chunk
+
+    def tag(self) -> str:
+        t = f"a{self.alpha},b{self.beta},c{self.chunk}"
+        if self.fitness != "log":
+            t += f",{self.fitness}"
+        if self.refine_free:
+            t += ",refine"
+        return t
+
+
+@dataclass
+class PlanResult:
+    """The answer of ``hmnhs``: geometry in grid units plus the per-generation trace."""
+
+    path_uv: np.ndarray  # final path (shortened when certain), grid units
+    raw_uv: np.ndarray  # path through portal midpoints of the last generation's cells
+    length: float
+    raw_length: float
+    certain: bool  # every cell of the path is free and the polyline passed the exact grid check
+    stopped: bool  # the stop callback (or max_generations) ended the run before the path was final
+    cells: np.ndarray  # leaf ids of the last path
+    generations: list[GenerationTrace] = field(default_factory=list)
+    expanded: int = 0
+    time_s: float = 0.0
+    time_to_first_s: float = 0.0
+    cellmap: CellMap | None = field(default=None, repr=False)
+
+
+def _decomposable(cmap: CellMap, cells: np.ndarray, p: HMNHSParams) -> np.ndarray:
+    w = cmap.w[cells]
+    h = cmap.h[cells]
+    big = (w > 1) | (h > 1)
+    gray = cmap.gray[cells]
+    want = gray < 1.0
+    if p.refine_free:
+        want |= True
+    elif p.free_split_above is not None:
+        want |= np.maximum(w, h) > p.free_split_above
+    return cells[big & want]
+
+
+def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None, *,
+          stop: Callable[[], bool] | None = None,
+          on_generation: Callable[[GenerationTrace], None] | None = None) -> PlanResult:
+    """Plan from ``start_uv`` to ``goal_uv`` (grid units) with hierarchical MNHS.
+
+    Raises InvalidEndpointError (start/goal outside or blocked), NoPathError (proved: none exists at the
+    unit resolution) and SearchStopped (``stop`` fired before the first path).
+    """
+    p = params or HMNHSParams()
+    t0 = time.perf_counter()
+    start = (float(start_uv[0]), float(start_uv[1]))
+    goal = (float(goal_uv[0]), float(goal_uv[1]))
+    _check_endpoints(grid, start, goal)
+    cmap = CellMap(grid, p.chunk)
+    fmax = _fmax(grid)
+    traces: list[GenerationTrace] = []
+    reduced: np.ndarray | None = None
+    best_cells: np.ndarray | None = None
+    best_raw: np.ndarray | None = None
+    t_first = 0.0
+    total_exp = 0
+    stopped = False
+    while True:
+        tg = time.perf_counter()
+        st = SearchState(cmap, start, goal, alpha=p.alpha, mode=p.fitness, fitness_scale=p.scale, fmax=fmax)
+        st.seed_start()
+        local_exp = 0
+        passed = 0
+        passed_pts = None
+        if reduced is not None:
+            mask = np.zeros(cmap.capacity, np.uint8)
+            mask[reduced] = 1
+            st.run(alpha=1, restrict=mask)
+            local_exp = st.expanded
+            st.ctr[2] = 0
+            seeded = np.flatnonzero(st.state[: cmap.n] != 0)
+            passed = int(seeded.size)
+            passed_pts = np.stack([st.px[seeded], st.py[seeded]], 1)
+            st.unpark()
+        code = st.run_until(stop, budget=p.budget)
+        total_exp += st.expanded + local_exp
+        if code == K.BUDGET:
+            stopped = True
+            break
+        if code == K.EXHAUSTED:
+            raise NoPathError(f"no path from {start} to {goal}: the open list ran empty in generation "
+                              f"{len(traces) + 1} ({total_exp} expansions)")
+        cells = st.path_to(st.goal_leaf)
+        raw = raw_path(cmap, cells, start, goal)
+        pf = path_fitness(float(st.g[st.goal_leaf]), cmap.gray[cells], mode=p.fitness, scale=p.scale, fmax=fmax)
+        tr = GenerationTrace(
+            index=len(traces) + 1, cells=cells.copy(),
+            cell_rects=np.stack([cmap.x0[cells], cmap.y0[cells], cmap.w[cells], cmap.h[cells]], 1),
+            path_uv=raw, length=polyline_length(raw), cost=pf.cost, grayness=pf.grayness, fitness=pf.fitness,
+            leaves=cmap.n_leaves, passed=passed, passed_points=passed_pts, expanded=st.expanded,
+            local_expanded=local_exp)
+        if p.record_leaves:
+            ids = cmap.leaf_ids()
+            tr.leaf_rects = np.stack([cmap.x0[ids], cmap.y0[ids], cmap.w[ids], cmap.h[ids], cmap.gray[ids]], 1)
+        best_cells, best_raw = cells, raw
+        if not traces:
+            t_first = time.perf_counter() - t0
+        todo = _decomposable(cmap, cells, p)
+        final = todo.size == 0
+        if not final and len(traces) + 1 < p.max_generations:
+            picks = select_beta(st, p.beta)
+            tr.beta_points = np.stack([st.px[picks], st.py[picks]], 1) if picks.size else np.empty((0, 2))
+            old = traced_cells(st, picks, cells)
+            cmap.decompose(todo)
+            reduced = reduced_graph_set(cmap, old)
+        now = time.perf_counter()
+        tr.time_s = now - tg
+        tr.elapsed_s = now - t0
+        traces.append(tr)
+        if on_generation is not None:
+            on_generation(tr)
+        if final:
+            break
+        if len(traces) >= p.max_generations or (stop is not None and stop()):
+            stopped = True
+            break
+    if best_cells is None:
+        raise SearchStopped(f"stopped before the first path ({total_exp} expansions)")
+    assert best_raw is not None
+    if stopped:
+        path, certain = best_raw, False
+        raw = best_raw
+    else:
+        raw, path, certain = geometric_path(cmap, best_cells, start, goal, shorten_los=p.shorten)
+    return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
+                      certain=certain, stopped=stopped, cells=best_cells, generations=traces,
+                      expanded=total_exp, time_s=time.perf_counter() - t0, time_to_first_s=t_first,
+                      cellmap=cmap)
+
+
+__all__ = ["HMNHSParams", "PlanResult", "hmnhs"]

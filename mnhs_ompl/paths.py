@@ -1,0 +1,172 @@
+"""Geometric paths through leaf cells (issue 3, part 4): portals, funnel, line-of-sight shortening.
+
+A leaf path (a chain of adjacent cells) becomes geometry in three steps:
+1. *raw*: start, the midpoint of every portal (shared boundary of consecutive cells), goal;
+2. *taut*: the shortest path through the portal sequence (the "simple stupid funnel" string pulling),
+   which stays inside the union of the path's cells because each of its segments crosses the portals in
+   order and a cell is convex;
+3. *shortened*: greedy line-of-sight shortcuts checked exactly on the C-space unit grid, which may leave
+   the corridor where the grid allows.
+Every output is verified with ``polyline_free``; a failed check falls back to the previous stage.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from mnhs_ompl import _paths as K
+from mnhs_ompl.cells import CellMap
+
+
+def polyline_length(pts) -> float:
+    p = np.asarray(pts, dtype=float)
+    if p.shape[0] < 2:
+        return 0.0
+    return float(np.hypot(*np.diff(p, axis=0).T).sum())
+
+
+def segment_free(blocked: np.ndarray, p, q) -> bool:
+    """Exact check of segment p-q (grid units) against the C-space grid."""
+    return bool(K.segment_free(blocked, float(p[0]), float(p[1]), float(q[0]), float(q[1])))
+
+
+def polyline_free(blocked: np.ndarray, pts) -> bool:
+    p = np.ascontiguousarray(pts, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] == 0:
+        raise ValueError(f"expected a (k, 2) array of points, got shape {p.shape}")
+    if p.shape[0] == 1:
+        return bool(K.segment_free(blocked, p[0, 0], p[0, 1], p[0, 0], p[0, 1]))
+    return bool(K.polyline_free(blocked, p))
+
+
+def portals(cmap: CellMap, cells) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(left, right) endpoints of each portal along the cell chain, as seen in the direction of travel."""
+    out = []
+    for a, b in zip(cells[:-1], cells[1:]):
+        x0, y0, x1, y1 = cmap.portal(int(a), int(b))
+        p = np.array([x0, y0])
+        q = np.array([x1, y1])
+        ca = np.array(cmap.center(int(a)))
+        cb = np.array(cmap.center(int(b)))
+        d = cb - ca
+        cr = d[0] * (q[1] - p[1]) - d[1] * (q[0] - p[0])
+        out.append((q, p) if cr > 0 else (p, q))
+    return out
+
+
+def raw_path(cmap: CellMap, cells, start, goal) -> np.ndarray:
+    pts = [np.asarray(start, float)]
+    for left, right in portals(cmap, cells):
+        pts.append(0.5 * (left + right))
+    pts.append(np.asarray(goal, float))
+    return _dedupe(np.array(pts))
+
+
+def _cross(a, b, c) -> float:
+    """> 0 when c is to the left of the directed line a -> b."""
+    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+
+def _close(a, b) -> bool:
+    return abs(a[0] - b[0]) < 1e-12 and abs(a[1] - b[1]) < 1e-12
+
+
+def funnel(start, goal, ports: list[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+    """Shortest path from start to goal through the portal segments, in order (funnel algorithm)."""
+    s = np.asarray(start, float)
+    g = np.asarray(goal, float)
+    P = [(s, s)] + list(ports) + [(g, g)]
+    path = [s]
+    apex = s
+    left = s
+    right = s
+    ai = li = ri = 0
+    i = 1
+    n = len(P)
+    guard = 0
+    while i < n:
+        guard += 1
+        if guard > 4 * n * n + 100:
+            break
+        pl, pr = P[i]
+        # tighten the right side: pr must not be to the right of the current right edge
+        if _cross(apex, right, pr) >= 0.0:
+            if _close(apex, right) or _cross(apex, left, pr) < 0.0:
+                right = pr
+                ri = i
+            else:
+                path.append(left)
+                apex = left
+                ai = li
+                right = apex
+                ri = ai
+                i = ai + 1
+                continue
+        if _cross(apex, left, pl) <= 0.0:
+            if _close(apex, left) or _cross(apex, right, pl) > 0.0:
+                left = pl
+                li = i
+            else:
+                path.append(right)
+                apex = right
+                ai = ri
+                left = apex
+                li = ai
+                i = ai + 1
+                continue
+        i += 1
+    if not _close(path[-1], g):
+        path.append(g)
+    return _dedupe(np.array(path))
+
+
+def _dedupe(pts: np.ndarray) -> np.ndarray:
+    if pts.shape[0] < 2:
+        return pts
+    keep = np.ones(pts.shape[0], bool)
+    keep[1:] = np.hypot(*np.diff(pts, axis=0).T) > 1e-12
+    return pts[keep]
+
+
+def shorten(blocked: np.ndarray, pts) -> np.ndarray:
+    """Greedy line-of-sight shortcuts on the C-space grid (never longer than the input)."""
+    p = np.ascontiguousarray(pts, dtype=np.float64)
+    if p.shape[0] <= 2:
+        return p.copy()
+    keep = np.empty(p.shape[0], np.int64)
+    k = K.shortcut(blocked, p, keep)
+    return p[keep[:k]].copy()
+
+
+def geometric_path(cmap: CellMap, cells, start, goal, *, shorten_los: bool = True):
+    """(raw, final) polylines in grid units for a leaf path; ``final`` is verified free when possible.
+
+    Returns ``(raw, final, verified)``; ``verified`` says whether ``final`` passed the exact grid check.
+    """
+    blocked = cmap.grid.blocked
+    raw = raw_path(cmap, cells, start, goal)
+    candidates = []
+    taut = funnel(start, goal, portals(cmap, cells))
+    if shorten_los:
+        candidates.append(shorten(blocked, taut))
+    candidates.append(taut)
+    if shorten_los:
+        candidates.append(shorten(blocked, raw))
+    candidates.append(raw)
+    for c in candidates:
+        if polyline_free(blocked, c):
+            return raw, c, True
+    return raw, raw, False
+
+
+def yaw_along(pts) -> np.ndarray:
+    """Heading of travel at each waypoint (the last one keeps the last segment's heading)."""
+    p = np.asarray(pts, float)
+    if p.shape[0] < 2:
+        return np.zeros(p.shape[0])
+    d = np.diff(p, axis=0)
+    yaw = np.arctan2(d[:, 1], d[:, 0])
+    return np.append(yaw, yaw[-1])
+
+
+__all__ = ["polyline_length", "segment_free", "polyline_free", "portals", "raw_path", "funnel", "shorten",
+           "geometric_path", "yaw_along"]

@@ -1,0 +1,124 @@
+"""numba skip list used as the MNHS open list (paper section 2, step 5).
+
+MNHS needs, every round, the overall best node, the worst key (to split the cost range into alpha equal
+bands) and "the best node with key >= a" for each band's lower bound a. A binary heap answers only the
+first; a skip list ordered by (key, tie) answers all three in O(log n) expected time with plain arrays,
+which numba compiles well (no recursion, no object nodes, no rebalancing). Node ids are the search-graph
+vertex ids, so every vertex has at most one entry and removal needs no handle. Row ``head`` (= capacity)
+of ``fwd`` is the list head; -1 is nil. ``tie`` is a push counter: among equal keys the earlier push
+comes first (FIFO), exactly as a binary heap keyed on (f, counter) would order them.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+LEVELS = 24
+
+
+def new_skiplist(cap: int):
+    """Arrays of an empty skip list over vertex ids 0..cap-1: (fwd, lvl, rng)."""
+    fwd = np.full((cap + 1, LEVELS), -1, np.int32)
+    lvl = np.zeros(cap + 1, np.int8)
+    rng = np.array([0x9E3779B97F4A7C15 & 0x7FFFFFFFFFFFFFFF], np.int64)
+    return fwd, lvl, rng
+
+
+@njit(cache=True, inline="always")
+def _less(key, tie, a, b):
+    ka = key[a]
+    kb = key[b]
+    return ka < kb or (ka == kb and tie[a] < tie[b])
+
+
+@njit(cache=True)
+def _random_level(rng):
+    x = rng[0]
+    x ^= (x << 13) & 0x7FFFFFFFFFFFFFFF
+    x ^= x >> 7
+    x ^= (x << 17) & 0x7FFFFFFFFFFFFFFF
+    x &= 0x7FFFFFFFFFFFFFFF
+    if x == 0:
+        x = 88172645463325252
+    rng[0] = x
+    lv = 1
+    while lv < LEVELS and (x & 1) == 1:
+        lv += 1
+        x >>= 1
+    return lv
+
+
+@njit(cache=True)
+def sl_insert(fwd, lvl, rng, key, tie, x):
+    head = fwd.shape[0] - 1
+    update = np.empty(LEVELS, np.int32)
+    cur = head
+    for lv in range(LEVELS - 1, -1, -1):
+        nxt = fwd[cur, lv]
+        while nxt != -1 and _less(key, tie, nxt, x):
+            cur = nxt
+            nxt = fwd[cur, lv]
+        update[lv] = cur
+    h = _random_level(rng)
+    for lv in range(h):
+        fwd[x, lv] = fwd[update[lv], lv]
+        fwd[update[lv], lv] = x
+    for lv in range(h, LEVELS):
+        fwd[x, lv] = -1
+    lvl[x] = h
+
+
+@njit(cache=True)
+def sl_remove(fwd, lvl, key, tie, x):
+    head = fwd.shape[0] - 1
+    cur = head
+    for lv in range(LEVELS - 1, -1, -1):
+        nxt = fwd[cur, lv]
+        while nxt != -1 and nxt != x and _less(key, tie, nxt, x):
+            cur = nxt
+            nxt = fwd[cur, lv]
+        if lv < lvl[x] and fwd[cur, lv] == x:
+            fwd[cur, lv] = fwd[x, lv]
+    lvl[x] = 0
+
+
+@njit(cache=True)
+def sl_first(fwd):
+    return fwd[fwd.shape[0] - 1, 0]
+
+
+@njit(cache=True)
+def sl_last(fwd):
+    cur = fwd.shape[0] - 1
+    for lv in range(LEVELS - 1, -1, -1):
+        nxt = fwd[cur, lv]
+        while nxt != -1:
+            cur = nxt
+            nxt = fwd[cur, lv]
+    if cur == fwd.shape[0] - 1:
+        return -1
+    return cur
+
+
+@njit(cache=True)
+def sl_ceiling(fwd, key, a):
+    """First vertex with key >= a (or -1)."""
+    cur = fwd.shape[0] - 1
+    for lv in range(LEVELS - 1, -1, -1):
+        nxt = fwd[cur, lv]
+        while nxt != -1 and key[nxt] < a:
+            cur = nxt
+            nxt = fwd[cur, lv]
+    return fwd[cur, 0]
+
+
+@njit(cache=True)
+def sl_to_array(fwd, out):
+    """Write the vertices in key order into ``out``; return how many."""
+    n = 0
+    cur = fwd[fwd.shape[0] - 1, 0]
+    while cur != -1:
+        out[n] = cur
+        n += 1
+        cur = fwd[cur, 0]
+    return n

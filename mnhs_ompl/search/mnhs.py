@@ -1,0 +1,196 @@
+"""MNHS: Multi Neuron Heuristic Search over a cell map (paper section 2; fitness of section 5).
+
+``alpha`` neurons: every round the open list's cost range [k_min, k_max] is split into alpha equal
+bands; neuron 1 takes the overall best vertex, neuron i the best vertex of band i; each is expanded in
+turn (steps 5-17 of the listing), and the search stops when a neuron holds the goal. alpha = 1 is A*.
+Steps 10-12 are implemented as written: a move to a vertex already open or closed with an equal or
+better key is discarded, otherwise the vertex is taken out of open/closed and re-opened with the new
+parent.
+
+The open list is a skip list keyed on (key, push counter) (``_openlist``): it answers "best vertex",
+"worst key" and "best vertex with key >= a" in O(log n) each, so a round costs O(alpha log n) with no
+scanning. A heap cannot answer the band query; a sorted array would make every push O(n).
+
+``SearchState`` holds the per-vertex arrays so the hierarchy can seed a search, run it in budgets
+(checking a stop callback between budgets) and read the open list back in cost order.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from mnhs_ompl.cells import CellMap
+from mnhs_ompl.errors import InvalidEndpointError, NoPathError
+from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.search import _mnhs as K
+from mnhs_ompl.search._openlist import new_skiplist, sl_to_array
+
+MODES = {"distance": 0, "log": 1, "literal": 2}
+
+
+class SearchStopped(Exception):
+    """The stop callback fired before any path was found."""
+
+
+@dataclass(frozen=True)
+class LeafPath:
+    """A path on the leaf graph: the cells (leaf ids) from start to goal and its measures."""
+
+    cells: np.ndarray
+    length: float  # sum of Euclidean steps between vertex points, grid units
+    expanded: int
+    order: np.ndarray | None = None  # expansion step per cell id (0 = never), for figure 8
+
+
+class SearchState:
+    """Per-vertex search arrays sized to a CellMap's capacity (ids are leaf ids)."""
+
+    def __init__(self, cmap: CellMap, start_uv, goal_uv, *, alpha: int = 1, mode: str = "distance",
+                 fitness_scale: float = 1.0, fmax: float = 1.0):
+        if alpha < 1:
+            raise ValueError(f"alpha must be >= 1, got {alpha}")
+        if mode not in MODES:
+            raise ValueError(f"unknown fitness mode {mode!r}; expected one of {sorted(MODES)}")
+        if not fitness_scale > 0:
+            raise ValueError(f"fitness_scale must be positive, got {fitness_scale}")
+        self.cmap = cmap
+        self.alpha = int(alpha)
+        self.mode = MODES[mode]
+        self.invk = 1.0 / float(fitness_scale)
+        self.fmax = float(fmax)
+        self.sx, self.sy = float(start_uv[0]), float(start_uv[1])
+        self.gx, self.gy = float(goal_uv[0]), float(goal_uv[1])
+        cap = cmap.capacity
+        self.g = np.zeros(cap)
+        self.lg = np.zeros(cap)
+        self.key = np.zeros(cap)
+        self.parent = np.full(cap, -1, np.int32)
+        self.state = np.zeros(cap, np.uint8)
+        self.tie = np.zeros(cap, np.int64)
+        self.px = np.zeros(cap)
+        self.py = np.zeros(cap)
+        self.order = np.zeros(cap, np.int32)
+        self.mark = np.zeros(cap, np.int64)
+        self.fwd, self.lvl, self.rng = new_skiplist(cap)
+        self.ctr = np.zeros(4, np.int64)
+        self.nbuf = np.empty(2 * (max(cmap.w[: cmap.n].max(), 1) + max(cmap.h[: cmap.n].max(), 1)) + 8,
+                             np.int32)
+        self.sel = np.empty(self.alpha, np.int32)
+        self.start_leaf = cmap.leaf_at(self.sx, self.sy)
+        self.goal_leaf = cmap.leaf_at(self.gx, self.gy)
+
+    def seed_start(self) -> None:
+        c = self.cmap
+        K.init_start(self.start_leaf, c.x0, c.y0, c.w, c.h, c.gray, self.goal_leaf, self.sx, self.sy,
+                     self.gx, self.gy, self.mode, self.invk, self.fmax, self.g, self.lg, self.key,
+                     self.parent, self.state, self.tie, self.px, self.py, self.fwd, self.lvl, self.rng,
+                     self.ctr)
+
+    def run(self, *, alpha: int | None = None, restrict: np.ndarray | None = None,
+            max_rounds: int = 1 << 62) -> int:
+        c = self.cmap
+        a = self.alpha if alpha is None else int(alpha)
+        if a > self.sel.shape[0]:
+            self.sel = np.empty(a, np.int32)
+        mask = restrict if restrict is not None else self.state[:1]
+        return int(K.run(c.x0, c.y0, c.w, c.h, c.gray, c.owner, c.grid.blocked, self.mark, self.start_leaf,
+                         self.goal_leaf, self.sx, self.sy, self.gx, self.gy, a, self.mode, self.invk,
+                         self.fmax, restrict is not None, mask, max_rounds, self.g, self.lg, self.key,
+                         self.parent, self.state, self.tie, self.px, self.py, self.order, self.fwd,
+                         self.lvl, self.rng, self.ctr, self.nbuf, self.sel))
+
+    def unpark(self) -> int:
+        return int(K.unpark(self.cmap.n, self.state, self.key, self.tie, self.fwd, self.lvl, self.rng))
+
+    def run_until(self, stop: Callable[[], bool] | None, *, budget: int = 256) -> int:
+        """Run to the goal or exhaustion, asking ``stop`` every ``budget`` rounds."""
+        while True:
+            code = self.run(max_rounds=budget if stop is not None else 1 << 62)
+            if code != K.BUDGET:
+                return code
+            if stop is not None and stop():
+                return K.BUDGET
+
+    @property
+    def expanded(self) -> int:
+        return int(self.ctr[2])
+
+    def open_in_order(self) -> np.ndarray:
+        out = np.empty(self.cmap.n, np.int32)
+        k = sl_to_array(self.fwd, out)
+        return out[:k]
+
+    def path_to(self, node: int) -> np.ndarray:
+        out = np.empty(self.cmap.n, np.int32)
+        k = K.trace(self.parent, node, out)
+        return out[:k].copy()
+
+
+def _check_endpoints(grid: CSpaceGrid, start_uv, goal_uv) -> None:
+    ny, nx = grid.shape
+    for which, (u, v) in (("start", start_uv), ("goal", goal_uv)):
+        if not (math.isfinite(u) and math.isfinite(v) and 0.0 <= u <= nx and 0.0 <= v <= ny):
+            raise InvalidEndpointError(which, f"({u:g}, {v:g}) is outside the grid [0, {nx}] x [0, {ny}]")
+        ix, iy = min(int(u), nx - 1), min(int(v), ny - 1)
+        if grid.blocked[iy, ix]:
+            raise InvalidEndpointError(which, f"({u:g}, {v:g}) is in collision (C-space cell {ix}, {iy})")
+
+
+def mnhs(cmap: CellMap, start_uv, goal_uv, *, alpha: int = 5, mode: str = "distance",
+         fitness_scale: float = 1.0, record_order: bool = False,
+         stop: Callable[[], bool] | None = None) -> LeafPath:
+    """Flat MNHS on the current leaf graph of ``cmap`` from the leaf of ``start_uv`` to that of ``goal_uv``.
+
+    Raises NoPathError when the open list runs empty, SearchStopped when ``stop`` fires first.
+    """
+    _check_endpoints(cmap.grid, start_uv, goal_uv)
+    st = SearchState(cmap, start_uv, goal_uv, alpha=alpha, mode=mode, fitness_scale=fitness_scale,
+                     fmax=_fmax(cmap.grid))
+    st.seed_start()
+    code = st.run_until(stop)
+    if code == K.EXHAUSTED:
+        raise NoPathError(f"no path from {tuple(start_uv)} to {tuple(goal_uv)} "
+                          f"({st.expanded} cells expanded)")
+    if code == K.BUDGET:
+        raise SearchStopped(f"stopped after {st.expanded} expansions")
+    cells = st.path_to(st.goal_leaf)
+    length = float(st.g[st.goal_leaf])
+    return LeafPath(cells, length, st.expanded, st.order[: cmap.n].copy() if record_order else None)
+
+
+def mnhs_grid(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], *, alpha: int = 5,
+              record_order: bool = False, stop: Callable[[], bool] | None = None):
+    """Flat MNHS on the 8-connected unit grid (no corner cutting), cells (ix, iy) in, GridPath out.
+
+    With alpha = 1 it expands exactly the cells of ``grid_astar(..., heuristic="euclidean")`` in the same
+    order: same neighbour order, same (f, push counter) tie-break, same discard rule.
+    """
+    from mnhs_ompl.search.astar import GridPath
+
+    grid = CSpaceGrid(np.asarray(blocked, dtype=bool))
+    for which, (ix, iy) in (("start", start), ("goal", goal)):
+        if not (0 <= ix < grid.nx and 0 <= iy < grid.ny):
+            raise InvalidEndpointError(which, f"cell ({ix}, {iy}) is outside the {grid.nx} x {grid.ny} grid")
+    cmap = CellMap(grid, 1)
+    res = mnhs(cmap, (start[0] + 0.5, start[1] + 0.5), (goal[0] + 0.5, goal[1] + 0.5), alpha=alpha,
+               mode="distance", record_order=record_order, stop=stop)
+    cells = np.stack([cmap.x0[res.cells], cmap.y0[res.cells]], axis=1).astype(np.int64)
+    order = None
+    if res.order is not None:
+        order = np.zeros(grid.shape, np.int32)
+        ids = np.arange(cmap.n)
+        order[cmap.y0[ids], cmap.x0[ids]] = res.order[ids]
+    return GridPath(cells=cells, length=res.length, expanded=res.expanded, order=order)
+
+
+def _fmax(grid: CSpaceGrid) -> float:
+    """Upper bound on a simple path's cost on this grid, used by the literal normalisation of f.
+
+    A simple path visits each free unit cell at most once with steps of at most sqrt(2), and a leaf path
+    is no longer than the unit path through its cells' centres, so sqrt(2) x free cells bounds g + h.
+    """
+    free = grid.blocked.size - int(grid.sat[-1, -1])
+    return math.sqrt(2.0) * max(free, 1) + math.hypot(*grid.shape)
