@@ -100,3 +100,20 @@ def world_figure(world: World, *, cells: CellMap | None = None, title: str | Non
     draw_world(ax, world, cells=cells)
     ax.set_title(title or world.name)
     return fig, ax
+
+
+def plot_plan(world: World, outcome, path: str | Path) -> Path:
+    """The map, the raw path of every generation (light to dark) and the final path."""
+    res = outcome.extra.get("result") if outcome.extra else None
+    cells = getattr(res, "cellmap", None)
+    fig, ax = world_figure(world, cells=cells, title=f"{world.name}: {outcome.planner} ({outcome.status})")
+    gens = getattr(res, "generations", []) or []
+    cmap = plt.get_cmap("viridis")
+    for i, g in enumerate(gens):
+        xs, ys = world.cspace.from_units(g.path_uv[:, 0], g.path_uv[:, 1])
+        ax.plot(xs, ys, color=cmap(i / max(len(gens) - 1, 1)), lw=0.8, alpha=0.7, zorder=4,
+                label="generations 1..n" if i == 0 else None)
+    if outcome.waypoints:
+        draw_path(ax, [w[:2] for w in outcome.waypoints], color="tab:orange", lw=2.0, label="final path")
+    ax.legend(loc="upper left", fontsize=8)
+    return save(fig, path)

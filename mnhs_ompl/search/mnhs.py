@@ -106,13 +106,15 @@ class SearchState:
         return int(K.unpark(self.cmap.n, self.state, self.key, self.tie, self.fwd, self.lvl, self.rng))
 
     def run_until(self, stop: Callable[[], bool] | None, *, budget: int = 256) -> int:
-        """Run to the goal or exhaustion, asking ``stop`` every ``budget`` rounds."""
+        """Run to the goal or exhaustion, asking ``stop`` before every ``budget`` rounds."""
+        if stop is None:
+            return self.run()
         while True:
-            code = self.run(max_rounds=budget if stop is not None else 1 << 62)
+            if stop():
+                return K.BUDGET
+            code = self.run(max_rounds=budget)
             if code != K.BUDGET:
                 return code
-            if stop is not None and stop():
-                return K.BUDGET
 
     @property
     def expanded(self) -> int:

@@ -1,0 +1,70 @@
+"""``mnhs plan WORLD``: plan with one planner, print a summary or one JSON object, draw the generations."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("plan", help="plan a path on a world (hmnhs, mnhs, astar, or an OMPL planner)")
+    p.add_argument("world", help="bundled world name or world file")
+    p.add_argument("--planner", default="hmnhs", help="hmnhs (default), mnhs, astar, rrtstar, prm, rrtconnect, bitstar")
+    p.add_argument("--alpha", type=int, default=5, help="MNHS neurons (default 5; 1 = A*)")
+    p.add_argument("--beta", type=int, default=10, help="points carried between generations (default 10)")
+    p.add_argument("--chunk", type=int, default=50, help="initial chunk size in cells (default 50)")
+    p.add_argument("--time-limit", type=float, default=10.0, help="seconds (default 10)")
+    p.add_argument("--literal", action="store_true", help="the paper-literal variant (refine to unit cells, f/f_max)")
+    p.add_argument("--query", type=int, default=0, help="Moving AI scenario query for start/goal")
+    p.add_argument("--seed", type=int, default=None, help="random seed for OMPL planners")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("-o", "--output", help="PNG: the map and the paths of all generations")
+    p.set_defaults(func=run)
+
+
+def outcome_json(out) -> dict:
+    return {"status": out.status, "planner": out.planner, "length": out.length, "raw_length": out.raw_length,
+            "time_s": out.time_s, "waypoints": [[float(a) for a in w] for w in out.waypoints],
+            "generations": out.generations, "message": out.message}
+
+
+def run(args: argparse.Namespace) -> int:
+    from mnhs_ompl.errors import MnhsError
+    from mnhs_ompl.planning import plan_world
+    from mnhs_ompl.worlds import load_world
+
+    for name, v in (("--alpha", args.alpha), ("--chunk", args.chunk)):
+        if v < 1:
+            raise MnhsError(f"{name} must be >= 1, got {v}")
+    if args.beta < 0:
+        raise MnhsError(f"--beta must be >= 0, got {args.beta}")
+    if not (args.time_limit > 0 and math.isfinite(args.time_limit)):
+        raise MnhsError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
+    if args.output and not args.output.lower().endswith(".png"):
+        raise MnhsError(f"-o/--output must name a .png file, got {args.output!r}")
+    world = load_world(args.world, query=args.query)
+    params = None
+    if args.literal:
+        from mnhs_ompl.hierarchy import HMNHSParams
+
+        params = HMNHSParams.paper_literal(alpha=args.alpha, beta=args.beta, chunk=args.chunk,
+                                           record_leaves=bool(args.output))
+    out = plan_world(world, args.planner, time_limit=args.time_limit, alpha=args.alpha, beta=args.beta,
+                     chunk=args.chunk, seed=args.seed, record_leaves=bool(args.output), params=params)
+    if args.json:
+        print(json.dumps(outcome_json(out)))
+    else:
+        unit = "cells" if world.kind == "movingai" else "m"
+        ln = f"{out.length:.3f} {unit}" if out.length is not None else "-"
+        raw = f"{out.raw_length:.3f} {unit}" if out.raw_length is not None else "-"
+        print(f"{world.name}: {out.planner} -> {out.status} in {out.time_s * 1e3:.1f} ms; length {ln} "
+              f"(raw {raw}); {len(out.waypoints)} waypoints; {len(out.generations)} generations")
+        if out.message:
+            print(f"  {out.message}")
+    if args.output:
+        from mnhs_ompl.plots import plot_plan
+
+        plot_plan(world, out, args.output)
+        if not args.json:
+            print(f"wrote {args.output}")
+    return 0 if out.solved else 1

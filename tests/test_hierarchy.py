@@ -1,0 +1,143 @@
+"""Hierarchical MNHS (paper sections 3-5): completeness, degenerate cases, traces, stop rule."""
+import numpy as np
+import pytest
+
+from mnhs_ompl.cells import CellMap
+from mnhs_ompl.errors import InvalidEndpointError, NoPathError
+from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+from mnhs_ompl.paths import polyline_free
+from mnhs_ompl.search.mnhs import SearchStopped, mnhs
+from reference import dijkstra, polyline_free_sampled, random_map
+
+
+def _check_path(b, res, s, g):
+    assert res.certain and not res.stopped
+    assert np.allclose(res.path_uv[0], s) and np.allclose(res.path_uv[-1], g)
+    assert polyline_free(b, res.path_uv)
+    assert polyline_free_sampled(b, res.path_uv)
+    assert res.length <= res.raw_length + 1e-9
+
+
+@pytest.mark.parametrize("kind", ["random", "blocks", "wall", "maze"])
+@pytest.mark.parametrize("chunk", [4, 7, 16])
+def test_resolution_complete_on_random_maps(kind, chunk):
+    """Whenever unit-grid search finds a path HMNHS returns a free one; when none exists, NoPathError."""
+    rng = np.random.default_rng(100 + chunk)
+    n_path = n_none = 0
+    for _ in range(10):
+        ny, nx = int(rng.integers(8, 48)), int(rng.integers(8, 48))
+        b = random_map(rng, ny, nx, kind)
+        free = np.argwhere(~b)
+        if len(free) < 2:
+            continue
+        i, j = rng.choice(len(free), 2, replace=False)
+        s = (free[i][1] + rng.uniform(0.05, 0.95), free[i][0] + rng.uniform(0.05, 0.95))
+        g = (free[j][1] + rng.uniform(0.05, 0.95), free[j][0] + rng.uniform(0.05, 0.95))
+        ref = dijkstra(b, (int(s[0]), int(s[1])), (int(g[0]), int(g[1])))
+        grid = CSpaceGrid(b)
+        for params in (HMNHSParams(chunk=chunk), HMNHSParams(chunk=chunk, alpha=1, beta=0),
+                       HMNHSParams.paper_literal(chunk=chunk)):
+            if ref is None:
+                with pytest.raises(NoPathError):
+                    hmnhs(grid, s, g, params)
+                n_none += 1
+            else:
+                _check_path(b, hmnhs(grid, s, g, params), s, g)
+                n_path += 1
+    assert n_path > 0
+    if kind == "wall":
+        assert n_none > 0
+
+
+def test_chunk_one_is_flat_mnhs():
+    rng = np.random.default_rng(4)
+    b = random_map(rng, 30, 30, "random")
+    b[0, 0] = b[29, 29] = False
+    grid = CSpaceGrid(b)
+    if dijkstra(b, (0, 0), (29, 29)) is None:
+        b[:, :] = False
+        grid = CSpaceGrid(b)
+    p = HMNHSParams(chunk=1, alpha=3)
+    res = hmnhs(grid, (0.5, 0.5), (29.5, 29.5), p)
+    flat = mnhs(CellMap(grid, 1), (0.5, 0.5), (29.5, 29.5), alpha=3, mode="log", fitness_scale=p.scale)
+    assert len(res.generations) == 1
+    assert list(res.cells) == list(flat.cells)
+
+
+def test_degenerate_maps_and_endpoints():
+    one = CSpaceGrid(np.zeros((1, 1), bool))
+    r = hmnhs(one, (0.2, 0.3), (0.8, 0.9))
+    assert r.certain and r.length == pytest.approx(np.hypot(0.6, 0.6))
+    r = hmnhs(one, (0.5, 0.5), (0.5, 0.5))
+    assert r.length == 0.0 and r.certain
+    thin = np.zeros((1, 300), bool)
+    r = hmnhs(CSpaceGrid(thin), (0.5, 0.5), (299.5, 0.5))
+    assert r.certain and r.length == pytest.approx(299.0)
+    thin[0, 150] = True
+    with pytest.raises(NoPathError):
+        hmnhs(CSpaceGrid(thin), (0.5, 0.5), (299.5, 0.5))
+    tall = np.zeros((257, 1), bool)
+    assert hmnhs(CSpaceGrid(tall), (0.5, 0.5), (0.5, 256.5)).length == pytest.approx(256.0)
+    b = np.zeros((20, 20), bool)
+    b[5, 5] = True
+    grid = CSpaceGrid(b)
+    with pytest.raises(InvalidEndpointError, match="start"):
+        hmnhs(grid, (5.5, 5.5), (1, 1))
+    with pytest.raises(InvalidEndpointError, match="goal"):
+        hmnhs(grid, (1, 1), (5.5, 5.5))
+    with pytest.raises(InvalidEndpointError, match="outside"):
+        hmnhs(grid, (1, 1), (25, 5))
+    # start and goal in one coarse cell that is not free: it is refined until the path is certain
+    r = hmnhs(grid, (4.5, 4.5), (6.5, 6.5), HMNHSParams(chunk=20))
+    assert r.certain and polyline_free(b, r.path_uv)
+
+
+def test_traces_record_each_generation():
+    rng = np.random.default_rng(8)
+    b = rng.random((120, 120)) < 0.15
+    b[:3, :3] = False
+    b[-3:, -3:] = False
+    grid = CSpaceGrid(b)
+    s, g = (1.5, 1.5), (118.5, 118.5)
+    assert dijkstra(b, (1, 1), (118, 118)) is not None  # the seed gives a connected map
+    res = hmnhs(grid, s, g, HMNHSParams(chunk=30, record_leaves=True))
+    gens = res.generations
+    assert len(gens) >= 2
+    assert [t.index for t in gens] == list(range(1, len(gens) + 1))
+    assert all(t.leaves >= 16 for t in gens)
+    assert all(gens[i].leaves <= gens[i + 1].leaves for i in range(len(gens) - 1))
+    assert all(gens[i].elapsed_s <= gens[i + 1].elapsed_s for i in range(len(gens) - 1))
+    assert gens[0].passed == 0 and all(t.passed > 0 for t in gens[1:])
+    for t in gens:
+        assert 0.0 <= t.grayness <= 1.0 and 0.0 <= t.fitness <= 1.0
+        assert t.leaf_rects is not None and t.leaf_rects.shape[1] == 5
+        # leaves tile the map
+        assert int((t.leaf_rects[:, 2] * t.leaf_rects[:, 3]).sum()) == 120 * 120
+        assert t.cell_rects.shape == (len(t.cells), 4)
+    assert gens[-1].grayness == pytest.approx(1.0)  # the final path is certain
+
+
+def test_stop_returns_best_so_far_or_raises():
+    b = np.zeros((400, 400), bool)
+    b[50:350, 200] = True
+    grid = CSpaceGrid(b)
+    with pytest.raises(SearchStopped):
+        hmnhs(grid, (1, 1), (399, 399), stop=lambda: True)
+    def after_first_generation():
+        return len(seen) >= 1
+
+    seen = []
+    res = hmnhs(grid, (1, 1), (399, 399), HMNHSParams(chunk=50), stop=after_first_generation,
+                on_generation=seen.append)
+    assert res.stopped and not res.certain
+    assert len(res.generations) == 1
+    assert res.path_uv.shape[0] >= 2
+    full = hmnhs(grid, (1, 1), (399, 399), HMNHSParams(chunk=50))
+    assert full.certain and len(full.generations) > 1
+
+
+def test_params_are_validated():
+    for bad in ({"alpha": 0}, {"beta": -1}, {"chunk": 0}, {"fitness": "x"}, {"fitness_scale": 0}):
+        with pytest.raises(ValueError):
+            HMNHSParams(**bad)
