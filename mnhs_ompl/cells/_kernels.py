@@ -2,8 +2,9 @@
 
 Kernels take arrays and scalars only; ``mnhs_ompl.cells.cellmap`` validates and owns the arrays.
 Cell records live in flat arrays indexed by cell id: ``x0, y0, w, h`` (int32, unit-cell units),
-``gray`` (float64, eq. 3), ``alive`` (uint8: 1 for a leaf), ``first_child``/``n_child``. ``owner[iy, ix]``
-is the id of the leaf that covers unit cell (ix, iy).
+``gray`` (float64, eq. 3), ``alive`` (uint8: 1 for a leaf), ``first_child``/``n_child``. There is no
+per-unit-cell raster: the leaf covering a unit cell is found from its chunk down the quadtree
+(``locate``), so building and refining a map costs O(cells touched), not O(map area).
 """
 from __future__ import annotations
 
@@ -22,7 +23,25 @@ def block_gray(sat, x0, y0, w, h):
 
 
 @njit(cache=True)
-def split_cells(ids, x0, y0, w, h, gray, alive, first_child, n_child, parent, owner, sat, n):
+def locate(ix, iy, x0, y0, w, h, alive, first_child, cx, cy, mx):
+    """Leaf covering unit cell (ix, iy): its chunk, then down the quadtree (O(depth), no raster).
+
+    Children are created rows-outer, columns-inner with floor halves (``split_cells``), so the child
+    holding a cell is ``first_child + row * ncol + col``.
+    """
+    c = (iy // cy) * mx + (ix // cx)
+    while alive[c] == 0:
+        cw = w[c]
+        ch = h[c]
+        col = 1 if (cw > 1 and ix >= x0[c] + cw // 2) else 0
+        row = 1 if (ch > 1 and iy >= y0[c] + ch // 2) else 0
+        ncol = 2 if cw > 1 else 1
+        c = first_child[c] + row * ncol + col
+    return c
+
+
+@njit(cache=True)
+def split_cells(ids, x0, y0, w, h, gray, alive, first_child, n_child, parent, sat, n):
     """Split every leaf in ``ids`` that is larger than one unit cell into (up to) 4 children.
 
     Sizes that do not halve evenly split as floor/ceil; a 1 x k cell splits into 2. Returns the new
@@ -67,9 +86,6 @@ def split_cells(ids, x0, y0, w, h, gray, alive, first_child, n_child, parent, ow
                 first_child[n] = -1
                 n_child[n] = 0
                 parent[n] = c
-                for yi in range(yy, yy + hh):
-                    for xi in range(xx, xx + ww):
-                        owner[yi, xi] = n
                 n += 1
                 k += 1
         n_child[c] = k
@@ -78,65 +94,95 @@ def split_cells(ids, x0, y0, w, h, gray, alive, first_child, n_child, parent, ow
 
 
 @njit(cache=True)
-def _corner_ok(blocked, ax, ay, bx, by):
-    """Unit cells (ax, by) and (bx, ay) are the two other cells at the shared corner of (ax, ay), (bx, by)."""
-    return (not blocked[by, ax]) and (not blocked[ay, bx])
+def fill_owner(n, x0, y0, w, h, alive, owner):
+    for c in range(n):
+        if alive[c]:
+            owner[y0[c]:y0[c] + h[c], x0[c]:x0[c] + w[c]] = c
 
 
 @njit(cache=True)
-def neighbors(c, x0, y0, w, h, owner, blocked, mark, stamp, out):
+def _corner(c, xi, yi, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt):
+    ny = blocked.shape[0]
+    nx = blocked.shape[1]
+    if xi < 0 or yi < 0 or xi >= nx or yi >= ny:
+        return cnt
+    o = locate(xi, yi, x0, y0, w, h, alive, first_child, cx, cy, mx)
+    if mark[o] == stamp:
+        return cnt
+    cx0 = x0[c]
+    cy0 = y0[c]
+    cx1 = cx0 + w[c]
+    cy1 = cy0 + h[c]
+    ox0 = x0[o]
+    oy0 = y0[o]
+    shares_edge = (min(cx1, ox0 + w[o]) - max(cx0, ox0) > 0) or (min(cy1, oy0 + h[o]) - max(cy0, oy0) > 0)
+    if not shares_edge:
+        # the two other unit cells at the shared corner must be free (no corner cutting)
+        ix = cx0 if xi < cx0 else cx1 - 1
+        iy = cy0 if yi < cy0 else cy1 - 1
+        if blocked[yi, ix] or blocked[iy, xi]:
+            return cnt
+    mark[o] = stamp
+    out[cnt] = o
+    return cnt + 1
+
+
+@njit(cache=True)
+def neighbors(c, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out):
     """Write the leaves adjacent to leaf ``c`` (sharing an edge or a corner) into ``out``; return count.
 
-    Walks the ring of unit cells around ``c`` in a fixed order (bottom row left to right, right column
-    upwards, top row right to left, left column downwards), so a unit leaf lists its 8 neighbours as
-    SW, S, SE, E, NE, N, NW, W. ``mark`` with ``stamp`` de-duplicates leaves seen several times.
-    Corner-only neighbours obey the no-corner-cutting rule.
+    Order: SW corner, bottom side left to right, SE corner, right side upwards, NE corner, top side right
+    to left, NW corner, left side downwards; so a unit leaf lists its 8 neighbours as SW, S, SE, E, NE,
+    N, NW, W. Along a side the walk jumps over each neighbour's extent, so the cost is O(neighbours x
+    quadtree depth), not O(perimeter). ``mark`` with ``stamp`` de-duplicates.
     """
-    ny = owner.shape[0]
-    nx = owner.shape[1]
+    ny = blocked.shape[0]
+    nx = blocked.shape[1]
     cx0 = x0[c]
     cy0 = y0[c]
     cx1 = cx0 + w[c]
     cy1 = cy0 + h[c]
     cnt = 0
-    m = 2 * (w[c] + h[c]) + 4
-    for s in range(m):
-        # position s along the ring
-        if s <= w[c] + 1:
-            xi = cx0 - 1 + s
-            yi = cy0 - 1
-        elif s <= w[c] + 1 + h[c]:
-            xi = cx1
-            yi = cy0 + (s - (w[c] + 2))
-        elif s <= 2 * w[c] + h[c] + 3:
-            xi = cx1 - (s - (w[c] + h[c] + 2))
-            yi = cy1
-        else:
-            xi = cx0 - 1
-            yi = cy1 - 1 - (s - (2 * w[c] + h[c] + 4))
-        if xi < 0 or yi < 0 or xi >= nx or yi >= ny:
-            continue
-        o = owner[yi, xi]
-        if mark[o] == stamp:
-            continue
-        # corner-only adjacency: the ring corners
-        cornerx = xi == cx0 - 1 or xi == cx1
-        cornery = yi == cy0 - 1 or yi == cy1
-        if cornerx and cornery:
-            ox0 = x0[o]
-            oy0 = y0[o]
-            ox1 = ox0 + w[o]
-            oy1 = oy0 + h[o]
-            shares_edge = (min(cx1, ox1) - max(cx0, ox0) > 0) or (min(cy1, oy1) - max(cy0, oy0) > 0)
-            if not shares_edge:
-                # inner unit cell of c at this corner
-                ix = cx0 if xi < cx0 else cx1 - 1
-                iy = cy0 if yi < cy0 else cy1 - 1
-                if not _corner_ok(blocked, ix, iy, xi, yi):
-                    continue  # do not mark: it may still be reached through an edge later in the ring
-        mark[o] = stamp
-        out[cnt] = o
-        cnt += 1
+    cnt = _corner(c, cx0 - 1, cy0 - 1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
+    if cy0 - 1 >= 0:
+        xi = cx0
+        while xi < cx1:
+            o = locate(xi, cy0 - 1, x0, y0, w, h, alive, first_child, cx, cy, mx)
+            if mark[o] != stamp:
+                mark[o] = stamp
+                out[cnt] = o
+                cnt += 1
+            xi = x0[o] + w[o]
+    cnt = _corner(c, cx1, cy0 - 1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
+    if cx1 < nx:
+        yi = cy0
+        while yi < cy1:
+            o = locate(cx1, yi, x0, y0, w, h, alive, first_child, cx, cy, mx)
+            if mark[o] != stamp:
+                mark[o] = stamp
+                out[cnt] = o
+                cnt += 1
+            yi = y0[o] + h[o]
+    cnt = _corner(c, cx1, cy1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
+    if cy1 < ny:
+        xi = cx1 - 1
+        while xi >= cx0:
+            o = locate(xi, cy1, x0, y0, w, h, alive, first_child, cx, cy, mx)
+            if mark[o] != stamp:
+                mark[o] = stamp
+                out[cnt] = o
+                cnt += 1
+            xi = x0[o] - 1
+    cnt = _corner(c, cx0 - 1, cy1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
+    if cx0 - 1 >= 0:
+        yi = cy1 - 1
+        while yi >= cy0:
+            o = locate(cx0 - 1, yi, x0, y0, w, h, alive, first_child, cx, cy, mx)
+            if mark[o] != stamp:
+                mark[o] = stamp
+                out[cnt] = o
+                cnt += 1
+            yi = y0[o] - 1
     return cnt
 
 

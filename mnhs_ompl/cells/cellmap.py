@@ -6,7 +6,9 @@ vertices of the search graph; two leaves are adjacent when they share an edge or
 (figure 2), and each adjacency has a *portal*, the shared boundary segment (a point for corners).
 
 All records live in flat numpy arrays indexed by cell id so that the numba search kernels can read them;
-ids are stable (a decomposed cell keeps its id, marked not alive, and points at its children).
+ids are stable (a decomposed cell keeps its id, marked not alive, and points at its children). Point
+location walks from the chunk down the quadtree, so a map costs memory and time in proportion to the
+cells it has, not to the unit grid's area (``owner`` materialises the unit raster for inspection).
 """
 from __future__ import annotations
 
@@ -32,7 +34,7 @@ class CellMap:
         mx = -(-nx // cx)
         my = -(-ny // cy)
         n0 = mx * my
-        cap = max(64, 4 * n0)
+        cap = n0 if (cx, cy) == (1, 1) else max(64, 4 * n0)
         self._alloc(cap)
         jj, ii = np.meshgrid(np.arange(my), np.arange(mx), indexing="ij")
         ii = ii.ravel()
@@ -44,9 +46,7 @@ class CellMap:
         self.gray[:n0] = grid.grayness(self.x0[:n0], self.y0[:n0], self.w[:n0], self.h[:n0])
         self.alive[:n0] = 1
         self.n = n0
-        xs = np.arange(nx) // cx
-        ys = np.arange(ny) // cy
-        self.owner = (ys[:, None] * mx + xs[None, :]).astype(np.int32)
+        self.mx = mx
         self._stamp = 0
 
     # -- storage -------------------------------------------------------------------------------------
@@ -84,8 +84,8 @@ class CellMap:
         new = object.__new__(CellMap)
         new.grid = self.grid
         new.chunk = self.chunk
-        for name in ("x0", "y0", "w", "h", "gray", "alive", "first_child", "n_child", "parent", "mark",
-                     "owner"):
+        new.mx = self.mx
+        for name in ("x0", "y0", "w", "h", "gray", "alive", "first_child", "n_child", "parent", "mark"):
             setattr(new, name, getattr(self, name).copy())
         new.n = self.n
         new._stamp = self._stamp
@@ -117,17 +117,26 @@ class CellMap:
     def center(self, c: int) -> tuple[float, float]:
         return (self.x0[c] + 0.5 * self.w[c], self.y0[c] + 0.5 * self.h[c])
 
+    @property
+    def owner(self) -> np.ndarray:
+        """Raster ``[iy, ix]`` of the leaf id covering each unit cell (materialised on demand: O(area))."""
+        out = np.empty(self.grid.shape, np.int32)
+        K.fill_owner(self.n, self.x0, self.y0, self.w, self.h, self.alive, out)
+        return out
+
     def leaf_at(self, u: float, v: float) -> int:
         """Leaf containing the point (u, v) in grid units (points on the far border map inside)."""
-        ny, nx = self.owner.shape
+        ny, nx = self.grid.shape
         if not (0.0 <= u <= nx and 0.0 <= v <= ny):
             raise ValueError(f"point ({u}, {v}) is outside the grid [0, {nx}] x [0, {ny}]")
-        ix = min(int(u), nx - 1)
-        iy = min(int(v), ny - 1)
-        return int(self.owner[iy, ix])
+        return self.leaf_at_cell(min(int(u), nx - 1), min(int(v), ny - 1))
 
     def leaf_at_cell(self, ix: int, iy: int) -> int:
-        return int(self.owner[iy, ix])
+        ny, nx = self.grid.shape
+        if not (0 <= ix < nx and 0 <= iy < ny):
+            raise ValueError(f"cell ({ix}, {iy}) is outside the {nx} x {ny} grid")
+        return int(K.locate(ix, iy, self.x0, self.y0, self.w, self.h, self.alive, self.first_child,
+                            self.chunk[0], self.chunk[1], self.mx))
 
     def neighbors(self, c: int) -> np.ndarray:
         """Leaves sharing an edge or a corner with leaf ``c`` (corner moves obey no-corner-cutting)."""
@@ -135,8 +144,8 @@ class CellMap:
             raise ValueError(f"cell {c} is not a leaf")
         self._stamp += 1
         out = np.empty(2 * (self.w[c] + self.h[c]) + 4, np.int32)
-        k = K.neighbors(c, self.x0, self.y0, self.w, self.h, self.owner, self.grid.blocked, self.mark,
-                        self._stamp, out)
+        k = K.neighbors(c, self.x0, self.y0, self.w, self.h, self.alive, self.first_child, self.chunk[0],
+                        self.chunk[1], self.mx, self.grid.blocked, self.mark, self._stamp, out)
         return out[:k]
 
     def portal(self, a: int, b: int) -> tuple[float, float, float, float]:
@@ -176,6 +185,5 @@ class CellMap:
         self._reserve(4 * ids.size)
         start = self.n
         self.n = int(K.split_cells(ids, self.x0, self.y0, self.w, self.h, self.gray, self.alive,
-                                   self.first_child, self.n_child, self.parent, self.owner, self.grid.sat,
-                                   self.n))
+                                   self.first_child, self.n_child, self.parent, self.grid.sat, self.n))
         return np.arange(start, self.n, dtype=np.int32)

@@ -86,7 +86,7 @@ def unpark(n, state, key, tie, fwd, lvl, rng):
 
 
 @njit(cache=True)
-def run(x0, y0, w, h, gray, owner, blocked, mark, start_leaf, goal_leaf, sx, sy, gx, gy, alpha, mode,
+def run(x0, y0, w, h, gray, alive, first_child, cx, cy, mx, blocked, mark, start_leaf, goal_leaf, sx, sy, gx, gy, alpha, mode,
         invk, fmax, restrict, mask, max_rounds,
         g, lg, key, parent, state, tie, px, py, order, fwd, lvl, rng, ctr, nbuf, sel):
     rounds = 0
@@ -141,7 +141,7 @@ def run(x0, y0, w, h, gray, owner, blocked, mark, start_leaf, goal_leaf, sx, sy,
             ctr[2] += 1
             order[n] = ctr[1]
             ctr[3] += 1
-            k = neighbors(n, x0, y0, w, h, owner, blocked, mark, ctr[3], nbuf)
+            k = neighbors(n, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, ctr[3], nbuf)
             pxn = px[n]
             pyn = py[n]
             for j in range(k):
@@ -149,15 +149,15 @@ def run(x0, y0, w, h, gray, owner, blocked, mark, start_leaf, goal_leaf, sx, sy,
                 gm = gray[m]
                 if gm <= 0.0:
                     continue  # fully blocked cells are not entered
-                mx, my = _point(m, x0, y0, w, h, start_leaf, goal_leaf, sx, sy, gx, gy)
-                gnew = g[n] + math.hypot(mx - pxn, my - pyn)
+                qx, qy = _point(m, x0, y0, w, h, start_leaf, goal_leaf, sx, sy, gx, gy)
+                gnew = g[n] + math.hypot(qx - pxn, qy - pyn)
                 if mode == 2:
                     lnew = lg[n] * gm
                 elif mode == 1:
                     lnew = lg[n] - math.log(gm)
                 else:
                     lnew = 0.0
-                hh = math.hypot(mx - gx, my - gy)
+                hh = math.hypot(qx - gx, qy - gy)
                 knew = _key(mode, gnew, lnew, hh, invk, fmax)
                 st = state[m]
                 # steps 10-11: discard a move to a vertex already open or closed that is as good or better
@@ -171,8 +171,8 @@ def run(x0, y0, w, h, gray, owner, blocked, mark, start_leaf, goal_leaf, sx, sy,
                 lg[m] = lnew
                 key[m] = knew
                 parent[m] = n
-                px[m] = mx
-                py[m] = my
+                px[m] = qx
+                py[m] = qy
                 tie[m] = ctr[0]
                 ctr[0] += 1
                 if restrict and mask[m] == 0:

@@ -96,7 +96,8 @@ class SearchState:
         if a > self.sel.shape[0]:
             self.sel = np.empty(a, np.int32)
         mask = restrict if restrict is not None else self.state[:1]
-        return int(K.run(c.x0, c.y0, c.w, c.h, c.gray, c.owner, c.grid.blocked, self.mark, self.start_leaf,
+        return int(K.run(c.x0, c.y0, c.w, c.h, c.gray, c.alive, c.first_child, c.chunk[0], c.chunk[1], c.mx,
+                         c.grid.blocked, self.mark, self.start_leaf,
                          self.goal_leaf, self.sx, self.sy, self.gx, self.gy, a, self.mode, self.invk,
                          self.fmax, restrict is not None, mask, max_rounds, self.g, self.lg, self.key,
                          self.parent, self.state, self.tie, self.px, self.py, self.order, self.fwd,
