@@ -123,3 +123,63 @@ def shortcut(blocked, pts, keep):
         k += 1
         i = j
     return k
+
+
+@njit(cache=True)
+def tighten(blocked, pts, passes, steps, min_gain):
+    """Pull a free polyline taut: at each interior vertex cut the corner as deep as the grid allows.
+
+    The vertex v between u and w is replaced by a = v + t(u - v) and b = v + t(w - v) for the largest
+    t in [0, 1] (binary search) with a-b free; a-u and b-w are parts of free segments, so the result stays
+    free. t = 1 drops v. Repeated passes converge towards the shortest path of the same homotopy class.
+    """
+    cur = pts.copy()
+    for _ in range(passes):
+        n = cur.shape[0]
+        if n <= 2:
+            break
+        out = np.empty((2 * n, 2))
+        out[0] = cur[0]
+        k = 1
+        gained = 0.0
+        for i in range(1, n - 1):
+            ux = out[k - 1, 0]
+            uy = out[k - 1, 1]
+            vx = cur[i, 0]
+            vy = cur[i, 1]
+            wx = cur[i + 1, 0]
+            wy = cur[i + 1, 1]
+            if segment_free(blocked, ux, uy, wx, wy):
+                gained += math.hypot(vx - ux, vy - uy) + math.hypot(wx - vx, wy - vy) - math.hypot(wx - ux, wy - uy)
+                continue
+            lo = 0.0
+            hi = 1.0
+            for _s in range(steps):
+                mid = 0.5 * (lo + hi)
+                if segment_free(blocked, vx + mid * (ux - vx), vy + mid * (uy - vy), vx + mid * (wx - vx),
+                                vy + mid * (wy - vy)):
+                    lo = mid
+                else:
+                    hi = mid
+            ax = vx + lo * (ux - vx)
+            ay = vy + lo * (uy - vy)
+            bx = vx + lo * (wx - vx)
+            by = vy + lo * (wy - vy)
+            g = math.hypot(vx - ax, vy - ay) + math.hypot(bx - vx, by - vy) - math.hypot(bx - ax, by - ay)
+            if g > min_gain:
+                out[k, 0] = ax
+                out[k, 1] = ay
+                out[k + 1, 0] = bx
+                out[k + 1, 1] = by
+                k += 2
+                gained += g
+            else:
+                out[k, 0] = vx
+                out[k, 1] = vy
+                k += 1
+        out[k] = cur[n - 1]
+        k += 1
+        cur = out[:k].copy()
+        if gained < min_gain:
+            break
+    return cur

@@ -6,7 +6,8 @@ A leaf path (a chain of adjacent cells) becomes geometry in three steps:
    which stays inside the union of the path's cells because each of its segments crosses the portals in
    order and a cell is convex;
 3. *shortened*: greedy line-of-sight shortcuts checked exactly on the C-space unit grid, which may leave
-   the corridor where the grid allows.
+   the corridor where the grid allows, then corner cutting (``tighten``) that pulls the polyline taut
+   against the grid's blocked cells.
 Every output is verified with ``polyline_free``; a failed check falls back to the previous stage.
 """
 from __future__ import annotations
@@ -137,6 +138,15 @@ def shorten(blocked: np.ndarray, pts) -> np.ndarray:
     return p[keep[:k]].copy()
 
 
+def tighten(blocked: np.ndarray, pts, *, passes: int = 12, min_gain: float = 1e-3) -> np.ndarray:
+    """Cut corners as deep as the grid allows (see ``_paths.tighten``), then drop needless vertices."""
+    p = np.ascontiguousarray(pts, dtype=np.float64)
+    if p.shape[0] <= 2:
+        return p.copy()
+    t = K.tighten(blocked, p, passes, 14, min_gain)
+    return shorten(blocked, t)
+
+
 def geometric_path(cmap: CellMap, cells, start, goal, *, shorten_los: bool = True):
     """(raw, final) polylines in grid units for a leaf path; ``final`` is verified free when possible.
 
@@ -147,7 +157,9 @@ def geometric_path(cmap: CellMap, cells, start, goal, *, shorten_los: bool = Tru
     candidates = []
     taut = funnel(start, goal, portals(cmap, cells))
     if shorten_los:
-        candidates.append(shorten(blocked, taut))
+        short = shorten(blocked, taut)
+        candidates.append(tighten(blocked, short))
+        candidates.append(short)
     candidates.append(taut)
     if shorten_los:
         candidates.append(shorten(blocked, raw))
@@ -169,4 +181,4 @@ def yaw_along(pts) -> np.ndarray:
 
 
 __all__ = ["polyline_length", "segment_free", "polyline_free", "portals", "raw_path", "funnel", "shorten",
-           "geometric_path", "yaw_along"]
+           "geometric_path", "tighten", "yaw_along"]
