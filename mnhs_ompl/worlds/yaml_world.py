@@ -92,6 +92,30 @@ def _pose(rd: _Reader, obj: dict, key: str) -> Pose:
     return Pose(xs[0], xs[1], xs[2] if len(xs) == 3 else 0.0)
 
 
+def _robot(rd: _Reader, data: dict) -> Robot:
+    rob = rd.mapping(data.get("robot", {}), "robot", ROBOT_FIELDS)
+    robot = Robot(
+        radius=rd.number(rob, "radius", "robot.radius", default=0.25, nonneg=True),
+        clearance=rd.number(rob, "clearance", "robot.clearance", default=0.0, nonneg=True),
+        length=rd.number(rob, "length", "robot.length", default=None, positive=True),
+        width=rd.number(rob, "width", "robot.width", default=None, positive=True),
+        height=rd.number(rob, "height", "robot.height", default=0.15, positive=True),
+    )
+    if (robot.length is None) != (robot.width is None):
+        raise rd.err("robot", rob, "a rectangular robot needs both length and width")
+    return robot
+
+
+def parse_robot(data: dict, file: str | Path = "<world>") -> Robot:
+    """The ``robot`` entry of a world mapping (defaults when absent), as in the YAML world format."""
+    return _robot(_Reader(str(file)), data)
+
+
+def parse_pose(data: dict, key: str, file: str | Path = "<world>") -> Pose:
+    """A required pose entry (``[x, y]``, ``[x, y, yaw]`` or ``{x, y, yaw}``) of a world mapping."""
+    return _pose(_Reader(str(file)), data, key)
+
+
 def _obstacle(rd: _Reader, obj: Any, i: int) -> Obstacle:
     field = f"obstacles[{i}]"
     if not isinstance(obj, dict):
@@ -149,16 +173,7 @@ def parse_world(data: Any, file: str | Path = "<world>", name: str | None = None
             raise rd.err(f"workspace.{key}", extent, f"is not a whole number of cells of {res} m")
         if round(n) > 20000:
             raise rd.err(f"workspace.{key}", extent, "more than 20000 cells per side is not supported")
-    rob = rd.mapping(data.get("robot", {}), "robot", ROBOT_FIELDS)
-    robot = Robot(
-        radius=rd.number(rob, "radius", "robot.radius", default=0.25, nonneg=True),
-        clearance=rd.number(rob, "clearance", "robot.clearance", default=0.0, nonneg=True),
-        length=rd.number(rob, "length", "robot.length", default=None, positive=True),
-        width=rd.number(rob, "width", "robot.width", default=None, positive=True),
-        height=rd.number(rob, "height", "robot.height", default=0.15, positive=True),
-    )
-    if (robot.length is None) != (robot.width is None):
-        raise rd.err("robot", rob, "a rectangular robot needs both length and width")
+    robot = _robot(rd, data)
     start = _pose(rd, data, "start")
     goal = _pose(rd, data, "goal")
     x0, y0 = origin
