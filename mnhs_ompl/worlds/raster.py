@@ -19,6 +19,9 @@ import shapely
 if TYPE_CHECKING:
     from mnhs_ompl.worlds.model import World
 
+# cos of half the angle of one buffer segment at quad_segs=8 (8 segments per quarter circle)
+_COS_QUAD8 = math.cos(math.pi / 32)
+
 
 def _candidate_window(world: World, bounds: tuple[float, float, float, float], r: float):
     ox, oy = world.origin
@@ -56,8 +59,11 @@ def rasterize_obstacles(world: World, inflation: float) -> np.ndarray:
             inner = geom if r == 0.0 else geom.buffer(r, quad_segs=8)
             # buffered polygons are inscribed in the true offset, so "inside" is certain
             hit = shapely.contains_xy(inner, X, Y)
-            margin = 0.7072 * res + 0.002 * (r + res) + 1e-9
-            outer = geom.buffer(r + margin, quad_segs=8)
+            # A blocked cell's centre is within r + half a diagonal of the obstacle. The buffer polygon
+            # is inscribed in the true offset (its chords sag by 1 - cos(pi / (4 * quad_segs))), so
+            # its radius is scaled up to contain that whole band.
+            reach = (r + 0.70711 * res) / _COS_QUAD8 * (1.0 + 1e-9) + 1e-9 * (1.0 + res)
+            outer = geom.buffer(reach, quad_segs=8)
             maybe = shapely.contains_xy(outer, X, Y) & ~hit
             if maybe.any():
                 bx = X[maybe]
@@ -90,6 +96,8 @@ def dilate_cells(blocked: np.ndarray, inflation_cells: float) -> np.ndarray:
     out = blocked.copy()
     b = blocked.astype(np.int32)
     for dy in range(-R, R + 1):
+        if abs(dy) >= ny:
+            continue  # shifted entirely off the grid (and the slicing below would misalign)
         ey = max(abs(dy) - 1, 0)
         if ey >= r:
             continue
