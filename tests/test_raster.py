@@ -145,3 +145,21 @@ def test_border_band_matches_brute_force():
             # distance from the closed square [ix, ix+1] x [iy, iy+1] to the outside of [0, nx] x [0, ny]
             d = np.minimum.reduce([ix, iy, nx - (ix + 1), ny - (iy + 1)])
             assert np.array_equal(border_band((ny, nx), r), d < r), (ny, nx, r)
+
+
+@pytest.mark.parametrize("origin", [(0.0, 0.0), (-1.0, 2.5), (0.35, -7.15)])
+def test_geometry_on_cell_edges_does_not_depend_on_rounding(origin):
+    # regression: a 0.4 m wall on cell edges at 0.05 m/cell came out 8 or 9 cells wide by rounding noise
+    res = 0.05
+    ox, oy = origin
+    walls = []
+    for k in range(1, 10):
+        x = ox + k * 0.5
+        walls.append(Obstacle("box", shapely.box(x - 0.2, oy + 0.3, x + 0.2, oy + 4.7), center=(x, oy + 2.5),
+                              size=(0.4, 4.4)))
+    w = World("t", 5.0, 5.0, res, Pose(ox, oy), Pose(ox, oy), Robot(0.0), tuple(walls), origin=origin)
+    occ = rasterize_obstacles(w, 0.0)
+    assert set(occ.sum(axis=1)[10:90].tolist()) == {9 * 8}
+    assert set(occ.sum(axis=0)[occ.sum(axis=0) > 0].tolist()) == {88}
+    # a clearance of exactly 2 cells from edge-aligned walls equals the integer dilation
+    assert np.array_equal(rasterize_obstacles(w, 2 * res), dilate_cells(occ, 2.0))

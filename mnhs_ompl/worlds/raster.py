@@ -7,6 +7,11 @@ clearance >= r, so any polyline that stays in the closure of free cells is colli
 robot. Circles are tested analytically; polygons with shapely's exact distance, after two cheap
 point-in-polygon filters (certainly blocked / certainly free) so that only a band of cells around each
 obstacle's boundary needs the exact test.
+
+Both tests carry a tolerance of ``1e-9`` cell (an overlap must be deeper, a distance shorter than
+``r`` by more than that), so geometry placed exactly on cell edges, or exactly ``r`` from a cell, gives the
+same grid whatever the floating-point rounding of ``origin + i * resolution``: a 0.4 m wall at 0.05 m
+per cell is 8 cells wide, never 9. No real clearance is lost (1e-9 cell is far below any tolerance).
 """
 from __future__ import annotations
 
@@ -21,6 +26,8 @@ if TYPE_CHECKING:
 
 # cos of half the angle of one buffer segment at quad_segs=8 (8 segments per quarter circle)
 _COS_QUAD8 = math.cos(math.pi / 32)
+# floating-point tolerance of the exact tests, in cells (see the module docstring)
+_TOL = 1e-9
 
 
 def _candidate_window(world: World, bounds: tuple[float, float, float, float], r: float):
@@ -41,6 +48,7 @@ def rasterize_obstacles(world: World, inflation: float) -> np.ndarray:
     ox, oy = world.origin
     out = np.zeros((ny, nx), dtype=bool)
     r = float(inflation)
+    tol = _TOL * res
     for ob in world.obstacles:
         ix0, iy0, ix1, iy1 = _candidate_window(world, ob.geometry.bounds, r)
         if ix0 >= ix1 or iy0 >= iy1:
@@ -53,7 +61,7 @@ def rasterize_obstacles(world: World, inflation: float) -> np.ndarray:
             # distance from the circle centre to the closed square, minus the radius
             dx = np.maximum(np.abs(X - ob.center[0]) - 0.5 * res, 0.0)
             dy = np.maximum(np.abs(Y - ob.center[1]) - 0.5 * res, 0.0)
-            hit = np.hypot(dx, dy) < ob.radius + r
+            hit = np.hypot(dx, dy) < ob.radius + r - tol
         else:
             geom = ob.geometry
             inner = geom if r == 0.0 else geom.buffer(r, quad_segs=8)
@@ -68,12 +76,14 @@ def rasterize_obstacles(world: World, inflation: float) -> np.ndarray:
             if maybe.any():
                 bx = X[maybe]
                 by = Y[maybe]
-                boxes = shapely.box(bx - 0.5 * res, by - 0.5 * res, bx + 0.5 * res, by + 0.5 * res)
                 shapely.prepare(geom)
                 if r == 0.0:
-                    exact = shapely.intersects(boxes, geom) & ~shapely.touches(boxes, geom)
+                    # interior overlap deeper than tol: the square shrunk by tol still meets the obstacle
+                    h = 0.5 * res - tol
+                    exact = shapely.intersects(shapely.box(bx - h, by - h, bx + h, by + h), geom)
                 else:
-                    exact = shapely.distance(boxes, geom) < r
+                    h = 0.5 * res
+                    exact = shapely.distance(shapely.box(bx - h, by - h, bx + h, by + h), geom) < r - tol
                 sub = hit[maybe]
                 sub |= exact
                 hit[maybe] = sub
