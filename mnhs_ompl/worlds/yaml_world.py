@@ -200,15 +200,21 @@ def load_yaml_world(path: str | Path) -> World:
     """Load a YAML world file. A ROS map_server YAML (with an ``image`` key) is delegated to its loader."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise WorldError(path, None, str(path), f"not a UTF-8 text file ({e.reason} at byte {e.start})") from None
     except OSError as e:
         raise WorldError(path, None, str(path), f"cannot read file: {e.strerror or e}") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else "?"
-        raise WorldError(path, None, where, f"malformed YAML: {getattr(e, 'problem', e)}") from None
+        if mark is None:
+            raise WorldError(path, None, str(path), f"malformed YAML: {e}") from None
+        lines = text.splitlines()
+        shown = lines[mark.line].strip() if mark.line < len(lines) else ""
+        raise WorldError(path, f"line {mark.line + 1}", shown,
+                         f"malformed YAML: {getattr(e, 'problem', None) or e}") from None
     if isinstance(data, dict) and "image" in data:
         from mnhs_ompl.worlds.ros_map import load_ros_map
 
