@@ -50,7 +50,8 @@ def _read_text(path: Path, what: str) -> list[str]:
     except FileNotFoundError:
         raise WorldError(path, None, str(path), f"{what} file not found") from None
     except UnicodeDecodeError as e:
-        raise WorldError(path, None, str(path), f"not a text {what} file: {e.reason} at byte {e.start}") from None
+        raise WorldError(path, None, str(path), f"not an ASCII text {what} file (byte {e.object[e.start]:#04x} "
+                                                f"at offset {e.start})") from None
     except OSError as e:
         raise WorldError(path, None, str(path), f"cannot read {what} file: {e.strerror or e}") from None
 
