@@ -4,6 +4,7 @@ Grayness = 1 - blocked / covered unit cells; decomposition into floor/ceil halve
 blocked count; leaves are neighbours iff their closed rectangles touch, where a corner-only contact is an
 edge only when the two other unit cells at that corner are free (no corner cutting).
 """
+
 import zlib
 
 import numpy as np
@@ -18,7 +19,7 @@ def _grid(rng, ny, nx, p=None):
 
 
 def brute_gray(blocked, x0, y0, w, h):
-    return 1.0 - blocked[y0:y0 + h, x0:x0 + w].sum() / (w * h)
+    return 1.0 - blocked[y0 : y0 + h, x0 : x0 + w].sum() / (w * h)
 
 
 def test_summed_area_table_and_grayness_match_brute_force():
@@ -35,10 +36,14 @@ def test_summed_area_table_and_grayness_match_brute_force():
         vec = g.grayness(x0, y0, w, h)
         for k in range(50):
             expect = brute_gray(g.blocked, x0[k], y0[k], w[k], h[k])
-            assert g.grayness(int(x0[k]), int(y0[k]), int(w[k]), int(h[k])) == pytest.approx(expect, abs=1e-12)
+            assert g.grayness(int(x0[k]), int(y0[k]), int(w[k]), int(h[k])) == pytest.approx(
+                expect, abs=1e-12
+            )
             assert vec[k] == pytest.approx(expect, abs=1e-12)
-            assert g.blocked_count(int(x0[k]), int(y0[k]), int(w[k]), int(h[k])) == \
-                g.blocked[y0[k]:y0[k] + h[k], x0[k]:x0[k] + w[k]].sum()
+            assert (
+                g.blocked_count(int(x0[k]), int(y0[k]), int(w[k]), int(h[k]))
+                == g.blocked[y0[k] : y0[k] + h[k], x0[k] : x0[k] + w[k]].sum()
+            )
 
 
 def _random_decompositions(cm, rng, rounds):
@@ -54,13 +59,21 @@ def _check_partition(cm):
     assert int((lv["w"] * lv["h"]).sum()) == nx * ny
     seen = np.zeros((ny, nx), np.int32)
     for c, x0, y0, w, h in zip(lv["id"], lv["x0"], lv["y0"], lv["w"], lv["h"]):
-        seen[y0:y0 + h, x0:x0 + w] += 1
-        assert (cm.owner[y0:y0 + h, x0:x0 + w] == c).all()
+        seen[y0 : y0 + h, x0 : x0 + w] += 1
+        assert (cm.owner[y0 : y0 + h, x0 : x0 + w] == c).all()
     assert (seen == 1).all()
 
 
-CASES = [((37, 23), 7), ((50, 50), 50), ((41, 29), (5, 9)), ((1, 17), 4), ((13, 1), 3), ((64, 64), 16),
-         ((9, 11), 1), ((25, 31), 40)]
+CASES = [
+    ((37, 23), 7),
+    ((50, 50), 50),
+    ((41, 29), (5, 9)),
+    ((1, 17), 4),
+    ((13, 1), 3),
+    ((64, 64), 16),
+    ((9, 11), 1),
+    ((25, 31), 40),
+]
 
 
 @pytest.mark.parametrize("shape,chunk", CASES)

@@ -1,5 +1,6 @@
 """``mnhs worlds`` and ``mnhs show`` (issue 2) on every bundled world, the shared Moving AI maps and bad
 input: a user error prints exactly one line on stderr and exits non-zero."""
+
 import json
 import subprocess
 import sys
@@ -69,8 +70,12 @@ def test_worlds_and_show_on_the_moving_ai_maps(shared, tmp_path, capsys):
 
 
 def test_show_marks_an_endpoint_in_collision(tmp_path, capsys):
-    w = {"workspace": {"width": 5, "height": 5, "resolution": 0.05}, "start": [2.5, 2.5], "goal": [4.5, 4.5],
-         "obstacles": [{"type": "circle", "center": [2.5, 2.5], "radius": 0.5}]}
+    w = {
+        "workspace": {"width": 5, "height": 5, "resolution": 0.05},
+        "start": [2.5, 2.5],
+        "goal": [4.5, 4.5],
+        "obstacles": [{"type": "circle", "center": [2.5, 2.5], "radius": 0.5}],
+    }
     p = tmp_path / "blocked.yaml"
     p.write_text(yaml.safe_dump(w))
     out = tmp_path / "b.png"
@@ -81,8 +86,19 @@ def test_show_marks_an_endpoint_in_collision(tmp_path, capsys):
     g[:, 30:] = 0  # right quarter dark
     Image.fromarray(g).save(tmp_path / "img.png")
     ros = tmp_path / "ros.yaml"
-    ros.write_text(yaml.safe_dump({"image": "img.png", "resolution": 0.1, "origin": [0, 0, 0], "negate": 0,
-                                   "occupied_thresh": 0.65, "free_thresh": 0.196, "goal": [3.5, 2.0]}))
+    ros.write_text(
+        yaml.safe_dump(
+            {
+                "image": "img.png",
+                "resolution": 0.1,
+                "origin": [0, 0, 0],
+                "negate": 0,
+                "occupied_thresh": 0.65,
+                "free_thresh": 0.196,
+                "goal": [3.5, 2.0],
+            }
+        )
+    )
     assert main(["show", str(ros), "-o", str(out)]) == 0
     assert capsys.readouterr().out.strip() == f"wrote {out} (goal is in collision)"
 
@@ -94,16 +110,30 @@ def _bad_files(tmp_path):
     p.write_text("workspace: {width: 5\nresolution: 1}\n")
     out.append((p, "line 2", "resolution: 1}"))
     p = tmp_path / "unknown.yaml"
-    p.write_text(yaml.safe_dump({"workspace": {"width": 5, "height": 5, "resolution": 0.05},
-                                 "start": [1, 1], "goal": [2, 2], "colour": "red"}))
+    p.write_text(
+        yaml.safe_dump(
+            {
+                "workspace": {"width": 5, "height": 5, "resolution": 0.05},
+                "start": [1, 1],
+                "goal": [2, 2],
+                "colour": "red",
+            }
+        )
+    )
     out.append((p, "colour", "red"))
     p = tmp_path / "negative.yaml"
-    p.write_text(yaml.safe_dump({"workspace": {"width": 5, "height": 5, "resolution": -0.05},
-                                 "start": [1, 1], "goal": [2, 2]}))
+    p.write_text(
+        yaml.safe_dump(
+            {"workspace": {"width": 5, "height": 5, "resolution": -0.05}, "start": [1, 1], "goal": [2, 2]}
+        )
+    )
     out.append((p, "workspace.resolution", "-0.05"))
     p = tmp_path / "outside.yaml"
-    p.write_text(yaml.safe_dump({"workspace": {"width": 5, "height": 5, "resolution": 0.05},
-                                 "start": [1, 1], "goal": [7, 2]}))
+    p.write_text(
+        yaml.safe_dump(
+            {"workspace": {"width": 5, "height": 5, "resolution": 0.05}, "start": [1, 1], "goal": [7, 2]}
+        )
+    )
     out.append((p, "goal", "[7.0, 2.0]"))
     p = tmp_path / "junk.png"
     p.write_bytes(b"definitely not an image")
@@ -129,7 +159,11 @@ def test_bad_input_is_one_line_on_stderr(tmp_path, capsys, command):
         cap = capsys.readouterr()
         lines = cap.err.splitlines()
         assert len(lines) == 1, cap.err
-        assert lines[0].startswith(f"mnhs {command}: error: {f}") and f"'{field}'" in lines[0] and value in lines[0]
+        assert (
+            lines[0].startswith(f"mnhs {command}: error: {f}")
+            and f"'{field}'" in lines[0]
+            and value in lines[0]
+        )
         assert cap.out == ""
     assert main(["show", "no_such_world", "-o", str(tmp_path / "x.png")]) == 2
     assert len(capsys.readouterr().err.splitlines()) == 1
@@ -147,5 +181,7 @@ def test_the_real_command_line_exits_non_zero_with_one_line(tmp_path):
         assert r.returncode == 2
         assert r.stderr.count("\n") == 1 and "workspace.resolution" in r.stderr and str(bad) in r.stderr
         assert r.stdout == ""
-    r = subprocess.run([sys.executable, "-m", "mnhs_ompl", "worlds"], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "mnhs_ompl", "worlds"], capture_output=True, text=True, timeout=120
+    )
     assert r.returncode == 0 and r.stderr == "" and "scalability" in r.stdout

@@ -4,6 +4,7 @@
 (``mnhs_sim``, ``mnhs_worlds``): a forgotten subpackage would be missing from a wheel, and a listed one
 that does not exist makes ``pip install .`` fail on a fresh clone.
 """
+
 from pathlib import Path
 
 try:

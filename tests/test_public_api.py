@@ -6,6 +6,7 @@ names imported from elsewhere (numpy, typing, ...) are not public names of the p
 ``__all__`` must exist (lazily provided names included), and so must every name in the ``__all__`` of each
 submodule that declares one.
 """
+
 import importlib
 import inspect
 import pkgutil
@@ -15,7 +16,9 @@ import mnhs_ompl
 
 def _defined_here(obj) -> bool:
     mod = getattr(obj, "__module__", None) or ""
-    return (inspect.isclass(obj) or inspect.isfunction(obj)) and (mod == "mnhs_ompl" or mod.startswith("mnhs_ompl."))
+    return (inspect.isclass(obj) or inspect.isfunction(obj)) and (
+        mod == "mnhs_ompl" or mod.startswith("mnhs_ompl.")
+    )
 
 
 def test_every_name_in_all_exists():
@@ -31,8 +34,18 @@ def test_nothing_public_is_missing_from_all():
 
 
 def test_core_names_are_public():
-    for name in ("World", "Pose", "Robot", "Obstacle", "load_world", "bundled_worlds", "CSpaceGrid", "CellMap",
-                 "WorldError", "MnhsError"):
+    for name in (
+        "World",
+        "Pose",
+        "Robot",
+        "Obstacle",
+        "load_world",
+        "bundled_worlds",
+        "CSpaceGrid",
+        "CellMap",
+        "WorldError",
+        "MnhsError",
+    ):
         assert name in mnhs_ompl.__all__
 
 

@@ -1,6 +1,7 @@
 """Exact rasterisation (issue 2): ``rasterize_obstacles``, ``dilate_cells`` and ``border_band`` against
 brute force: a cell is blocked iff the distance from its closed square to an obstacle is < r (r = 0:
 iff the square overlaps the obstacle's interior)."""
+
 import math
 
 import numpy as np
@@ -43,8 +44,9 @@ def _random_obstacles(rng, W, k):
             s = tuple(rng.uniform(0.05 * W, 0.4 * W, 2))
             a = float(rng.uniform(0, math.pi))
             g = shapely.box(c[0] - s[0] / 2, c[1] - s[1] / 2, c[0] + s[0] / 2, c[1] + s[1] / 2)
-            obs.append(Obstacle("box", affinity.rotate(g, a, origin=c, use_radians=True), center=c, size=s,
-                                angle=a))
+            obs.append(
+                Obstacle("box", affinity.rotate(g, a, origin=c, use_radians=True), center=c, size=s, angle=a)
+            )
         elif kind == "circle":
             rr = float(rng.uniform(0.02 * W, 0.3 * W))
             obs.append(Obstacle("circle", shapely.Point(c).buffer(rr, quad_segs=32), center=c, radius=rr))
@@ -54,8 +56,9 @@ def _random_obstacles(rng, W, k):
             t = a * rng.uniform(0.2, 0.5)
             x, y = c
             pts = [(x, y), (x + a, y), (x + a, y + t), (x + t, y + t), (x + t, y + a), (x, y + a)]
-            g = affinity.rotate(shapely.Polygon(pts), float(rng.uniform(0, 2 * math.pi)), origin=c,
-                                use_radians=True)
+            g = affinity.rotate(
+                shapely.Polygon(pts), float(rng.uniform(0, 2 * math.pi)), origin=c, use_radians=True
+            )
             obs.append(Obstacle("polygon", g, points=tuple(g.exterior.coords)[:-1]))
     return tuple(obs)
 
@@ -69,10 +72,18 @@ def test_rasterize_matches_brute_force(seed):
         nx, ny = (int(v) for v in rng.integers(6, 28, 2))
         origin = (float(rng.uniform(-2, 2)), float(rng.uniform(-2, 2))) if trial % 3 == 0 else (0.0, 0.0)
         W = max(nx, ny) * res
-        obs = tuple(Obstacle(o.kind, affinity.translate(o.geometry, *origin),
-                             center=None if o.center is None else (o.center[0] + origin[0], o.center[1] + origin[1]),
-                             radius=o.radius, size=o.size, angle=o.angle, points=o.points)
-                    for o in _random_obstacles(rng, W, 3))
+        obs = tuple(
+            Obstacle(
+                o.kind,
+                affinity.translate(o.geometry, *origin),
+                center=None if o.center is None else (o.center[0] + origin[0], o.center[1] + origin[1]),
+                radius=o.radius,
+                size=o.size,
+                angle=o.angle,
+                points=o.points,
+            )
+            for o in _random_obstacles(rng, W, 3)
+        )
         w = World("t", nx * res, ny * res, res, Pose(*origin), Pose(*origin), Robot(0.0), obs, origin=origin)
         for r_cells in (0.0, 0.3, 1.0, 1.7, 5.2):
             r = r_cells * res
@@ -86,8 +97,16 @@ def test_rasterize_matches_brute_force(seed):
 def test_rasterize_touching_box_does_not_block_at_zero_inflation():
     # a box exactly on cell boundaries blocks exactly the cells it covers, not their neighbours
     g = shapely.box(1.0, 1.0, 3.0, 2.0)
-    w = World("t", 5, 4, 1.0, Pose(0, 0), Pose(0, 0), Robot(0.0),
-              (Obstacle("box", g, center=(2.0, 1.5), size=(2.0, 1.0)),))
+    w = World(
+        "t",
+        5,
+        4,
+        1.0,
+        Pose(0, 0),
+        Pose(0, 0),
+        Robot(0.0),
+        (Obstacle("box", g, center=(2.0, 1.5), size=(2.0, 1.0)),),
+    )
     expect = np.zeros((4, 5), bool)
     expect[1, 1:3] = True
     assert np.array_equal(rasterize_obstacles(w, 0.0), expect)
@@ -131,8 +150,10 @@ def test_dilate_cells_agrees_with_rasterising_the_squares():
     rng = np.random.default_rng(2)
     b = rng.random((15, 17)) < 0.1
     iy, ix = np.nonzero(b)
-    obs = tuple(Obstacle("cells", shapely.box(x, y, x + 1, y + 1), center=(x + 0.5, y + 0.5), size=(1, 1))
-                for x, y in zip(ix.tolist(), iy.tolist()))
+    obs = tuple(
+        Obstacle("cells", shapely.box(x, y, x + 1, y + 1), center=(x + 0.5, y + 0.5), size=(1, 1))
+        for x, y in zip(ix.tolist(), iy.tolist())
+    )
     w = World("t", 17, 15, 1.0, Pose(0, 0), Pose(0, 0), Robot(0.0), obs)
     for r in (0.0, 0.7, 1.0, 2.5):
         assert np.array_equal(rasterize_obstacles(w, r), dilate_cells(b, r)), r
@@ -155,8 +176,14 @@ def test_geometry_on_cell_edges_does_not_depend_on_rounding(origin):
     walls = []
     for k in range(1, 10):
         x = ox + k * 0.5
-        walls.append(Obstacle("box", shapely.box(x - 0.2, oy + 0.3, x + 0.2, oy + 4.7), center=(x, oy + 2.5),
-                              size=(0.4, 4.4)))
+        walls.append(
+            Obstacle(
+                "box",
+                shapely.box(x - 0.2, oy + 0.3, x + 0.2, oy + 4.7),
+                center=(x, oy + 2.5),
+                size=(0.4, 4.4),
+            )
+        )
     w = World("t", 5.0, 5.0, res, Pose(ox, oy), Pose(ox, oy), Robot(0.0), tuple(walls), origin=origin)
     occ = rasterize_obstacles(w, 0.0)
     assert set(occ.sum(axis=1)[10:90].tolist()) == {9 * 8}

@@ -1,5 +1,6 @@
 """Occupancy images (PNG/PGM, dark = obstacle) and ROS map_server maps (issue 2): round trips, map_server
 semantics, default endpoints and error cases. Every picture is written by the test with Pillow."""
+
 import math
 
 import numpy as np
@@ -38,8 +39,21 @@ def test_grey_image_round_trip(tmp_path, suffix):
 
 
 def test_colour_alpha_16bit_and_bilevel_images(tmp_path):
-    px = np.array([[[255, 0, 0, 255], [0, 255, 0, 255], [0, 0, 255, 255], [127, 127, 127, 255],
-                    [128, 128, 128, 255], [0, 0, 0, 0], [0, 0, 0, 255], [0, 0, 0, 100]]], np.uint8)
+    px = np.array(
+        [
+            [
+                [255, 0, 0, 255],
+                [0, 255, 0, 255],
+                [0, 0, 255, 255],
+                [127, 127, 127, 255],
+                [128, 128, 128, 255],
+                [0, 0, 0, 0],
+                [0, 0, 0, 255],
+                [0, 0, 0, 100],
+            ]
+        ],
+        np.uint8,
+    )
     # luma: red 76, green 150, blue 29 -> blocked, free, blocked; grey 127 blocked, 128 free;
     # transparent black over white is white (free); alpha 100 black over white is 155 (free)
     expect = np.array([[True, False, True, True, False, False, True, False]])
@@ -65,8 +79,12 @@ def brute_default_endpoints(world):
     ny, nx = free.shape
     best = []
     for cu, cv in ((0, 0), (nx, ny)):
-        cand = [((ix + 0.5 - cu) ** 2 + (iy + 0.5 - cv) ** 2, iy, ix) for iy in range(ny) for ix in range(nx)
-                if free[iy, ix]]
+        cand = [
+            ((ix + 0.5 - cu) ** 2 + (iy + 0.5 - cv) ** 2, iy, ix)
+            for iy in range(ny)
+            for ix in range(nx)
+            if free[iy, ix]
+        ]
         _, iy, ix = min(cand)
         best.append(world.cell_to_world(ix, iy))
     return best
@@ -94,7 +112,9 @@ def test_given_start_goal_robot_and_errors(tmp_path):
     g[5:10, 5:10] = 0
     p = tmp_path / "m.pgm"
     Image.fromarray(g).save(p)
-    w = load_image_world(p, resolution=0.1, robot=Robot(0.2, 0.05), start=(0.5, 0.5), goal=Pose(2.5, 1.5, 1.0))
+    w = load_image_world(
+        p, resolution=0.1, robot=Robot(0.2, 0.05), start=(0.5, 0.5), goal=Pose(2.5, 1.5, 1.0)
+    )
     assert (w.start, w.goal, w.robot) == (Pose(0.5, 0.5, 0.0), Pose(2.5, 1.5, 1.0), Robot(0.2, 0.05))
     # start inside the dark square (picture rows 5-9 -> iy 10-14): not a load error
     inside = load_image_world(p, resolution=0.1, start=(0.75, 1.25))
@@ -141,8 +161,14 @@ def _ros(tmp_path, pixels, mode_img, **keys):
     sub = tmp_path / "maps"
     sub.mkdir(exist_ok=True)
     Image.fromarray(pixels, mode_img).save(sub / "map.png" if mode_img != "L" else sub / "map.pgm")
-    data = {"image": "maps/map.png" if mode_img != "L" else "maps/map.pgm", "resolution": 0.1,
-            "origin": [-1.0, 2.0, 0.0], "negate": 0, "occupied_thresh": 0.65, "free_thresh": 0.196}
+    data = {
+        "image": "maps/map.png" if mode_img != "L" else "maps/map.pgm",
+        "resolution": 0.1,
+        "origin": [-1.0, 2.0, 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+    }
     data.update(keys)
     data = {k: v for k, v in data.items() if v is not KeyError}
     y = tmp_path / "map.yaml"
@@ -156,13 +182,22 @@ def _expected_grey(v, negate, occ_th, free_th):
     return ~((p < free_th) & ~(p > occ_th))
 
 
-@pytest.mark.parametrize("negate,occ_th,free_th", [(0, 0.65, 0.196), (1, 0.65, 0.196), (0, 0.9, 0.5),
-                                                   (1, 0.3, 0.1), (True, 0.65, 0.196)])
+@pytest.mark.parametrize(
+    "negate,occ_th,free_th",
+    [(0, 0.65, 0.196), (1, 0.65, 0.196), (0, 0.9, 0.5), (1, 0.3, 0.1), (True, 0.65, 0.196)],
+)
 @pytest.mark.parametrize("mode", ["trinary", "scale", None])
 def test_ros_grey_map_thresholds_and_negate(tmp_path, negate, occ_th, free_th, mode):
     v = np.arange(256, dtype=np.uint8).reshape(16, 16)
-    y = _ros(tmp_path, v, "L", negate=negate, occupied_thresh=occ_th, free_thresh=free_th,
-             mode=mode if mode else KeyError)
+    y = _ros(
+        tmp_path,
+        v,
+        "L",
+        negate=negate,
+        occupied_thresh=occ_th,
+        free_thresh=free_th,
+        mode=mode if mode else KeyError,
+    )
     w = load_world(y)
     assert (w.kind, w.resolution, w.origin, w.nx, w.ny) == ("grid", 0.1, (-1.0, 2.0), 16, 16)
     assert w.bounds == pytest.approx((-1.0, 2.0, 0.6, 3.6))
@@ -187,7 +222,9 @@ def test_ros_alpha_is_averaged_in_trinary_mode_only(tmp_path):
     sca = load_world(_ros(tmp_path, px, "RGBA", mode="scale"))
     assert tri.occupancy.tolist() == [[True, False, True]]
     assert sca.occupancy.tolist() == [[False, False, True]]
-    rgb = load_world(_ros(tmp_path, np.array([[[255, 255, 255], [200, 230, 255], [10, 250, 10]]], np.uint8), "RGB"))
+    rgb = load_world(
+        _ros(tmp_path, np.array([[[255, 255, 255], [200, 230, 255], [10, 250, 10]]], np.uint8), "RGB")
+    )
     # RGB: the mean of the three channels: 255 free, 228.3 free, 90 blocked
     assert rgb.occupancy.tolist() == [[False, False, True]]
 
@@ -195,11 +232,24 @@ def test_ros_alpha_is_averaged_in_trinary_mode_only(tmp_path):
 def test_ros_extras_start_goal_robot(tmp_path):
     v = np.full((10, 20), 254, np.uint8)
     v[2:5, 8:12] = 0
-    y = _ros(tmp_path, v, "L", start=[-0.5, 2.5, 0.3], goal={"x": 0.5, "y": 2.5}, robot={"radius": 0.1},
-             name="lab", description="our lab")
+    y = _ros(
+        tmp_path,
+        v,
+        "L",
+        start=[-0.5, 2.5, 0.3],
+        goal={"x": 0.5, "y": 2.5},
+        robot={"radius": 0.1},
+        name="lab",
+        description="our lab",
+    )
     w = load_world(y)
-    assert (w.name, w.description, w.start, w.goal, w.robot) == \
-        ("lab", "our lab", Pose(-0.5, 2.5, 0.3), Pose(0.5, 2.5, 0.0), Robot(0.1))
+    assert (w.name, w.description, w.start, w.goal, w.robot) == (
+        "lab",
+        "our lab",
+        Pose(-0.5, 2.5, 0.3),
+        Pose(0.5, 2.5, 0.0),
+        Robot(0.1),
+    )
     d = load_world(_ros(tmp_path, v, "L", negate=KeyError, occupied_thresh=KeyError, free_thresh=KeyError))
     assert d.name == "map" and d.occupancy.sum() == 12  # map_saver's defaults apply
     assert d.cspace.is_free_point(*d.start.xy) and d.cspace.is_free_point(*d.goal.xy)

@@ -1,4 +1,5 @@
 """Merged boxes of grid-sourced worlds (issue 2): disjoint, covering exactly the blocked cells, few."""
+
 import numpy as np
 import pytest
 import shapely
@@ -14,7 +15,7 @@ def _paint(rects, shape):
     count = np.zeros(shape, np.int32)
     for ix, iy, w, h in rects.tolist():
         assert w >= 1 and h >= 1
-        count[iy:iy + h, ix:ix + w] += 1
+        count[iy : iy + h, ix : ix + w] += 1
     return count
 
 
@@ -27,7 +28,7 @@ def test_rectangles_cover_exactly_without_overlap(seed):
         # blocky structure too, not only noise
         for _ in range(5):
             x, y = rng.integers(0, nx), rng.integers(0, ny)
-            b[y:y + rng.integers(1, 20), x:x + rng.integers(1, 20)] = True
+            b[y : y + rng.integers(1, 20), x : x + rng.integers(1, 20)] = True
     rects = merge_rectangles(b)
     count = _paint(rects, b.shape)
     assert count.max(initial=0) <= 1
@@ -64,8 +65,11 @@ def test_merged_obstacles_are_boxes_in_metres_and_rasterise_back_to_the_grid():
     for o, (ix, iy, w, h) in zip(obs, rects.tolist()):
         assert o.kind == "cells" and o.height == 0.7
         x0, y0 = origin[0] + ix * res, origin[1] + iy * res
-        assert shapely.equals_exact(o.geometry.normalize(),
-                                    shapely.box(x0, y0, x0 + w * res, y0 + h * res).normalize(), tolerance=1e-9)
+        assert shapely.equals_exact(
+            o.geometry.normalize(),
+            shapely.box(x0, y0, x0 + w * res, y0 + h * res).normalize(),
+            tolerance=1e-9,
+        )
         assert o.center == pytest.approx((x0 + w * res / 2, y0 + h * res / 2))
         assert o.size == pytest.approx((w * res, h * res))
     world = make_grid_world(b, name="t", source="<test>", resolution=res, origin=origin, robot=Robot(0.1))

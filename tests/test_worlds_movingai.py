@@ -1,4 +1,5 @@
 """Moving AI maps and scenarios (issue 2): parsing, frame conventions, errors, the three shared maps."""
+
 import math
 from pathlib import Path
 
@@ -7,8 +8,13 @@ import pytest
 
 from mnhs_ompl.errors import WorldError
 from mnhs_ompl.worlds import load_world
-from mnhs_ompl.worlds.movingai import (Query, load_movingai_scenario_world, load_movingai_world, read_map,
-                                       read_scenario)
+from mnhs_ompl.worlds.movingai import (
+    Query,
+    load_movingai_scenario_world,
+    load_movingai_world,
+    read_map,
+    read_scenario,
+)
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "movingai"
 MAP = """type octile
@@ -20,8 +26,13 @@ map
 S...@.
 @@..WO
 """
-SCEN = "version 1\n" + "\t".join("0 tiny.map 6 4 0 2 5 0 6.41421356".split()) + "\n" + \
-    "\t".join("1 tiny.map 6 4 1 0 3 3 3.82842712".split()) + "\n"
+SCEN = (
+    "version 1\n"
+    + "\t".join("0 tiny.map 6 4 0 2 5 0 6.41421356".split())
+    + "\n"
+    + "\t".join("1 tiny.map 6 4 1 0 3 3 3.82842712".split())
+    + "\n"
+)
 
 
 @pytest.fixture
@@ -36,7 +47,14 @@ def test_map_parsing_no_flip(tiny):
     assert b.shape == (4, 6)
     assert np.array_equal(b, np.array([[c not in ".GS" for c in r] for r in rows]))
     w = load_movingai_world(tiny)  # no scenario beside it: default endpoints
-    assert (w.kind, w.resolution, w.origin, w.walled, w.nx, w.ny) == ("movingai", 1.0, (0.0, 0.0), False, 6, 4)
+    assert (w.kind, w.resolution, w.origin, w.walled, w.nx, w.ny) == (
+        "movingai",
+        1.0,
+        (0.0, 0.0),
+        False,
+        6,
+        4,
+    )
     assert (w.robot.radius, w.robot.clearance, w.robot.inflation) == (0.0, 0.0, 0.0)
     assert np.array_equal(w.occupancy, b) and np.array_equal(w.cspace.blocked, b)  # point agent: no inflation
     assert (w.start.x, w.start.y) == (0.5, 0.5)  # cell (0, 0), the first character of the first row
@@ -49,8 +67,10 @@ def test_scenario_queries_and_worlds(tiny):
     scen = tiny.with_name("tiny.map.scen")
     scen.write_text(SCEN)
     qs = read_scenario(scen)
-    assert qs == [Query(0, "tiny.map", 6, 4, (0, 2), (5, 0), 6.41421356, 2),
-                  Query(1, "tiny.map", 6, 4, (1, 0), (3, 3), 3.82842712, 3)]
+    assert qs == [
+        Query(0, "tiny.map", 6, 4, (0, 2), (5, 0), 6.41421356, 2),
+        Query(1, "tiny.map", 6, 4, (1, 0), (3, 3), 3.82842712, 3),
+    ]
     w = load_movingai_world(tiny)  # the scen beside the map gives query 0
     assert (w.start.x, w.start.y, w.goal.x, w.goal.y) == (0.5, 2.5, 5.5, 0.5)
     assert w.start.yaw == pytest.approx(math.atan2(-2, 5))
@@ -81,31 +101,37 @@ def _err(fn, *args, file, field, value=..., match=None, **kw):
     return e
 
 
-@pytest.mark.parametrize("text,field,value", [
-    (MAP.replace("height 4\n", ""), "height", None),
-    (MAP.replace("height 4", "height four"), "height", "four"),
-    (MAP.replace("width 6", "width -6"), "width", -6),
-    (MAP.replace("type octile", "kind octile"), "line 1", "kind octile"),
-    (MAP.replace(".T..G.", ".T..G"), "line 6", ".T..G"),
-    (MAP.replace("@@..WO\n", ""), "height", 4),
-    (MAP + "......\n", "line 9", "......"),
-    (MAP.replace("map\n", ""), "line 4", "..@..."),
-    ("", "map", None),
-])
+@pytest.mark.parametrize(
+    "text,field,value",
+    [
+        (MAP.replace("height 4\n", ""), "height", None),
+        (MAP.replace("height 4", "height four"), "height", "four"),
+        (MAP.replace("width 6", "width -6"), "width", -6),
+        (MAP.replace("type octile", "kind octile"), "line 1", "kind octile"),
+        (MAP.replace(".T..G.", ".T..G"), "line 6", ".T..G"),
+        (MAP.replace("@@..WO\n", ""), "height", 4),
+        (MAP + "......\n", "line 9", "......"),
+        (MAP.replace("map\n", ""), "line 4", "..@..."),
+        ("", "map", None),
+    ],
+)
 def test_bad_maps(tmp_path, text, field, value):
     p = tmp_path / "bad.map"
     p.write_text(text)
     _err(load_world, p, file=p, field=field, value=value)
 
 
-@pytest.mark.parametrize("line,match", [
-    ("0\ttiny.map\t6\t4\t0\t2\t5\t0", "9 tab-separated fields"),
-    ("0\ttiny.map\t6\t4\t0\t2\t5\tzero\t1.0", "whole numbers"),
-    ("0\ttiny.map\t6\t4\t0\t2\t5\t0\tfar", "whole numbers"),
-    ("0\ttiny.map\t6\t4\t6\t2\t5\t0\t1.0", "start (6, 2) is outside"),
-    ("0\ttiny.map\t6\t4\t0\t2\t5\t-1\t1.0", "goal (5, -1) is outside"),
-    ("0\ttiny.map\t6\t4\t0\t2\t5\t0\t-3", "optimal length"),
-])
+@pytest.mark.parametrize(
+    "line,match",
+    [
+        ("0\ttiny.map\t6\t4\t0\t2\t5\t0", "9 tab-separated fields"),
+        ("0\ttiny.map\t6\t4\t0\t2\t5\tzero\t1.0", "whole numbers"),
+        ("0\ttiny.map\t6\t4\t0\t2\t5\t0\tfar", "whole numbers"),
+        ("0\ttiny.map\t6\t4\t6\t2\t5\t0\t1.0", "start (6, 2) is outside"),
+        ("0\ttiny.map\t6\t4\t0\t2\t5\t-1\t1.0", "goal (5, -1) is outside"),
+        ("0\ttiny.map\t6\t4\t0\t2\t5\t0\t-3", "optimal length"),
+    ],
+)
 def test_bad_scenario_lines(tiny, line, match):
     scen = tiny.with_name("tiny.map.scen")
     scen.write_text(SCEN + line + "\n")
@@ -131,7 +157,13 @@ def test_scenario_level_errors(tiny, tmp_path):
     _err(load_world, tiny, query=3, file=tiny, field="query", value=3, match="no scenario file")
     binary = tmp_path / "bin.map"
     binary.write_bytes(b"type octile\n\xff\xfe")
-    _err(load_world, binary, file=binary, field=None, match="not an ASCII text map file (byte 0xff at offset 12)")
+    _err(
+        load_world,
+        binary,
+        file=binary,
+        field=None,
+        match="not an ASCII text map file (byte 0xff at offset 12)",
+    )
 
 
 def test_start_goal_in_an_obstacle_loads(tiny):

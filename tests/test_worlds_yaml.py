@@ -1,4 +1,5 @@
 """The YAML world format (worlds/README.md): round trips and every error case of issue 2."""
+
 import math
 
 import numpy as np
@@ -21,13 +22,26 @@ BASE = {
 
 
 def _same_world(a, b):
-    assert (a.name, a.description, a.width, a.height, a.resolution, a.origin) == \
-        (b.name, b.description, b.width, b.height, b.resolution, b.origin)
+    assert (a.name, a.description, a.width, a.height, a.resolution, a.origin) == (
+        b.name,
+        b.description,
+        b.width,
+        b.height,
+        b.resolution,
+        b.origin,
+    )
     assert (a.start, a.goal, a.robot) == (b.start, b.goal, b.robot)
     assert len(a.obstacles) == len(b.obstacles)
     for p, q in zip(a.obstacles, b.obstacles):
-        assert (p.kind, p.center, p.size, p.angle, p.radius, p.points, p.height) == \
-            (q.kind, q.center, q.size, q.angle, q.radius, q.points, q.height)
+        assert (p.kind, p.center, p.size, p.angle, p.radius, p.points, p.height) == (
+            q.kind,
+            q.center,
+            q.size,
+            q.angle,
+            q.radius,
+            q.points,
+            q.height,
+        )
         assert shapely.equals_exact(p.geometry, q.geometry, tolerance=1e-12)
 
 
@@ -45,7 +59,8 @@ def test_bundled_files_round_trip_and_match_their_generator(name):
 
 def test_round_trip_of_every_obstacle_kind_and_robot_shape(tmp_path):
     data = {
-        "name": "kinds", "description": "every kind",
+        "name": "kinds",
+        "description": "every kind",
         "workspace": {"width": 6.0, "height": 3.0, "resolution": 0.1, "origin": [-1.0, 2.0]},
         "robot": {"radius": 0.1, "clearance": 0.02, "length": 0.5, "width": 0.3, "height": 0.2},
         "start": {"x": -0.5, "y": 2.5, "yaw": -math.pi / 2},

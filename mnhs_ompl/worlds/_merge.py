@@ -1,4 +1,5 @@
 """numba kernel behind ``mnhs_ompl.worlds.merge``: greedy maximal rectangles of blocked cells."""
+
 from __future__ import annotations
 
 import numpy as np

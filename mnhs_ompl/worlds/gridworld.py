@@ -10,6 +10,7 @@ ties go to the lower row, then the lower column. When no C-space cell is free th
 and when the grid is fully blocked the corner cells themselves (a planner then reports the endpoint as
 invalid; loading never fails for it). Both poses face from start to goal.
 """
+
 from __future__ import annotations
 
 import math
@@ -35,7 +36,9 @@ def _nearest_free(free: np.ndarray, cu: float, cv: float) -> tuple[int, int] | N
     return int(ix[k]), int(iy[k])
 
 
-def default_endpoint_cells(cspace_blocked: np.ndarray, occupancy: np.ndarray) -> tuple[tuple[int, int], tuple[int, int]]:
+def default_endpoint_cells(
+    cspace_blocked: np.ndarray, occupancy: np.ndarray
+) -> tuple[tuple[int, int], tuple[int, int]]:
     """Start and goal cells ``(ix, iy)`` by the rule in the module docstring."""
     ny, nx = cspace_blocked.shape
     cells = []
@@ -51,8 +54,11 @@ def as_pose(value: Any, file: str, field: str) -> Pose | None:
     """Accept a Pose, ``(x, y)`` or ``(x, y, yaw)``; None stays None."""
     if value is None or isinstance(value, Pose):
         return value
-    if (isinstance(value, (list, tuple)) and len(value) in (2, 3)
-            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
+    if (
+        isinstance(value, (list, tuple))
+        and len(value) in (2, 3)
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+    ):
         return Pose(float(value[0]), float(value[1]), float(value[2]) if len(value) == 3 else 0.0)
     raise WorldError(file, field, value, "expected a Pose or [x, y] / [x, y, yaw] of finite numbers")
 
@@ -60,13 +66,26 @@ def as_pose(value: Any, file: str, field: str) -> Pose | None:
 def check_inside(file: str, field: str, pose: Pose, bounds: tuple[float, float, float, float]) -> None:
     x0, y0, x1, y1 = bounds
     if not (x0 <= pose.x <= x1 and y0 <= pose.y <= y1):
-        raise WorldError(file, field, [pose.x, pose.y], f"outside the workspace [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}]")
+        raise WorldError(
+            file, field, [pose.x, pose.y], f"outside the workspace [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}]"
+        )
 
 
-def make_grid_world(blocked: np.ndarray, *, name: str, source: str, resolution: float,
-                    origin: tuple[float, float] = (0.0, 0.0), robot: Robot, start: Pose | None = None,
-                    goal: Pose | None = None, kind: Literal["grid", "movingai"] = "grid", walled: bool = True,
-                    description: str = "", obstacle_height: float = DEFAULT_OBSTACLE_HEIGHT) -> World:
+def make_grid_world(
+    blocked: np.ndarray,
+    *,
+    name: str,
+    source: str,
+    resolution: float,
+    origin: tuple[float, float] = (0.0, 0.0),
+    robot: Robot,
+    start: Pose | None = None,
+    goal: Pose | None = None,
+    kind: Literal["grid", "movingai"] = "grid",
+    walled: bool = True,
+    description: str = "",
+    obstacle_height: float = DEFAULT_OBSTACLE_HEIGHT,
+) -> World:
     """A World over the occupancy grid ``blocked[iy, ix]``; missing endpoints are chosen by the default rule.
 
     Given endpoints must lie inside the workspace (``WorldError`` naming ``start``/``goal`` otherwise);
@@ -81,10 +100,22 @@ def make_grid_world(blocked: np.ndarray, *, name: str, source: str, resolution: 
     for field, p in (("start", start), ("goal", goal)):
         if p is not None:
             check_inside(source, field, p, bounds)
-    world = World(name=name, width=nx * resolution, height=ny * resolution, resolution=resolution,
-                  start=start or Pose(ox, oy), goal=goal or Pose(ox, oy), robot=robot,
-                  obstacles=merge_cells(blocked, resolution, (ox, oy), obstacle_height), origin=(ox, oy),
-                  source=source, description=description, grid_blocked=blocked, kind=kind, walled=walled)
+    world = World(
+        name=name,
+        width=nx * resolution,
+        height=ny * resolution,
+        resolution=resolution,
+        start=start or Pose(ox, oy),
+        goal=goal or Pose(ox, oy),
+        robot=robot,
+        obstacles=merge_cells(blocked, resolution, (ox, oy), obstacle_height),
+        origin=(ox, oy),
+        source=source,
+        description=description,
+        grid_blocked=blocked,
+        kind=kind,
+        walled=walled,
+    )
     if start is not None and goal is not None:
         return world
     cs = CSpaceGrid.from_world(world)

@@ -9,6 +9,7 @@ bottom row of the picture and y grows upwards, as in ROS map_server.
 A picture carries no start or goal: unless given, they are chosen by the rule of
 ``mnhs_ompl.worlds.gridworld`` (the free C-space cells nearest the bottom-left and top-right corners).
 """
+
 from __future__ import annotations
 
 import math
@@ -50,8 +51,12 @@ def read_image(path: str | Path, *, file: str | Path | None = None, field: str =
     if w == 0 or h == 0:
         raise WorldError(where, field, str(path), f"image has no pixels ({w}x{h})")
     if max(w, h) > MAX_CELLS_PER_SIDE:
-        raise WorldError(where, field, str(path), f"{w}x{h} pixels: more than {MAX_CELLS_PER_SIDE} per side "
-                                                  "is not supported")
+        raise WorldError(
+            where,
+            field,
+            str(path),
+            f"{w}x{h} pixels: more than {MAX_CELLS_PER_SIDE} per side is not supported",
+        )
     return img
 
 
@@ -103,9 +108,16 @@ def _robot_arg(robot: Robot | dict | None, file: str) -> Robot:
     raise WorldError(file, "robot", robot, "expected a Robot or a mapping as in the YAML world format")
 
 
-def load_image_world(path: str | Path, *, resolution: float = 0.05, robot: Robot | dict | None = None,
-                     start: Pose | tuple | None = None, goal: Pose | tuple | None = None,
-                     origin: tuple[float, float] = (0.0, 0.0), name: str | None = None) -> World:
+def load_image_world(
+    path: str | Path,
+    *,
+    resolution: float = 0.05,
+    robot: Robot | dict | None = None,
+    start: Pose | tuple | None = None,
+    goal: Pose | tuple | None = None,
+    origin: tuple[float, float] = (0.0, 0.0),
+    name: str | None = None,
+) -> World:
     """A ``World(kind="grid")`` from a PNG/PGM picture: dark pixels are obstacles, one pixel per cell.
 
     ``robot`` defaults to the YAML format's default robot (a disc of 0.25 m, no clearance); ``start`` and
@@ -113,7 +125,11 @@ def load_image_world(path: str | Path, *, resolution: float = 0.05, robot: Robot
     """
     path = Path(path)
     file = str(path)
-    if isinstance(resolution, bool) or not isinstance(resolution, (int, float)) or not math.isfinite(resolution):
+    if (
+        isinstance(resolution, bool)
+        or not isinstance(resolution, (int, float))
+        or not math.isfinite(resolution)
+    ):
         raise WorldError(file, "resolution", resolution, "expected a finite number (metres per pixel)")
     if resolution <= 0:
         raise WorldError(file, "resolution", resolution, "must be positive")
@@ -122,8 +138,17 @@ def load_image_world(path: str | Path, *, resolution: float = 0.05, robot: Robot
     gp = as_pose(goal, file, "goal")
     img = read_image(path)
     blocked = dark_pixels(img)[::-1]
-    return make_grid_world(blocked, name=name or path.stem, source=file, resolution=float(resolution),
-                           origin=(float(origin[0]), float(origin[1])), robot=rob, start=sp, goal=gp,
-                           kind="grid", walled=True,
-                           description=f"occupancy image {path.name} ({img.size[0]}x{img.size[1]} px, "
-                                       f"dark < {DARK_THRESHOLD:.0%} = obstacle)")
+    return make_grid_world(
+        blocked,
+        name=name or path.stem,
+        source=file,
+        resolution=float(resolution),
+        origin=(float(origin[0]), float(origin[1])),
+        robot=rob,
+        start=sp,
+        goal=gp,
+        kind="grid",
+        walled=True,
+        description=f"occupancy image {path.name} ({img.size[0]}x{img.size[1]} px, "
+        f"dark < {DARK_THRESHOLD:.0%} = obstacle)",
+    )

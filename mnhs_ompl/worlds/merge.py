@@ -6,6 +6,7 @@ python-fcl collision checker, the pybullet scene) get a few thousand bodies rath
 The rectangles are disjoint and cover exactly the blocked cells. Greedy, not minimal: a minimum
 rectangle partition is not worth its cost here.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -27,8 +28,12 @@ def merge_rectangles(blocked: np.ndarray) -> np.ndarray:
     return greedy_rectangles(b)
 
 
-def merge_cells(blocked: np.ndarray, resolution: float = 1.0, origin: tuple[float, float] = (0.0, 0.0),
-                height: float = 1.0) -> tuple[Obstacle, ...]:
+def merge_cells(
+    blocked: np.ndarray,
+    resolution: float = 1.0,
+    origin: tuple[float, float] = (0.0, 0.0),
+    height: float = 1.0,
+) -> tuple[Obstacle, ...]:
     """Blocked cells as ``Obstacle(kind="cells")`` boxes in world units (metres, or cells for Moving AI)."""
     rects = merge_rectangles(blocked).astype(np.float64)
     if rects.shape[0] == 0:
@@ -43,5 +48,7 @@ def merge_cells(blocked: np.ndarray, resolution: float = 1.0, origin: tuple[floa
     cy = (y0 + 0.5 * h).tolist()
     ws = w.tolist()
     hs = h.tolist()
-    return tuple(Obstacle("cells", g, float(height), center=(cx[i], cy[i]), size=(ws[i], hs[i]))
-                 for i, g in enumerate(boxes))
+    return tuple(
+        Obstacle("cells", g, float(height), center=(cx[i], cy[i]), size=(ws[i], hs[i]))
+        for i, g in enumerate(boxes)
+    )

@@ -11,6 +11,7 @@ Moving AI worlds keep the benchmark's own frame: one unit per cell (``resolution
 C-space is the map itself) and no wall around the map (``walled=False``). Start and goal are cell centres
 ``(x + 0.5, y + 0.5)``. Obstacles are the merged blocked cells (``worlds.merge``).
 """
+
 from __future__ import annotations
 
 import math
@@ -23,8 +24,14 @@ from mnhs_ompl.errors import WorldError
 from mnhs_ompl.worlds.gridworld import make_grid_world
 from mnhs_ompl.worlds.model import Pose, Robot, World
 
-__all__ = ["Query", "read_map", "read_scenario", "load_movingai_world", "load_movingai_scenario_world",
-           "PASSABLE"]
+__all__ = [
+    "Query",
+    "read_map",
+    "read_scenario",
+    "load_movingai_world",
+    "load_movingai_scenario_world",
+    "PASSABLE",
+]
 
 PASSABLE = frozenset(".GS")
 MAX_CELLS_PER_SIDE = 20000
@@ -50,8 +57,12 @@ def _read_text(path: Path, what: str) -> list[str]:
     except FileNotFoundError:
         raise WorldError(path, None, str(path), f"{what} file not found") from None
     except UnicodeDecodeError as e:
-        raise WorldError(path, None, str(path), f"not an ASCII text {what} file (byte {e.object[e.start]:#04x} "
-                                                f"at offset {e.start})") from None
+        raise WorldError(
+            path,
+            None,
+            str(path),
+            f"not an ASCII text {what} file (byte {e.object[e.start]:#04x} at offset {e.start})",
+        ) from None
     except OSError as e:
         raise WorldError(path, None, str(path), f"cannot read {what} file: {e.strerror or e}") from None
 
@@ -73,8 +84,9 @@ def read_map(path: str | Path) -> np.ndarray:
             break
         parts = raw.split()
         if len(parts) != 2 or parts[0] not in ("type", "height", "width"):
-            raise WorldError(path, f"line {i}", raw, "expected a header line 'type T', 'height H', 'width W' "
-                                                    "or 'map'")
+            raise WorldError(
+                path, f"line {i}", raw, "expected a header line 'type T', 'height H', 'width W' or 'map'"
+            )
         if parts[0] in header:
             raise WorldError(path, parts[0], raw, f"given twice (line {i})")
         header[parts[0]] = parts[1]
@@ -90,16 +102,22 @@ def read_map(path: str | Path) -> np.ndarray:
             raise WorldError(path, key, v, f"expected a whole number in 1..{MAX_CELLS_PER_SIDE}")
         dims[key] = v
     h, w = dims["height"], dims["width"]
-    rows = lines[i:i + h]
+    rows = lines[i : i + h]
     if len(rows) < h:
         raise WorldError(path, "height", h, f"the file has only {len(rows)} map rows")
     for k, row in enumerate(rows):
         if len(row) != w:
-            raise WorldError(path, f"line {i + k + 1}", row if len(row) <= 60 else row[:57] + "...",
-                             f"map row {k} has {len(row)} characters, the header says width {w}")
-    for k, extra in enumerate(lines[i + h:]):
+            raise WorldError(
+                path,
+                f"line {i + k + 1}",
+                row if len(row) <= 60 else row[:57] + "...",
+                f"map row {k} has {len(row)} characters, the header says width {w}",
+            )
+    for k, extra in enumerate(lines[i + h :]):
         if extra.strip():
-            raise WorldError(path, f"line {i + h + k + 1}", extra[:60], f"more rows than the header's height {h}")
+            raise WorldError(
+                path, f"line {i + h + k + 1}", extra[:60], f"more rows than the header's height {h}"
+            )
     grid = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8).reshape(h, w)
     passable = np.zeros(256, dtype=bool)
     passable[[ord(c) for c in PASSABLE]] = True
@@ -124,21 +142,37 @@ def read_scenario(path: str | Path) -> list[Query]:
         if len(fields) != 9:
             fields = text.split()
         if len(fields) != 9:
-            raise WorldError(path, f"line {n}", text, "expected 9 tab-separated fields: bucket map width height "
-                                                     "start_x start_y goal_x goal_y optimal_length")
+            raise WorldError(
+                path,
+                f"line {n}",
+                text,
+                "expected 9 tab-separated fields: bucket map width height "
+                "start_x start_y goal_x goal_y optimal_length",
+            )
         try:
             bucket, width, height, sx, sy, gx, gy = (int(fields[k]) for k in (0, 2, 3, 4, 5, 6, 7))
             optimal = float(fields[8])
         except ValueError:
-            raise WorldError(path, f"line {n}", text, "bucket, width, height and the coordinates must be "
-                                                     "whole numbers and the optimal length a number") from None
+            raise WorldError(
+                path,
+                f"line {n}",
+                text,
+                "bucket, width, height and the coordinates must be "
+                "whole numbers and the optimal length a number",
+            ) from None
         if width <= 0 or height <= 0:
-            raise WorldError(path, f"line {n}", text, f"width and height must be positive, got {width}x{height}")
+            raise WorldError(
+                path, f"line {n}", text, f"width and height must be positive, got {width}x{height}"
+            )
         for what, (x, y) in (("start", (sx, sy)), ("goal", (gx, gy))):
             if not (0 <= x < width and 0 <= y < height):
-                raise WorldError(path, f"line {n}", text, f"{what} ({x}, {y}) is outside the {width}x{height} map")
+                raise WorldError(
+                    path, f"line {n}", text, f"{what} ({x}, {y}) is outside the {width}x{height} map"
+                )
         if not math.isfinite(optimal) or optimal < 0:
-            raise WorldError(path, f"line {n}", text, f"optimal length must be a finite number >= 0, got {optimal}")
+            raise WorldError(
+                path, f"line {n}", text, f"optimal length must be a finite number >= 0, got {optimal}"
+            )
         out.append(Query(bucket, fields[1], width, height, (sx, sy), (gx, gy), optimal, n))
     return out
 
@@ -149,20 +183,27 @@ def _pick(queries: list[Query], query: int, scen: Path) -> Query:
     if not queries:
         raise WorldError(scen, "query", query, "the scenario has no queries")
     if not 0 <= query < len(queries):
-        raise WorldError(scen, "query", query, f"out of range: the scenario has queries 0..{len(queries) - 1}")
+        raise WorldError(
+            scen, "query", query, f"out of range: the scenario has queries 0..{len(queries) - 1}"
+        )
     return queries[int(query)]
 
 
-def _world(map_path: Path, blocked: np.ndarray, q: Query | None, qi: int, nq: int, scen: Path | None,
-           source: Path) -> World:
+def _world(
+    map_path: Path, blocked: np.ndarray, q: Query | None, qi: int, nq: int, scen: Path | None, source: Path
+) -> World:
     h, w = blocked.shape
     start = goal = None
     desc = f"Moving AI map {map_path.name} ({w}x{h})"
     if q is not None:
         assert scen is not None
         if (q.width, q.height) != (w, h):
-            raise WorldError(scen, f"line {q.line}", f"{q.width} {q.height}",
-                             f"the scenario's map size differs from {map_path.name} ({w}x{h})")
+            raise WorldError(
+                scen,
+                f"line {q.line}",
+                f"{q.width} {q.height}",
+                f"the scenario's map size differs from {map_path.name} ({w}x{h})",
+            )
         yaw = math.atan2(q.goal[1] - q.start[1], q.goal[0] - q.start[0]) if q.start != q.goal else 0.0
         start = Pose(q.start[0] + 0.5, q.start[1] + 0.5, yaw)
         goal = Pose(q.goal[0] + 0.5, q.goal[1] + 0.5, yaw)
@@ -170,9 +211,19 @@ def _world(map_path: Path, blocked: np.ndarray, q: Query | None, qi: int, nq: in
     else:
         desc += "; no scenario: start/goal are the free cells nearest the two grid corners"
     name = map_path.name[:-4] if map_path.name.endswith(".map") else map_path.stem
-    return make_grid_world(blocked, name=name, source=str(source), resolution=1.0,
-                           origin=(0.0, 0.0), robot=Robot(radius=0.0, clearance=0.0), start=start, goal=goal,
-                           kind="movingai", walled=False, description=desc)
+    return make_grid_world(
+        blocked,
+        name=name,
+        source=str(source),
+        resolution=1.0,
+        origin=(0.0, 0.0),
+        robot=Robot(radius=0.0, clearance=0.0),
+        start=start,
+        goal=goal,
+        kind="movingai",
+        walled=False,
+        description=desc,
+    )
 
 
 def load_movingai_world(path: str | Path, query: int = 0) -> World:
@@ -188,7 +239,9 @@ def load_movingai_world(path: str | Path, query: int = 0) -> World:
         queries = read_scenario(scen)
         return _world(path, blocked, _pick(queries, query, scen), query, len(queries), scen, path)
     if query != 0:
-        raise WorldError(path, "query", query, f"no scenario file {scen.name} beside the map to take a query from")
+        raise WorldError(
+            path, "query", query, f"no scenario file {scen.name} beside the map to take a query from"
+        )
     return _world(path, blocked, None, 0, 0, None, path)
 
 
@@ -199,8 +252,13 @@ def _map_beside(scen: Path, name: str) -> Path:
     for c in candidates:
         if c.is_file():
             return c
-    raise WorldError(scen, "map", name, f"map file not found beside the scenario (looked for "
-                                        f"{', '.join(sorted({str(c) for c in candidates}))})")
+    raise WorldError(
+        scen,
+        "map",
+        name,
+        f"map file not found beside the scenario (looked for "
+        f"{', '.join(sorted({str(c) for c in candidates}))})",
+    )
 
 
 def load_movingai_scenario_world(scen_path: str | Path, query: int = 0) -> World:

@@ -24,6 +24,7 @@ Our extra keys, all optional, with the shapes of the YAML world format: ``start`
 ``[x, y, yaw]`` or ``{x, y, yaw}`` in metres), ``robot`` (``radius``, ``clearance``, ...), ``name``,
 ``description``. Without start/goal the default rule of ``mnhs_ompl.worlds.gridworld`` applies.
 """
+
 from __future__ import annotations
 
 import math
@@ -40,14 +41,27 @@ from mnhs_ompl.worlds.yaml_world import parse_pose, parse_robot
 
 __all__ = ["load_ros_map", "classify_pixels", "ROS_FIELDS", "MODES"]
 
-ROS_FIELDS = {"image", "resolution", "origin", "occupied_thresh", "free_thresh", "negate", "mode",
-              "start", "goal", "robot", "name", "description"}
+ROS_FIELDS = {
+    "image",
+    "resolution",
+    "origin",
+    "occupied_thresh",
+    "free_thresh",
+    "negate",
+    "mode",
+    "start",
+    "goal",
+    "robot",
+    "name",
+    "description",
+}
 MODES = ("trinary", "scale", "raw")
 DEFAULTS = {"occupied_thresh": 0.65, "free_thresh": 0.196, "negate": 0, "mode": "trinary"}
 
 
-def classify_pixels(pixels: np.ndarray, *, occupied_thresh: float, free_thresh: float, negate: bool,
-                    mode: str = "trinary") -> np.ndarray:
+def classify_pixels(
+    pixels: np.ndarray, *, occupied_thresh: float, free_thresh: float, negate: bool, mode: str = "trinary"
+) -> np.ndarray:
     """map_server's classification of ``uint8 [row, col, channel]`` pixels -> int8 occupancy values.
 
     Returns the value map_server would publish (0 free, 100 occupied, -1 unknown, 1-99 for ``scale``;
@@ -103,7 +117,9 @@ def load_ros_map(path: str | Path, data: Any) -> World:
         raise WorldError(file, None, data, "expected a mapping")
     for k in data:
         if k not in ROS_FIELDS:
-            raise WorldError(file, str(k), data[k], f"unknown field (allowed: {', '.join(sorted(ROS_FIELDS))})")
+            raise WorldError(
+                file, str(k), data[k], f"unknown field (allowed: {', '.join(sorted(ROS_FIELDS))})"
+            )
     image = data.get("image")
     if not isinstance(image, str) or not image:
         raise WorldError(file, "image", image, "expected the image file name (relative to the YAML file)")
@@ -111,9 +127,14 @@ def load_ros_map(path: str | Path, data: Any) -> World:
     if res <= 0:
         raise WorldError(file, "resolution", res, "must be positive")
     origin = data.get("origin")
-    if (not isinstance(origin, (list, tuple)) or len(origin) != 3
-            or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v))
-                   for v in origin)):
+    if (
+        not isinstance(origin, (list, tuple))
+        or len(origin) != 3
+        or any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v))
+            for v in origin
+        )
+    ):
         raise WorldError(file, "origin", origin, "expected [x, y, yaw] of finite numbers")
     occ_th = _number(file, data, "occupied_thresh", lo=0.0, hi=1.0)
     free_th = _number(file, data, "free_thresh", lo=0.0, hi=1.0)
@@ -134,11 +155,24 @@ def load_ros_map(path: str | Path, data: Any) -> World:
 
     img_path = Path(image) if Path(image).is_absolute() else path.parent / image
     img = read_image(img_path, file=file, field="image")
-    values = classify_pixels(image_channels(img), occupied_thresh=occ_th, free_thresh=free_th,
-                             negate=bool(negate), mode=mode)
+    values = classify_pixels(
+        image_channels(img), occupied_thresh=occ_th, free_thresh=free_th, negate=bool(negate), mode=mode
+    )
     blocked = _blocked_from_values(values, mode, free_th)[::-1]
-    desc = data.get("description") or (f"ROS map {path.name}: {img_path.name} {img.size[0]}x{img.size[1]} px, "
-                                       f"{res:g} m/px, mode {mode}, negate {int(negate)}")
-    return make_grid_world(blocked, name=data.get("name") or path.stem, source=file, resolution=res,
-                           origin=(float(origin[0]), float(origin[1])), robot=robot, start=start, goal=goal,
-                           kind="grid", walled=True, description=desc)
+    desc = data.get("description") or (
+        f"ROS map {path.name}: {img_path.name} {img.size[0]}x{img.size[1]} px, "
+        f"{res:g} m/px, mode {mode}, negate {int(negate)}"
+    )
+    return make_grid_world(
+        blocked,
+        name=data.get("name") or path.stem,
+        source=file,
+        resolution=res,
+        origin=(float(origin[0]), float(origin[1])),
+        robot=robot,
+        start=start,
+        goal=goal,
+        kind="grid",
+        walled=True,
+        description=desc,
+    )

@@ -202,7 +202,8 @@ def load_yaml_world(path: str | Path) -> World:
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as e:
-        raise WorldError(path, None, str(path), f"not a UTF-8 text file ({e.reason} at byte {e.start})") from None
+        problem = f"not a UTF-8 text file ({e.reason} at byte {e.start})"
+        raise WorldError(path, None, str(path), problem) from None
     except OSError as e:
         raise WorldError(path, None, str(path), f"cannot read file: {e.strerror or e}") from None
     try:
