@@ -58,9 +58,10 @@ def _check_partition(cm):
     lv = cm.leaves()
     assert int((lv["w"] * lv["h"]).sum()) == nx * ny
     seen = np.zeros((ny, nx), np.int32)
+    owner = cm.owner  # may be materialised on demand: fetch once
     for c, x0, y0, w, h in zip(lv["id"], lv["x0"], lv["y0"], lv["w"], lv["h"]):
         seen[y0 : y0 + h, x0 : x0 + w] += 1
-        assert (cm.owner[y0 : y0 + h, x0 : x0 + w] == c).all()
+        assert (owner[y0 : y0 + h, x0 : x0 + w] == c).all()
     assert (seen == 1).all()
 
 
