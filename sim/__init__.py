@@ -1,0 +1,1 @@
+"""mnhs_sim: headless pybullet execution of planned paths (issue 5)."""
