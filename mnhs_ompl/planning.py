@@ -28,14 +28,13 @@ def _deadline(time_limit: float | None):
     return lambda: time.perf_counter() >= end
 
 
-def _waypoints(world: World, path_uv: np.ndarray) -> list[tuple[float, float, float]]:
-    xs, ys = world.cspace.from_units(path_uv[:, 0], path_uv[:, 1])
+def _waypoints(grid, path_uv: np.ndarray) -> list[tuple[float, float, float]]:
+    xs, ys = grid.from_units(path_uv[:, 0], path_uv[:, 1])
     yaw = yaw_along(path_uv)
     return [(float(x), float(y), float(a)) for x, y, a in zip(xs, ys, yaw)]
 
 
-def _gen_json(world: World, traces) -> list[dict[str, Any]]:
-    r = world.resolution
+def _gen_json(r: float, traces) -> list[dict[str, Any]]:
     return [{"index": t.index, "length": t.length * r, "fitness": t.fitness, "grayness": t.grayness,
              "leaves": t.leaves, "passed": t.passed, "time_s": t.time_s} for t in traces]
 
@@ -51,29 +50,41 @@ def plan_world(world: World, planner: str = "hmnhs", *, time_limit: float | None
         from mnhs_ompl.ompl_bridge.run import solve_world
 
         return solve_world(world, planner, time_limit=time_limit or 10.0, seed=seed, **settings)
+    grid = world.cspace
+    out = plan_grid(grid, grid.to_units(*world.start.xy), grid.to_units(*world.goal.xy), planner,
+                    time_limit=time_limit, alpha=alpha, beta=beta, chunk=chunk, record_leaves=record_leaves,
+                    params=params, **settings)
+    return out
+
+
+def plan_grid(grid, start_uv, goal_uv, planner: str = "hmnhs", *, time_limit: float | None = 10.0,
+              alpha: int = 5, beta: int = 10, chunk: int = 50, record_leaves: bool = False, params=None,
+              **settings: Any) -> PlanOutcome:
+    """Grid planners on a C-space grid; start/goal in grid units; waypoints in world units."""
+    planner = planner.lower()
     if planner not in GRID_PLANNERS:
         raise MnhsError(f"unknown planner {planner!r}; expected one of {', '.join(GRID_PLANNERS + OMPL_PLANNERS)}")
-    grid = world.cspace
-    start = grid.to_units(*world.start.xy)
-    goal = grid.to_units(*world.goal.xy)
+    start = (float(start_uv[0]), float(start_uv[1]))
+    goal = (float(goal_uv[0]), float(goal_uv[1]))
     stop = _deadline(time_limit)
     t0 = time.perf_counter()
     name = planner
+    res_m = grid.resolution
     try:
         if planner == "hmnhs":
             from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
 
             p = params or HMNHSParams(alpha=alpha, beta=beta, chunk=chunk, record_leaves=record_leaves, **settings)
+            name = f"hmnhs[{p.tag()}]"
             res = hmnhs(grid, start, goal, p, stop=stop)
             status = "exact" if res.certain else "approximate"
-            out = PlanOutcome(status=status, planner=f"hmnhs[{p.tag()}]", waypoints=_waypoints(world, res.path_uv),
-                              length=res.length * world.resolution,
-                              raw_length=res.raw_length * world.resolution, time_s=time.perf_counter() - t0,
-                              generations=_gen_json(world, res.generations),
-                              message="" if res.certain else "stopped before the path was final; not verified",
-                              extra={"result": res, "time_to_first_s": res.time_to_first_s,
-                                     "expanded": res.expanded})
-            return out
+            return PlanOutcome(status=status, planner=name, waypoints=_waypoints(grid, res.path_uv),
+                               length=res.length * res_m, raw_length=res.raw_length * res_m,
+                               time_s=time.perf_counter() - t0, generations=_gen_json(res_m, res.generations),
+                               message="" if res.certain else "stopped before the path was final; not verified",
+                               extra={"result": res, "time_to_first_s": res.time_to_first_s,
+                                      "expanded": res.expanded})
+        name = f"mnhs[a{alpha}]" if planner == "mnhs" else "astar"
         cells_path, expanded = _unit_search(grid, start, goal, planner, alpha, stop)
         raw = np.vstack([[start], cells_path[1:-1] + 0.5, [goal]]) if len(cells_path) > 1 else np.array([start, goal])
         final = shorten(grid.blocked, raw)
@@ -81,10 +92,9 @@ def plan_world(world: World, planner: str = "hmnhs", *, time_limit: float | None
         if not ok:
             final = raw
             ok = polyline_free(grid.blocked, raw)
-        name = f"mnhs[a{alpha}]" if planner == "mnhs" else "astar"
         return PlanOutcome(status="exact" if ok else "approximate", planner=name,
-                           waypoints=_waypoints(world, final), length=polyline_length(final) * world.resolution,
-                           raw_length=polyline_length(raw) * world.resolution, time_s=time.perf_counter() - t0,
+                           waypoints=_waypoints(grid, final), length=polyline_length(final) * res_m,
+                           raw_length=polyline_length(raw) * res_m, time_s=time.perf_counter() - t0,
                            extra={"expanded": expanded})
     except InvalidEndpointError as e:
         return PlanOutcome(status=f"invalid_{e.which}", planner=name, time_s=time.perf_counter() - t0, message=str(e))

@@ -17,6 +17,10 @@ Deliberate deviations from the paper (the default; ``HMNHSParams.paper_literal()
   ``free_split_above=S`` splits free cells larger than S unit cells if finer distances are wanted.
 - *f is normalised as f_n = 1 - exp(-f/K)* (``fitness="log"``), which makes eq. 5 rank vertices like the
   additive cost f/K + sum(-ln Grey) (see ``fitness``). The literal min(1, f/f_max) is ``fitness="literal"``.
+- *A gray path cell is decomposed down to pure pieces in one generation* (``refine_depth=None``): its
+  mixed descendants are split until each is fully free, fully blocked or a unit cell (a region quadtree
+  of the cell). The paper splits once per generation (``refine_depth=1``); on mazes that took 200-670
+  generations and 1-80 s per query on the Moving AI maze512 map, against 7-15 generations and 0.1-3 s.
 """
 from __future__ import annotations
 
@@ -52,6 +56,9 @@ class HMNHSParams:
     shorten: bool = True
     record_leaves: bool = False
     budget: int = 256  # MNHS rounds between two calls of stop()
+    #: levels of decomposition applied to a gray path cell per generation (paper: 1). None: split its
+    #: mixed descendants until every piece is fully free, fully blocked or a unit cell.
+    refine_depth: int | None = None
 
     def __post_init__(self) -> None:
         if self.alpha < 1:
@@ -64,6 +71,8 @@ class HMNHSParams:
             raise ValueError(f"fitness must be log, literal or distance, got {self.fitness!r}")
         if self.fitness_scale is not None and not self.fitness_scale > 0:
             raise ValueError(f"fitness_scale must be positive, got {self.fitness_scale}")
+        if self.refine_depth is not None and self.refine_depth < 1:
+            raise ValueError(f"refine_depth must be >= 1 or None, got {self.refine_depth}")
         if self.max_generations < 1:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations}")
 
@@ -72,6 +81,7 @@ class HMNHSParams:
         """The algorithm as the paper words it: refine every path cell to unit size, f_n = f / f_max."""
         kw.setdefault("fitness", "literal")
         kw.setdefault("refine_free", True)
+        kw.setdefault("refine_depth", 1)
         return cls(**kw)
 
     @property
@@ -84,6 +94,8 @@ class HMNHSParams:
             t += f",{self.fitness}"
         if self.refine_free:
             t += ",refine"
+        if self.refine_depth is not None:
+            t += f",depth{self.refine_depth}"
         return t
 
 
@@ -186,7 +198,13 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
             picks = select_beta(st, p.beta)
             tr.beta_points = np.stack([st.px[picks], st.py[picks]], 1) if picks.size else np.empty((0, 2))
             old = traced_cells(st, picks, cells)
-            cmap.decompose(todo)
+            new = cmap.decompose(todo)
+            depth = 1
+            while new.size and (p.refine_depth is None or depth < p.refine_depth):
+                g_new = cmap.gray[new]
+                mixed = new[(g_new > 0.0) & (g_new < 1.0) & ((cmap.w[new] > 1) | (cmap.h[new] > 1))]
+                new = cmap.decompose(mixed) if mixed.size else mixed
+                depth += 1
             reduced = reduced_graph_set(cmap, old)
         now = time.perf_counter()
         tr.time_s = now - tg
