@@ -1,0 +1,134 @@
+"""``mnhs sim WORLD``: plan (as ``mnhs plan``), drive the plan in pybullet, report and draw (issue 5).
+
+The plan comes from ``mnhs_ompl.planning.plan_world`` or, with ``--path FILE.json``, from a file: a list
+of ``[x, y]`` / ``[x, y, yaw]`` waypoints or an object with a ``waypoints`` list (the JSON of
+``mnhs plan --json``). Prints ``reached, contacts, min_clearance, max_deviation, sim_time_s, status`` as a
+table, or with ``--json`` one JSON object; writes ``WORLD-PLANNER-sim.png`` (top-down picture) and
+``WORLD-PLANNER-sim.json`` (the full report with the driven trajectory) into ``-o DIR``, and with
+``--video`` a GIF rendered headless. Exit status 0 when the robot reached the goal without touching
+anything, 1 when the run failed or no plan was found, 2 for bad input.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("sim", help="plan, then drive the path with a differential-drive robot in pybullet")
+    p.add_argument("world", help="bundled world name or world file")
+    p.add_argument("--planner", default="hmnhs", help="planner to take the path from (default: hmnhs)")
+    p.add_argument("--time-limit", type=float, default=5.0, metavar="S",
+                   help="planning time limit in seconds (default: 5)")
+    p.add_argument("--path", metavar="FILE.json", help="drive the waypoints in this file instead of planning")
+    p.add_argument("--max-time", type=float, metavar="S",
+                   help="simulated time limit (default: twice an ideal run plus 10 s)")
+    p.add_argument("--query", type=int, default=0, help="Moving AI scenario query to take start/goal from")
+    p.add_argument("-o", "--output", default="out", metavar="DIR", help="directory for the pictures and "
+                   "the full report (default: out)")
+    p.add_argument("--video", action="store_true", help="also write a GIF of the run (pybullet TinyRenderer)")
+    p.add_argument("--gui", action="store_true", help="show the pybullet GUI when a display exists")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.set_defaults(func=run)
+
+
+def read_waypoints(path: str | Path) -> list[list[float]]:
+    """Waypoints from a JSON file: a list of [x, y(, yaw)] or an object with a ``waypoints`` list."""
+    from mnhs_ompl.errors import MnhsError
+
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise MnhsError(f"{path}: file not found") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise MnhsError(f"{path}: not a readable JSON file ({e})") from None
+    if isinstance(data, dict):
+        if "waypoints" not in data:
+            raise MnhsError(f"{path}: field 'waypoints' is missing (expected a list of [x, y, yaw])")
+        data = data["waypoints"]
+    if not isinstance(data, list) or len(data) < 2:
+        raise MnhsError(f"{path}: field 'waypoints': expected a list of at least 2 [x, y, yaw] points")
+    out = []
+    for i, w in enumerate(data):
+        if (not isinstance(w, (list, tuple)) or len(w) not in (2, 3)
+                or any(isinstance(a, bool) or not isinstance(a, (int, float)) for a in w)):
+            raise MnhsError(f"{path}: field 'waypoints[{i}]': expected [x, y] or [x, y, yaw], got {w!r}")
+        out.append([float(a) for a in w])
+    return out
+
+
+def _table(rows: list[tuple[str, str]]) -> str:
+    wk = max(len(k) for k, _ in rows)
+    return "\n".join(f"{k:<{wk}}  {v}" for k, v in rows)
+
+
+def run(args: argparse.Namespace) -> int:
+    from mnhs_ompl.errors import MnhsError
+    from mnhs_ompl.worlds import load_world
+
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise MnhsError(f"--time-limit must be positive, got {args.time_limit}")
+    if args.max_time is not None and not args.max_time > 0:
+        raise MnhsError(f"--max-time must be positive, got {args.max_time}")
+    world = load_world(args.world, query=args.query)
+    outdir = Path(args.output)
+    if outdir.exists() and not outdir.is_dir():
+        raise MnhsError(f"-o/--output must be a directory, got the file {args.output!r}")
+
+    plan: dict = {}
+    if args.path:
+        waypoints = read_waypoints(args.path)
+        label = "path"
+        plan = {"source": str(args.path)}
+    else:
+        from mnhs_ompl.planning import plan_world  # written on the planning branch; imported lazily
+
+        outcome = plan_world(world, planner=args.planner, time_limit=args.time_limit)
+        label = args.planner
+        plan = {"planner": outcome.planner, "status": outcome.status, "length": outcome.length,
+                "time_s": outcome.time_s, "message": outcome.message}
+        if not outcome.solved or len(outcome.waypoints) < 2:
+            if args.json:
+                print(json.dumps({"world": world.name, "plan": plan, "status": "no_plan"}))
+            else:
+                print(f"{world.name}: {args.planner} found no path ({outcome.status}"
+                      f"{': ' + outcome.message if outcome.message else ''}); nothing to drive")
+            return 1
+        waypoints = [list(w) for w in outcome.waypoints]
+
+    from mnhs_sim.render import GifRecorder, frame_interval, plot_execution
+    from mnhs_sim.run import execute_path, ideal_time
+
+    recorder = GifRecorder() if args.video else None
+    frame_s = frame_interval(ideal_time(waypoints), recorder.max_frames) if recorder else None
+    report = execute_path(world, waypoints, max_time=args.max_time, gui=args.gui,
+                          frame_every=frame_s, on_frame=recorder.frame if recorder else None)
+    stem = f"{world.name}-{label}-sim"
+    png = plot_execution(world, report, outdir / f"{stem}.png", title=f"{world.name}, {label}")
+    full = outdir / f"{stem}.json"
+    full.write_text(json.dumps({"plan": plan, **report.to_json()}) + "\n")
+    files = {"png": str(png), "report": str(full)}
+    if recorder is not None and frame_s is not None:
+        files["video"] = str(recorder.save(outdir / f"{stem}.gif", frame_s / 4.0))
+
+    if args.json:
+        print(json.dumps({"world": world.name, "plan": plan, **report.to_json(trajectory=False),
+                          "files": files}))
+    else:
+        fc = report.first_contact
+        mc = report.min_clearance
+        rows = [("world", world.name), ("plan", ", ".join(f"{k} {v}" for k, v in plan.items() if v not in
+                                                          (None, ""))),
+                ("reached", str(report.reached)), ("contacts", f"{report.contacts} steps, "
+                                                               f"{report.contact_events} events"),
+                ("first_contact", "none" if fc is None else
+                 f"({fc.x:.3f}, {fc.y:.3f}) at t={fc.t:.2f} s, obstacle {fc.obstacle}"),
+                ("min_clearance", "n/a" if mc is None else f"{mc:.3f} m"),
+                ("max_deviation", f"{report.max_deviation:.3f} m"),
+                ("sim_time_s", f"{report.sim_time_s:.2f}"), ("status", report.status + (
+                    f" ({report.message})" if report.message else ""))]
+        rows += [(k, v) for k, v in files.items()]
+        print(_table(rows))
+    return 0 if report.ok else 1

@@ -1,0 +1,302 @@
+"""Execute a planned path in pybullet and report what happened (issue 5, "What an execution reports").
+
+Physics runs at 240 Hz (``TIME_STEP``); the controller runs every physics step. Every step the robot's
+pybullet contact points with obstacle bodies (never the ground) are read; a step *touches* an obstacle
+when any of its contact points has a contact distance <= 0 (Bullet also lists points a little apart,
+which are not touches). Report fields:
+
+- ``contacts``: number of physics steps in which the robot touches any obstacle (or wall);
+  ``contact_events``: number of distinct touches (maximal runs of touching steps, per obstacle);
+- ``first_contact``: where (the contact point on the robot), when, and which obstacle (index into
+  ``world.obstacles``; -1 for the workspace walls), or None;
+- ``min_clearance``: least distance in metres from the robot to any obstacle over the run (pybullet
+  ``getClosestPoints`` every step against the bodies its broadphase finds near the robot; negative = depth
+  of penetration), or None when nothing came within the query distance ``clearance_query``;
+- ``max_deviation``: largest distance from the robot's centre to the planned polyline, over all steps;
+- ``max_speed``, ``max_yaw_rate``: the largest planar speed and yaw rate of the chassis, each averaged
+  over 0.25 s (the chassis rocks a little between its casters; instantaneous readings jitter);
+- ``status``: ``collision`` if anything was touched (even if the goal was reached), else ``reached`` if
+  the robot came to rest within ``goal_tolerance`` of the last waypoint, else ``timeout`` (time limit, or
+  no progress along the path for ``STALL_S`` simulated seconds; ``message`` says which).
+"""
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable, Sequence
+
+import numpy as np
+from mnhs_sim._pb import p
+
+from mnhs_ompl.errors import MnhsError
+from mnhs_sim.controller import FollowerParams, Limits, PathFollower, Polyline
+from mnhs_sim.robot import DiffDriveRobot, RobotSpec
+from mnhs_sim.world import TIME_STEP, SimWorld, build_world
+
+if TYPE_CHECKING:
+    from mnhs_ompl.worlds.model import World
+
+STATUSES = ("reached", "collision", "timeout")
+#: A run that makes no progress along its path for this long (simulated seconds) is stopped.
+STALL_S = 10.0
+#: A step touches an obstacle when a contact point is at most this far apart (metres).
+TOUCH_DISTANCE = 0.0
+
+
+@dataclass
+class Contact:
+    x: float
+    y: float
+    t: float
+    obstacle: int
+    robot_x: float
+    robot_y: float
+
+
+@dataclass
+class ExecutionReport:
+    world: str
+    status: str
+    reached: bool
+    contacts: int
+    contact_events: int
+    first_contact: Contact | None
+    min_clearance: float | None
+    max_deviation: float
+    sim_time_s: float
+    path_length: float
+    driven_length: float
+    goal_error: float
+    max_speed: float
+    max_yaw_rate: float
+    limits: Limits
+    goal_tolerance: float
+    clearance_query: float
+    time_step: float = TIME_STEP
+    wall_time_s: float = 0.0
+    message: str = ""
+    #: driven trajectory, one row (x, y, yaw, t) every ``record_every`` physics steps and at the end
+    trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)), repr=False)
+    #: planned waypoints (x, y, yaw) as executed
+    waypoints: list[tuple[float, float, float]] = field(default_factory=list, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"unknown status {self.status!r}; expected one of {STATUSES}")
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "reached"
+
+    def summary(self) -> dict[str, Any]:
+        """The headline numbers (what ``mnhs sim`` prints)."""
+        return {k: getattr(self, k) for k in ("reached", "contacts", "min_clearance", "max_deviation",
+                                              "sim_time_s", "status")}
+
+    def to_json(self, *, trajectory: bool = True) -> dict[str, Any]:
+        d = asdict(self)
+        d["first_contact"] = asdict(self.first_contact) if self.first_contact else None
+        d["limits"] = asdict(self.limits)
+        d["waypoints"] = [[float(a) for a in w] for w in self.waypoints]
+        if trajectory:
+            d["trajectory"] = np.round(self.trajectory, 4).tolist()
+        else:
+            d.pop("trajectory")
+        for k, v in d.items():
+            if isinstance(v, (np.floating, np.integer)):
+                d[k] = v.item()
+        return d
+
+
+def ideal_time(waypoints: Sequence[Sequence[float]], limits: Limits = Limits(),
+               params: FollowerParams = FollowerParams()) -> float:
+    """Simulated time of an ideal run: driving at full speed, turning at full rate, and one acceleration
+    and one deceleration (linear and angular) at every stop point."""
+    wps = _check_waypoints(waypoints)
+    f = PathFollower(wps, limits, params)
+    path = f.path
+    turns = sum(path.turn_at(i) for i in range(1, path.n_segments))
+    if path.n_segments:
+        turns += abs(math.remainder(float(path.heading[0]) - wps[0][2], 2 * math.pi))
+    return (path.length / limits.v_max + turns / limits.w_max
+            + len(f.stops) * (limits.v_max / limits.a_max + limits.w_max / limits.alpha_max))
+
+
+def default_max_time(waypoints: Sequence[Sequence[float]], limits: Limits = Limits(),
+                     params: FollowerParams = FollowerParams()) -> float:
+    """Twice the time of an ideal run (``ideal_time``) plus 10 s."""
+    return 2.0 * ideal_time(waypoints, limits, params) + 10.0
+
+
+#: Speeds are reported as averages over windows of this many steps (0.25 s): the chassis rocks a little
+#: between its casters, so the instantaneous velocity of its centre jitters by a few per cent.
+RATE_WINDOW = 60
+
+
+def _window_rates(xy: np.ndarray, yaw: np.ndarray) -> tuple[float, float]:
+    """Largest planar speed and yaw rate, each averaged over a RATE_WINDOW-step window."""
+    k = min(RATE_WINDOW, len(xy) - 1)
+    if k < 1:
+        return 0.0, 0.0
+    d = xy[k:] - xy[:-k]
+    th = np.unwrap(yaw)
+    dt = k * TIME_STEP
+    return float(np.hypot(d[:, 0], d[:, 1]).max() / dt), float(np.abs(th[k:] - th[:-k]).max() / dt)
+
+
+def _check_waypoints(waypoints: Sequence[Sequence[float]]) -> list[tuple[float, float, float]]:
+    out = []
+    for i, w in enumerate(waypoints):
+        if len(w) not in (2, 3):
+            raise MnhsError(f"waypoint {i}: expected (x, y) or (x, y, yaw), got {w!r}")
+        vals = [float(a) for a in w]
+        if not all(math.isfinite(a) for a in vals):
+            raise MnhsError(f"waypoint {i}: not finite: {w!r}")
+        if len(vals) == 2:
+            vals.append(math.nan)
+        out.append((vals[0], vals[1], vals[2]))
+    if len(out) < 2:
+        raise MnhsError(f"a path needs at least 2 waypoints, got {len(out)}")
+    for i in range(len(out)):  # a missing yaw points along travel
+        if math.isnan(out[i][2]):
+            j = min(i + 1, len(out) - 1)
+            a, b = (out[i], out[j]) if j != i else (out[i - 1], out[i])
+            out[i] = (out[i][0], out[i][1], math.atan2(b[1] - a[1], b[0] - a[0]))
+    return out
+
+
+def execute_path(world: World, waypoints: Sequence[Sequence[float]], *, max_time: float | None = None,
+                 gui: bool = False, record_every: int = 24, limits: Limits = Limits(),
+                 params: FollowerParams = FollowerParams(), stop_on_contact: bool = False,
+                 frame_every: float | None = None,
+                 on_frame: Callable[[SimWorld, DiffDriveRobot, float], None] | None = None) -> ExecutionReport:
+    """Drive ``waypoints`` [(x, y, yaw), ...] (metres) in a pybullet copy of ``world``; report the run.
+
+    The robot starts at the first waypoint with its yaw and follows the polyline (see
+    ``mnhs_sim.controller``). ``max_time`` defaults to ``default_max_time``. ``stop_on_contact`` ends
+    the run at the first touch. ``on_frame(sim, robot, t)`` is called every ``frame_every`` simulated
+    seconds (pictures; ``mnhs_sim.render``).
+    """
+    wps = _check_waypoints(waypoints)
+    if record_every < 1:
+        raise MnhsError(f"record_every must be a positive number of steps, got {record_every}")
+    if max_time is None:
+        max_time = default_max_time(wps, limits, params)
+    if not max_time > 0:
+        raise MnhsError(f"max_time must be positive, got {max_time}")
+    spec = RobotSpec.for_footprint(world.robot.radius, world.robot.height)
+    t_wall = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="mnhs_sim_") as tmp, \
+            build_world(world, gui=gui, visual=on_frame is not None) as sim:
+        x0, y0, yaw0 = wps[0]
+        robot = DiffDriveRobot(sim.client, spec, x0, y0, yaw0, Path(tmp))
+        robot.settle()
+        return _run(sim, robot, wps, float(max_time), record_every, limits, params, stop_on_contact,
+                    frame_every, on_frame, t_wall)
+
+
+def _run(sim: SimWorld, robot: DiffDriveRobot, wps, max_time: float, record_every: int, limits: Limits,
+         params: FollowerParams, stop_on_contact: bool, frame_every, on_frame, t_wall: float) -> ExecutionReport:
+    cid = sim.client
+    world = sim.world
+    follower = PathFollower(wps, limits, params)
+    path: Polyline = follower.path
+    obstacle_of = sim.obstacle_of
+    query = 4.0 * robot.spec.radius
+    n_steps = int(math.ceil(max_time / TIME_STEP))
+    stall_steps = int(STALL_S / TIME_STEP)
+    frame_steps = max(1, int(round(frame_every / TIME_STEP))) if (on_frame and frame_every) else 0
+
+    xy = np.empty((n_steps + 1, 2))
+    yaws = np.empty(n_steps + 1)
+    rows: list[tuple[float, float, float, float]] = []
+    contacts = events = 0
+    touching_prev: set[int] = set()
+    first: Contact | None = None
+    min_clear = math.inf
+    last_progress, last_progress_step = follower.progress, 0
+    message = ""
+    rest_steps = 0
+    step = 0
+    x, y, yaw = robot.pose()
+    xy[0] = (x, y)
+    yaws[0] = yaw
+    rows.append((x, y, yaw, 0.0))
+    if frame_steps:
+        on_frame(sim, robot, 0.0)
+    while step < n_steps:
+        v, w = follower.step(x, y, yaw, TIME_STEP)
+        robot.drive(v, w)
+        p.stepSimulation(physicsClientId=cid)
+        step += 1
+        t = step * TIME_STEP
+        x, y, yaw = robot.pose()
+        xy[step] = (x, y)
+        yaws[step] = yaw
+
+        # contacts: the robot's contact points with obstacle bodies (the ground is not an obstacle)
+        touching: set[int] = set()
+        for c in p.getContactPoints(bodyA=robot.body, physicsClientId=cid) or ():
+            body = c[2]
+            if body in obstacle_of and c[8] <= TOUCH_DISTANCE:
+                idx = obstacle_of[body]
+                if not touching:
+                    contacts += 1
+                if first is None:
+                    first = Contact(float(c[5][0]), float(c[5][1]), t, idx, x, y)
+                touching.add(idx)
+        events += len(touching - touching_prev)
+        touching_prev = touching
+
+        # clearance: exact distances to the obstacle bodies the broadphase finds within the query box
+        aabb_min, aabb_max = p.getAABB(robot.body, -1, physicsClientId=cid)
+        lo = [aabb_min[0] - query, aabb_min[1] - query, aabb_min[2]]
+        hi = [aabb_max[0] + query, aabb_max[1] + query, aabb_max[2]]
+        for body in sim.bodies_near(lo, hi):
+            for q in p.getClosestPoints(robot.body, body, query, physicsClientId=cid) or ():
+                if q[8] < min_clear:
+                    min_clear = q[8]
+
+        if step % record_every == 0:
+            rows.append((x, y, yaw, t))
+        if frame_steps and step % frame_steps == 0:
+            on_frame(sim, robot, t)
+        if stop_on_contact and touching:
+            message = "stopped at the first contact"
+            break
+        if follower.done:
+            rest_steps = rest_steps + 1 if abs(follower.v) < 1e-9 and abs(follower.w) < 1e-9 else 0
+            if rest_steps >= 24:  # commands at zero for 0.1 s: the robot is at rest
+                break
+        prog = follower.progress
+        if prog[1] != last_progress[1] or prog[0] > last_progress[0] + 0.02:
+            last_progress, last_progress_step = prog, step
+        elif step - last_progress_step > stall_steps:
+            message = f"no progress along the path for {STALL_S:g} s (stalled)"
+            break
+    else:
+        message = f"time limit of {max_time:.1f} s reached"
+
+    t_end = step * TIME_STEP
+    if not rows or rows[-1][3] != t_end:
+        rows.append((x, y, yaw, t_end))
+    goal = path.pts[-1]
+    goal_error = float(math.hypot(x - goal[0], y - goal[1]))
+    reached = bool(follower.done and goal_error <= params.goal_tolerance)
+    status = "collision" if contacts else ("reached" if reached else "timeout")
+    if status == "collision" and not message:
+        message = "touched an obstacle" + (" (and reached the goal)" if reached else "")
+    dev = path.distance(xy[: step + 1])
+    seg = np.diff(xy[: step + 1], axis=0)
+    max_speed, max_yaw_rate = _window_rates(xy[: step + 1], yaws[: step + 1])
+    return ExecutionReport(
+        world=world.name, status=status, reached=reached, contacts=contacts, contact_events=events,
+        first_contact=first, min_clearance=None if math.isinf(min_clear) else float(min_clear),
+        max_deviation=float(dev.max()), sim_time_s=round(t_end, 6), path_length=path.length,
+        driven_length=float(np.hypot(seg[:, 0], seg[:, 1]).sum()), goal_error=goal_error,
+        max_speed=max_speed, max_yaw_rate=max_yaw_rate, limits=limits, goal_tolerance=params.goal_tolerance,
+        clearance_query=query, wall_time_s=time.perf_counter() - t_wall, message=message,
+        trajectory=np.asarray(rows, dtype=float), waypoints=list(wps))
