@@ -9,5 +9,5 @@ from mnhs_sim.robot import RobotSpec
 from mnhs_sim.run import ExecutionReport, default_max_time, execute_path, ideal_time
 from mnhs_sim.world import SimWorld, build_world
 
-__all__ = ["execute_path", "ExecutionReport", "default_max_time", "ideal_time", "build_world", "SimWorld", "Limits",
-           "FollowerParams", "PathFollower", "RobotSpec"]
+__all__ = ["execute_path", "ExecutionReport", "default_max_time", "ideal_time", "build_world", "SimWorld",
+           "Limits", "FollowerParams", "PathFollower", "RobotSpec"]

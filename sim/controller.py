@@ -32,7 +32,7 @@ class Limits:
 
 @dataclass(frozen=True)
 class FollowerParams:
-    lookahead: float = 0.3  #: m, pure pursuit look-ahead distance along the path
+    lookahead: float = 0.2  #: m, pure pursuit look-ahead distance along the path
     corner_angle: float = math.radians(12.0)  #: vertices turning more than this are stop points
     turn_in_place: float = math.radians(30.0)  #: heading error above which the robot turns on the spot
     heading_tolerance: float = math.radians(1.0)  #: a turn in place ends below this error

@@ -26,7 +26,8 @@ if TYPE_CHECKING:
 SMALL_WORLD = 12.0
 
 
-def plot_execution(world: World, report: ExecutionReport, path: str | Path, *, title: str | None = None) -> Path:
+def plot_execution(world: World, report: ExecutionReport, path: str | Path, *,
+                   title: str | None = None) -> Path:
     """Write the top-down picture of a run to ``path`` (PNG) and return the path."""
     head = (f"{report.status}: contacts {report.contacts}, min clearance "
             f"{_fmt(report.min_clearance)} m, max deviation {report.max_deviation:.3f} m, "

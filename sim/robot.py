@@ -156,7 +156,8 @@ def urdf_text(spec: RobotSpec) -> str:
 
     return f"""<?xml version="1.0"?>
 <!-- Differential-drive robot for mnhs_sim (see mnhs_sim/robot.py for the layout and the numbers).
-     Footprint: a disc of radius {_f(s.radius)} m; chassis from {_f(s.ground_clearance)} m to {_f(s.height)} m.
+     Footprint: a disc of radius {_f(s.radius)} m;
+     chassis from {_f(s.ground_clearance)} m to {_f(s.height)} m above the ground.
      Total mass {_f(s.total_mass)} kg; wheel torque limit {_f(s.wheel_torque)} N m per wheel.
      Written by urdf_text(RobotSpec(...)); edit robot.py, not this file. -->
 <robot name="mnhs_diffdrive">
@@ -180,7 +181,8 @@ def urdf_text(spec: RobotSpec) -> str:
       <geometry><cylinder radius="{_f(s.radius)}" length="{_f(s.chassis_length)}"/></geometry>
     </collision>
   </link>
-{wheel("left", s.track / 2)}{wheel("right", -s.track / 2)}{caster("front", s.caster_x)}{caster("rear", -s.caster_x)}
+{wheel("left", s.track / 2)}{wheel("right", -s.track / 2)}\
+{caster("front", s.caster_x)}{caster("rear", -s.caster_x)}
 </robot>
 """
 

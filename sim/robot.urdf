@@ -1,6 +1,7 @@
 <?xml version="1.0"?>
 <!-- Differential-drive robot for mnhs_sim (see mnhs_sim/robot.py for the layout and the numbers).
-     Footprint: a disc of radius 0.25 m; chassis from 0.02 m to 0.15 m.
+     Footprint: a disc of radius 0.25 m;
+     chassis from 0.02 m to 0.15 m above the ground.
      Total mass 13.4 kg; wheel torque limit 2 N m per wheel.
      Written by urdf_text(RobotSpec(...)); edit robot.py, not this file. -->
 <robot name="mnhs_diffdrive">

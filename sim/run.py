@@ -172,7 +172,8 @@ def execute_path(world: World, waypoints: Sequence[Sequence[float]], *, max_time
                  gui: bool = False, record_every: int = 24, limits: Limits = Limits(),
                  params: FollowerParams = FollowerParams(), stop_on_contact: bool = False,
                  frame_every: float | None = None,
-                 on_frame: Callable[[SimWorld, DiffDriveRobot, float], None] | None = None) -> ExecutionReport:
+                 on_frame: Callable[[SimWorld, DiffDriveRobot, float], None] | None = None,
+                 ) -> ExecutionReport:
     """Drive ``waypoints`` [(x, y, yaw), ...] (metres) in a pybullet copy of ``world``; report the run.
 
     The robot starts at the first waypoint with its yaw and follows the polyline (see
@@ -199,7 +200,8 @@ def execute_path(world: World, waypoints: Sequence[Sequence[float]], *, max_time
 
 
 def _run(sim: SimWorld, robot: DiffDriveRobot, wps, max_time: float, record_every: int, limits: Limits,
-         params: FollowerParams, stop_on_contact: bool, frame_every, on_frame, t_wall: float) -> ExecutionReport:
+         params: FollowerParams, stop_on_contact: bool, frame_every, on_frame,
+         t_wall: float) -> ExecutionReport:
     cid = sim.client
     world = sim.world
     follower = PathFollower(wps, limits, params)
@@ -232,6 +234,8 @@ def _run(sim: SimWorld, robot: DiffDriveRobot, wps, max_time: float, record_ever
         robot.drive(v, w)
         p.stepSimulation(physicsClientId=cid)
         step += 1
+        if sim.gui:  # a person is watching: real time
+            time.sleep(TIME_STEP)
         t = step * TIME_STEP
         x, y, yaw = robot.pose()
         xy[step] = (x, y)

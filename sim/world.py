@@ -225,7 +225,8 @@ def build_world(world: World, *, gui: bool = False, visual: bool = False) -> Sim
     if world.walled:
         t = WALL_THICKNESS
         w, h = world.width, world.height
-        for cx, cy, sx, sy in ((x0 - t / 2, (y0 + y1) / 2, t, h + 2 * t), (x1 + t / 2, (y0 + y1) / 2, t, h + 2 * t),
+        for cx, cy, sx, sy in ((x0 - t / 2, (y0 + y1) / 2, t, h + 2 * t),
+                               (x1 + t / 2, (y0 + y1) / 2, t, h + 2 * t),
                                ((x0 + x1) / 2, y0 - t / 2, w, t), ((x0 + x1) / 2, y1 + t / 2, w, t)):
             body = _box(cid, cx, cy, sx, sy, 0.0, WALL_HEIGHT, visual, _WALL_RGBA)
             sw.obstacle_of[body] = WALL
@@ -240,7 +241,8 @@ def _box(cid: int, cx: float, cy: float, sx: float, sy: float, angle: float, hei
          rgba=_OBSTACLE_RGBA) -> int:
     half = [sx / 2.0, sy / 2.0, height / 2.0]
     col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
-    vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=cid) if visual else -1
+    vis = (p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=cid)
+           if visual else -1)
     return p.createMultiBody(0, col, vis, basePosition=[cx, cy, height / 2.0], baseOrientation=_quat_z(angle),
                              useMaximalCoordinates=True,
                              physicsClientId=cid)

@@ -20,7 +20,8 @@ def _cells_world() -> World:
     obstacles = []
     for ix0, iy0, ix1, iy1 in rects:
         grid[iy0:iy1, ix0:ix1] = True
-        obstacles.append(Obstacle("cells", shapely.box(ix0 * res, iy0 * res, ix1 * res, iy1 * res), height=1.0))
+        box = shapely.box(ix0 * res, iy0 * res, ix1 * res, iy1 * res)
+        obstacles.append(Obstacle("cells", box, height=1.0))
     return World("cells", n * res, n * res, res, Pose(0.3, 0.3), Pose(4.7, 4.7), Robot(0.25, 0.05),
                  tuple(obstacles), grid_blocked=grid, kind="grid")
 
