@@ -1,0 +1,124 @@
+"""SE2 spaces, space information and problems built from a ``World`` (issue 4), and the binding pitfalls.
+
+``make_space_information(world, checker)`` gives an ``ob.SE2StateSpace`` bounded by the workspace with
+the python-fcl checker and a motion-checking resolution tied to the unit grid; ``make_problem(world)`` a
+``og.SimpleSetup`` with the world's start and goal.
+
+Metric: for a disc robot the yaw does not change validity, so the SO2 component's distance weight is 0
+and every planner's path length (and the Benchmark's "solution length") is the planar length in metres;
+a rectangular robot keeps OMPL's default SE2 weight 0.5.
+
+Pitfalls of the OMPL 2.0.1 nanobind bindings, each reproduced on this install (tests/test_ompl_pitfalls.py):
+- ``ProblemDefinition.getStartState(i)`` returns a wrapper that *owns* the C++ state the problem
+  definition also owns: when the wrapper is garbage-collected it frees the state, and the next solve (the
+  second Benchmark run, or a second ``SimpleSetup.solve``) crashes. Holding it in the planner is not
+  enough (the crash moves to the destruction of planner and problem); ``start_states`` pins every such
+  wrapper for the life of the process (a few dozen bytes per problem). ``Goal.getState()`` and
+  ``PathGeometric.getState(i)`` are safe; a state from ``allocState()`` is owned by its wrapper (never
+  call ``freeState`` on it: double free).
+- ``Planner.params()`` raises ``TypeError`` (ParamSet is not bound): settings go in the constructor
+  and in the planner name.
+- ``solve`` must return ``ob.PlannerStatus(...)``: a bare ``PlannerStatus.EXACT_SOLUTION`` raises
+  ``RuntimeError: std::bad_cast`` in ``SimpleSetup.solve`` (and the process then crashes at exit).
+- Overriding ``getPlannerData`` in a Python planner aborts the process ("Critical nanobind error") as
+  soon as OMPL calls it, even with an empty body, so Python planners cannot provide planner data.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+from typing import TYPE_CHECKING, Any
+
+import ompl.base as ob
+import ompl.geometric as og
+
+from mnhs_ompl.ompl_bridge.validity import FclChecker, motion_steps
+
+if TYPE_CHECKING:
+    from mnhs_ompl.worlds.model import World
+
+_pinned: set[int] = set()
+
+
+def pin(obj: Any) -> Any:
+    """Make a binding wrapper immortal so that it never frees the C++ object it points at (see above)."""
+    if id(obj) not in _pinned:
+        ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+        _pinned.add(id(obj))
+    return obj
+
+
+def start_states(pdef: ob.ProblemDefinition) -> list[tuple[float, float, float]]:
+    """(x, y, yaw) of every start state of an SE2 problem, without letting the bindings free them."""
+    out = []
+    for i in range(pdef.getStartStateCount()):
+        s = pin(pdef.getStartState(i))
+        out.append((s.getX(), s.getY(), s.getYaw()))
+    return out
+
+
+def se2_state(space: ob.StateSpace, x: float, y: float, yaw: float = 0.0) -> Any:
+    """A new SE2 state owned by its Python wrapper (OMPL copies it wherever it is stored)."""
+    s = space.allocState()
+    s.setXY(float(x), float(y))
+    s.setYaw(float(math.remainder(yaw, 2.0 * math.pi)))
+    return s
+
+
+def make_space(world: World) -> ob.SE2StateSpace:
+    """SE2 space bounded by the workspace; yaw weight 0 for a disc robot (yaw does not affect validity)."""
+    space = ob.SE2StateSpace()
+    x0, y0, x1, y1 = world.bounds
+    b = ob.RealVectorBounds(2)
+    b.setLow(0, x0)
+    b.setLow(1, y0)
+    b.setHigh(0, x1)
+    b.setHigh(1, y1)
+    space.setBounds(b)
+    if not world.robot.is_rectangle:
+        space.setSubspaceWeight(1, 0.0)
+    return space
+
+
+def set_motion_resolution(si: ob.SpaceInformation, resolution: float, footprint_radius: float = 0.0,
+                          yaw_matters: bool = False) -> float:
+    """Tie OMPL's discrete motion checking to the unit grid; returns the fraction set on ``si``.
+
+    ``si.setStateValidityCheckingResolution(f)`` makes OMPL check a motion every ``f * extent`` where,
+    for a compound space such as SE2, each component uses its *own* extent and the component needing
+    most checks decides (measured on this install: a 1 m move in a 50 m x 50 m SE2 space at fraction f
+    is checked at ceil(1 / (f * 70.71)) states, 70.71 being the R2 diagonal, not the SE2 extent). So
+    f = translation step / R2 extent, with the steps of ``validity.motion_steps`` (resolution / 2 for a
+    disc); the SO2 component then gets its own fraction = rotation step / pi.
+    """
+    space = si.getStateSpace()
+    step_t, step_r = motion_steps(resolution, footprint_radius, yaw_matters)
+    if isinstance(space, ob.SE2StateSpace):
+        r2 = space.getSubspace(0)
+        fraction = step_t / r2.getMaximumExtent()
+        si.setStateValidityCheckingResolution(fraction)
+        space.getSubspace(1).setLongestValidSegmentFraction(min(step_r / math.pi, 1.0))
+    else:
+        fraction = step_t / space.getMaximumExtent()
+        si.setStateValidityCheckingResolution(fraction)
+    return fraction
+
+
+def make_space_information(world: World, checker: FclChecker | None = None) -> ob.SpaceInformation:
+    """SpaceInformation over the world's SE2 space with the fcl checker and grid-tied motion checking."""
+    checker = checker if checker is not None else FclChecker(world)
+    si = ob.SpaceInformation(make_space(world))
+    si.setStateValidityChecker(checker)
+    set_motion_resolution(si, world.resolution, checker.footprint_radius, checker.yaw_matters)
+    si.setup()
+    return si
+
+
+def make_problem(world: World, checker: FclChecker | None = None) -> og.SimpleSetup:
+    """SimpleSetup over ``make_space_information(world, checker)`` with the world's start and goal."""
+    si = make_space_information(world, checker)
+    ss = og.SimpleSetup(si)
+    space = si.getStateSpace()
+    s, g = world.start, world.goal
+    ss.setStartAndGoalStates(se2_state(space, s.x, s.y, s.yaw), se2_state(space, g.x, g.y, g.yaw))
+    return ss
