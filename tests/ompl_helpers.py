@@ -1,0 +1,81 @@
+"""Test-only helpers for the OMPL adapter tests: tiny search functions that honour the search contract.
+
+They exercise ``GridPlanner`` (statuses, lifetimes, Benchmark), not the search core; the real searches
+live in ``mnhs_ompl.search`` / ``mnhs_ompl.hierarchy``.
+"""
+from __future__ import annotations
+
+import collections
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from mnhs_ompl.errors import InvalidEndpointError, NoPathError
+from mnhs_ompl.ompl_bridge.planner import SearchStopped
+
+
+@dataclass
+class Result:
+    path_uv: np.ndarray
+    certain: bool = True
+
+
+def bfs_search(grid, start_uv, goal_uv, stop):
+    """8-connected breadth-first search over free unit cells (no corner cutting); exact endpoints."""
+    blocked = grid.blocked
+    ny, nx = blocked.shape
+    s = (int(math.floor(start_uv[0])), int(math.floor(start_uv[1])))
+    g = (int(math.floor(goal_uv[0])), int(math.floor(goal_uv[1])))
+    for which, c in (("start", s), ("goal", g)):
+        if not (0 <= c[0] < nx and 0 <= c[1] < ny) or blocked[c[1], c[0]]:
+            raise InvalidEndpointError(which, "is in a blocked cell")
+    prev = {s: None}
+    queue = collections.deque([s])
+    while queue:
+        if stop():
+            raise SearchStopped("stopped before a path was found")
+        c = queue.popleft()
+        if c == g:
+            break
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                n = (c[0] + dx, c[1] + dy)
+                if n in prev or not (0 <= n[0] < nx and 0 <= n[1] < ny) or blocked[n[1], n[0]]:
+                    continue
+                if dx and dy and (blocked[c[1], n[0]] or blocked[n[1], c[0]]):
+                    continue
+                prev[n] = c
+                queue.append(n)
+    else:
+        raise NoPathError("no path on the grid")
+    cells = []
+    c = g
+    while c is not None:
+        cells.append((c[0] + 0.5, c[1] + 0.5))
+        c = prev[c]
+    cells.reverse()
+    cells[0] = tuple(start_uv)
+    cells.append(tuple(goal_uv))
+    return Result(np.asarray(cells, dtype=float), True)
+
+
+def spin_until_stopped(grid, start_uv, goal_uv, stop):
+    """Never finds anything: waits for the termination condition (TIMEOUT)."""
+    while not stop():
+        time.sleep(0.001)
+    raise SearchStopped("stopped")
+
+
+def straight_line(certain: bool):
+    """A 'search' that returns the straight segment start -> goal, claiming ``certain``."""
+
+    def search(grid, start_uv, goal_uv, stop):
+        return Result(np.array([start_uv, goal_uv], dtype=float), certain)
+
+    return search
+
+
+def broken_search(grid, start_uv, goal_uv, stop):
+    raise ValueError("a bug in the search")

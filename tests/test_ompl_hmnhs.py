@@ -1,0 +1,55 @@
+"""Issue 4's "done" tests for the real planners: HMNHS (and flat MNHS, grid A*) as OMPL planners on every
+bundled world, and in one ompl.tools.Benchmark with RRT* and PRM.
+
+They need the search core (``mnhs_ompl.hierarchy.hmnhs``, ``mnhs_ompl.search.mnhs.mnhs_grid``,
+``mnhs_ompl.search.astar.grid_astar``); on a branch without it they are skipped with that reason.
+"""
+from __future__ import annotations
+
+import pytest
+
+import ompl.base as ob
+
+from mnhs_ompl.bench import run_benchmark
+from mnhs_ompl.bench.stats import runs_per_planner
+from mnhs_ompl.ompl_bridge import HMNHS, MNHS, GridAStar, make_problem
+from mnhs_ompl.worlds import bundled_worlds, load_world
+
+
+
+def _need(cls):
+    if not cls.core_available():
+        pytest.skip(f"search core {cls.core.replace(':', '.')} is not in this tree yet")
+
+
+@pytest.mark.parametrize("name", bundled_worlds())
+def test_hmnhs_exact_on_every_bundled_world(name):
+    _need(HMNHS)
+    world = load_world(name)
+    ss = make_problem(world)
+    si = ss.getSpaceInformation()
+    ss.setPlanner(HMNHS(si, world=world))
+    st = ss.solve(30.0)
+    assert st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION, st.asString()
+    path = ss.getSolutionPath()
+    states = [path.getState(i) for i in range(path.getStateCount())]
+    assert all(si.checkMotion(a, b) for a, b in zip(states, states[1:]))
+
+
+@pytest.mark.parametrize("cls", [MNHS, GridAStar])
+def test_flat_grid_planners_exact_on_small(cls):
+    _need(cls)
+    world = load_world("small")
+    ss = make_problem(world)
+    ss.setPlanner(cls(ss.getSpaceInformation(), world=world))
+    assert ss.solve(10.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+
+
+def test_benchmark_hmnhs_rrtstar_prm(tmp_path):
+    _need(HMNHS)
+    res = run_benchmark([load_world("small")], ["hmnhs", "rrtstar", "prm"], runs=2, time_limit=0.5,
+                        out_dir=tmp_path, plots=False)
+    counts = runs_per_planner(res.database)
+    assert counts == {("small", "HMNHS[a5,b10,c50]"): 2, ("small", "RRTstar"): 2, ("small", "PRM"): 2}
+    hm = next(s for s in res.summaries["small"] if s.planner.startswith("HMNHS"))
+    assert hm.successes == 2
