@@ -32,7 +32,8 @@ def test_baselines_solve_the_small_world_with_checked_motions(small, planner):
     assert checker.path_valid(out.waypoints)
     # yaw along travel
     for a, b in zip(out.waypoints, out.waypoints[1:]):
-        assert math.remainder(a[2] - math.atan2(b[1] - a[1], b[0] - a[0]), 2 * math.pi) == pytest.approx(0, abs=1e-9)
+        heading = math.atan2(b[1] - a[1], b[0] - a[0])
+        assert math.remainder(a[2] - heading, 2 * math.pi) == pytest.approx(0, abs=1e-9)
     straight = math.hypot(small.goal.x - small.start.x, small.goal.y - small.start.y)
     assert straight <= out.length <= out.raw_length + 1e-9
     assert out.planner in ("RRTstar", "PRM") and out.extra["ompl_status"] == "Exact solution"

@@ -6,15 +6,13 @@ They need the search core (``mnhs_ompl.hierarchy.hmnhs``, ``mnhs_ompl.search.mnh
 """
 from __future__ import annotations
 
-import pytest
-
 import ompl.base as ob
+import pytest
 
 from mnhs_ompl.bench import run_benchmark
 from mnhs_ompl.bench.stats import runs_per_planner
 from mnhs_ompl.ompl_bridge import HMNHS, MNHS, GridAStar, make_problem
 from mnhs_ompl.worlds import bundled_worlds, load_world
-
 
 
 def _need(cls):

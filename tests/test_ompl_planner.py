@@ -15,7 +15,7 @@ import numpy as np
 import ompl.base as ob
 import ompl.geometric as og
 import pytest
-from ompl_helpers import broken_search, bfs_search, spin_until_stopped, straight_line
+from ompl_helpers import bfs_search, broken_search, spin_until_stopped, straight_line
 
 from mnhs_ompl.errors import MnhsError
 from mnhs_ompl.ompl_bridge import GridPlanner, LazyValidityGrid, make_problem

@@ -107,8 +107,9 @@ def _cells_world() -> World:
         Obstacle("cells", shapely.box(1.8, 1.0, 2.1, 2.0)),
         Obstacle("cells", shapely.box(0.5, 2.5, 0.6, 2.6)),
     )
-    return World(name="cells", width=4.0, height=3.0, resolution=res, start=Pose(0.5, 0.5), goal=Pose(3.5, 2.5),
-                 robot=Robot(radius=0.15, clearance=0.05), obstacles=obstacles, grid_blocked=blocked, kind="grid")
+    return World(name="cells", width=4.0, height=3.0, resolution=res, start=Pose(0.5, 0.5),
+                 goal=Pose(3.5, 2.5), robot=Robot(radius=0.15, clearance=0.05), obstacles=obstacles,
+                 grid_blocked=blocked, kind="grid")
 
 
 # (obstacle index or name, colliding segment, free segment) -- free segments pass >= 5 cm from the

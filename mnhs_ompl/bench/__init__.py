@@ -2,4 +2,6 @@
 from mnhs_ompl.bench.runner import BenchResult, run_benchmark
 from mnhs_ompl.bench.stats import PlannerSummary, logs_to_database, read_summaries, stats_script
 
-__all__ = ["BenchResult", "PlannerSummary", "logs_to_database", "read_summaries", "run_benchmark", "stats_script"]
+__all__ = [
+    "BenchResult", "PlannerSummary", "logs_to_database", "read_summaries", "run_benchmark", "stats_script",
+]

@@ -1,4 +1,4 @@
-"""``run_benchmark``: ``ompl.tools.Benchmark`` over worlds x planners (issue 4, "Baselines and benchmark runs").
+"""``run_benchmark``: ``ompl.tools.Benchmark`` over worlds x planners (issue 4, "Baselines and benchmarks").
 
 For every world one ``SimpleSetup`` (``ompl_bridge.make_problem``: SE2, the world's python-fcl checker,
 motion resolution tied to the grid) is shared by all planners, so they see the same validity checker,
@@ -66,7 +66,8 @@ def run_benchmark(worlds: Sequence[Any], planners: Sequence[str], *, runs: int =
         t0 = time.perf_counter()
         grid = world.cspace
         build = time.perf_counter() - t0
-        setup[world.name] = {"cells": grid.nx * grid.ny, "resolution": world.resolution, "cspace_build_time": build}
+        setup[world.name] = {"cells": grid.nx * grid.ny, "resolution": world.resolution,
+                             "cspace_build_time": build}
         checker = FclChecker(world)
         ss = make_problem(world, checker)
         si = ss.getSpaceInformation()

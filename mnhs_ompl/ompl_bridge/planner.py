@@ -154,7 +154,8 @@ class GridPlanner(ob.Planner):
         except Exception as e:  # never let a Python exception cross into OMPL's C++ (it would abort)
             kind, msg = _S.CRASH, f"{type(e).__name__}: {e}"
             ou.OMPL_ERROR(f"{self.getName()}: {msg}")
-        self.last_info.update(status=getattr(kind, "name", str(kind)), message=msg, time_s=time.perf_counter() - t0)
+        self.last_info.update(status=getattr(kind, "name", str(kind)), message=msg,
+                              time_s=time.perf_counter() - t0)
         return _status(kind)
 
     # -- implementation -------------------------------------------------------------------------------

@@ -26,7 +26,13 @@ import ompl.base as ob
 import ompl.util as ou
 
 from mnhs_ompl.errors import MnhsError
-from mnhs_ompl.ompl_bridge.baselines import GRID, SAMPLING, check_planner_name, make_planner, require_available
+from mnhs_ompl.ompl_bridge.baselines import (
+    GRID,
+    SAMPLING,
+    check_planner_name,
+    make_planner,
+    require_available,
+)
 from mnhs_ompl.ompl_bridge.baselines import simplify as simplify_path
 from mnhs_ompl.ompl_bridge.spaces import make_problem
 from mnhs_ompl.ompl_bridge.validity import FclChecker
@@ -71,7 +77,8 @@ def endpoint_problem(world: Any, checker: FclChecker, which: str) -> str | None:
     if not checker.is_valid(p.x, p.y, p.yaw):
         if checker.border_distance(p.x, p.y, p.yaw) < 0:
             return f"{which} ({p.x:g}, {p.y:g}) is too close to the workspace border for the robot"
-        return f"{which} ({p.x:g}, {p.y:g}) is in collision (robot footprint radius {checker.footprint_radius:g} m)"
+        return (f"{which} ({p.x:g}, {p.y:g}) is in collision "
+                f"(robot footprint radius {checker.footprint_radius:g} m)")
     return None
 
 
@@ -88,6 +95,11 @@ def waypoints_along_travel(poses: list[tuple[float, float, float]]) -> list[tupl
         a, b = (pts[i], pts[i + 1]) if i + 1 < len(pts) else (pts[i - 1], pts[i])
         out.append((x, y, math.atan2(b[1] - a[1], b[0] - a[0])))
     return out
+
+
+def _poses(path: Any) -> list[tuple[float, float, float]]:
+    states = (path.getState(i) for i in range(path.getStateCount()))
+    return [(s.getX(), s.getY(), s.getYaw()) for s in states]
 
 
 def planar_length(points: list[tuple[float, float, float]]) -> float:
@@ -137,13 +149,13 @@ def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = 
             outcome.message = f"no path within {time_limit:g} s"
         return outcome
     path = ss.getSolutionPath()
-    poses = [(s.getX(), s.getY(), s.getYaw()) for s in (path.getState(i) for i in range(path.getStateCount()))]
+    poses = _poses(path)
     outcome.raw_length = planar_length(poses)
     if simplify and key in SAMPLING and status == "exact":
         t1 = time.perf_counter()
         simplify_path(si, path, min(1.0, max(0.1, 0.2 * time_limit)))
         extra["simplify_s"] = time.perf_counter() - t1
-        poses = [(s.getX(), s.getY(), s.getYaw()) for s in (path.getState(i) for i in range(path.getStateCount()))]
+        poses = _poses(path)
     outcome.waypoints = waypoints_along_travel(poses)
     outcome.length = planar_length(outcome.waypoints)
     g = world.goal
