@@ -73,6 +73,18 @@ def test_exact_solution_with_yaw_along_travel(small):
     assert planner.getName() == "BFS"
 
 
+def test_planner_data_of_the_last_solve(small):
+    ss, planner = _setup(small, bfs_search)
+    assert planner.planner_data().numVertices() == 0
+    assert ss.solve(5.0).getStatus() == S.EXACT_SOLUTION
+    pd = planner.planner_data()
+    n = len(planner.last_result.path_uv)
+    assert pd.numVertices() == n and pd.numEdges() == n - 1
+    assert pd.numStartVertices() == 1 and pd.numGoalVertices() == 1
+    ss.clear()
+    assert pd.numVertices() == n  # decoupled: it owns its states
+
+
 def test_repeated_solves_with_clear_do_not_crash(small):
     ss, _ = _setup(small, bfs_search)
     lengths = []

@@ -8,6 +8,7 @@ plots.
 from __future__ import annotations
 
 import argparse
+import sys
 
 DEFAULT = "hmnhs,mnhs,astar,rrtstar,prm,rrtconnect,bitstar"
 
@@ -36,6 +37,7 @@ def _fmt(spread, digits: int) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from rich.console import Console
+    from rich.markup import escape
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
@@ -67,7 +69,8 @@ def run(args: argparse.Namespace) -> int:
     set_ompl_log_level("warn")
     if args.seed is not None:
         ou.RNG.setSeed(args.seed)
-    console = Console()
+    # a pipe or file gets a width that fits the tables instead of rich's default 80 columns
+    console = Console(width=None if sys.stdout.isatty() else 150)
     total = len(worlds) * len(keys) * args.runs
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   console=console, transient=False) as progress:
@@ -85,23 +88,26 @@ def run(args: argparse.Namespace) -> int:
         progress.update(task, description="benchmark done")
     for world, rows in result.summaries.items():
         st = result.setup.get(world, {})
-        table = Table(title=f"{world}: {args.runs} runs, {args.time_limit:g} s limit, "
-                            f"{st.get('cells', 0)} cells (C-space grid built in "
-                            f"{st.get('cspace_build_time', 0.0):.2f} s, outside the timed solve)")
+        title = (f"{world}: {args.runs} runs of at most {args.time_limit:g} s; median [q1-q3] over successful "
+                 f"runs; C-space grid of {st.get('cells', 0)} cells built in "
+                 f"{st.get('cspace_build_time', 0.0):.2f} s (not in the times)")
+        table = Table(title=escape(title))
         table.add_column("planner")
         table.add_column("success", justify="right")
         table.add_column("first solution s", justify="right")
-        table.add_column("time s, median [IQR]", justify="right")
-        table.add_column("length m, median [IQR]", justify="right")
-        table.add_column("statuses")
+        table.add_column("solve time s", justify="right")
+        table.add_column("length m", justify="right")
+        table.add_column("other statuses")
         for s in rows:
-            table.add_row(s.planner, f"{100 * s.success_rate:.0f}% ({s.successes}/{s.runs})",
-                          _fmt(s.spread(s.first_times), 3), _fmt(s.spread(s.times), 3),
-                          _fmt(s.spread(s.lengths), 2),
-                          ", ".join(f"{k}: {v}" for k, v in s.statuses.items()))
+            other = {k: v for k, v in s.statuses.items() if k != "Exact solution"}
+            cells = [s.planner, f"{100 * s.success_rate:.0f}% ({s.successes}/{s.runs})",
+                     _fmt(s.spread(s.first_times), 3), _fmt(s.spread(s.times), 3),
+                     _fmt(s.spread(s.lengths), 2),
+                     ", ".join(f"{k}: {v}" for k, v in other.items())]
+            table.add_row(*(escape(c) for c in cells))
         console.print(table)
-    console.print(f"logs: {', '.join(map(str, result.logs))}")
-    console.print(f"database (Planner Arena): {result.database}")
+    console.print(escape(f"logs: {', '.join(map(str, result.logs))}"))
+    console.print(escape(f"database (Planner Arena): {result.database}"))
     if result.plots:
-        console.print(f"plots: {', '.join(map(str, result.plots))}")
+        console.print(escape(f"plots: {', '.join(map(str, result.plots))}"))
     return 0

@@ -30,7 +30,8 @@ Deliberate choices where the issue is silent: several start/goal pairs are searc
 straight-line distance and the first verified path is kept; a start or goal that is valid for OMPL but
 lies in a blocked cell of the (conservative) C-space grid is moved to the nearest free cell centre within
 ``snap_cells`` cells that ``si.checkMotion`` connects to it, and that connecting segment is part of the
-path. OMPL's ``getPlannerData`` cannot be overridden from Python with these bindings (see ``spaces``).
+path. OMPL's ``getPlannerData`` cannot be overridden from Python with these bindings (see ``spaces``);
+``planner_data()`` returns the same information as an ``ob.PlannerData`` built in Python.
 """
 from __future__ import annotations
 
@@ -296,6 +297,43 @@ class GridPlanner(ob.Planner):
         if not getattr(res, "certain", True):
             return poses, True, "not certain on the grid, but every segment passes si.checkMotion"
         return poses, True, ""
+
+    def planner_data(self) -> ob.PlannerData:
+        """The last solve's graph as an ``ob.PlannerData`` that owns its states.
+
+        OMPL's ``getPlannerData`` cannot be overridden from Python with these bindings (see ``spaces``), so
+        this is a separate method. Vertices and edges are the final leaf graph when the search result has
+        ``leaf_graph = (centres_uv (n x 2), edges (m x 2 int))``, else the solution path; states are at
+        the cells' centres (yaw 0); for a path the first vertex is marked as start and the last as goal.
+        """
+        pd = ob.PlannerData(self._si)
+        res = self.last_result
+        if res is None:
+            return pd
+        grid = self.cell_source()
+        graph = getattr(res, "leaf_graph", None)
+        if graph is not None:
+            nodes = np.asarray(graph[0], dtype=float).reshape(-1, 2)
+            edges = np.asarray(graph[1], dtype=np.int64).reshape(-1, 2)
+        else:
+            nodes = np.asarray(res.path_uv, dtype=float).reshape(-1, 2)
+            edges = np.c_[np.arange(len(nodes) - 1), np.arange(1, len(nodes))]
+        space = self._si.getStateSpace()
+        xs, ys = grid.from_units(nodes[:, 0], nodes[:, 1])
+        states = [se2_state(space, float(x), float(y)) for x, y in zip(np.atleast_1d(xs), np.atleast_1d(ys))]
+        ids = []
+        for i, st in enumerate(states):
+            v = ob.PlannerDataVertex(st)
+            if graph is None and i == 0:
+                ids.append(pd.addStartVertex(v))
+            elif graph is None and i == len(states) - 1:
+                ids.append(pd.addGoalVertex(v))
+            else:
+                ids.append(pd.addVertex(v))
+        for a, b in edges:
+            pd.addEdge(ids[int(a)], ids[int(b)])
+        pd.decoupleFromPlanner()  # PlannerData copies the states: ours may be freed now
+        return pd
 
     def _path_geometric(self, poses: list[Pose3]) -> Any:
         import ompl.geometric as og
