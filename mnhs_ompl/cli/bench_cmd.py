@@ -88,8 +88,8 @@ def run(args: argparse.Namespace) -> int:
         progress.update(task, description="benchmark done")
     for world, rows in result.summaries.items():
         st = result.setup.get(world, {})
-        title = (f"{world}: {args.runs} runs of at most {args.time_limit:g} s; median [q1-q3] over successful "
-                 f"runs; C-space grid of {st.get('cells', 0)} cells built in "
+        title = (f"{world}: {args.runs} runs of at most {args.time_limit:g} s; median [q1-q3] over successful"
+                 f" runs; C-space grid of {st.get('cells', 0)} cells built in "
                  f"{st.get('cspace_build_time', 0.0):.2f} s (not in the times)")
         table = Table(title=escape(title))
         table.add_column("planner")
