@@ -79,3 +79,22 @@ def straight_line(certain: bool):
 
 def broken_search(grid, start_uv, goal_uv, stop):
     raise ValueError("a bug in the search")
+
+
+@dataclass
+class CellsResult:
+    cells: np.ndarray
+    length: float
+
+
+def bfs_cells(blocked, start, goal):
+    """The signature of the core's ``grid_astar(blocked, start_cell, goal_cell)``: cells in, cells out."""
+
+    class _Grid:
+        pass
+
+    g = _Grid()
+    g.blocked = blocked
+    res = bfs_search(g, (start[0] + 0.5, start[1] + 0.5), (goal[0] + 0.5, goal[1] + 0.5), lambda: False)
+    cells = np.floor(res.path_uv[:-1]).astype(int)
+    return CellsResult(cells, float(len(cells)))

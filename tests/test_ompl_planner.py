@@ -232,6 +232,23 @@ def test_start_in_a_conservatively_blocked_cell_is_snapped(small):
     _assert_motions_valid(ss)
 
 
+def test_grid_astar_adapter_speaks_the_cell_api_of_the_core(small, monkeypatch):
+    """GridAStar calls ``grid_astar(blocked, start_cell, goal_cell)`` and reads ``cells``; here with a
+    stand-in of that signature."""
+    import ompl_helpers
+
+    import mnhs_ompl.ompl_bridge.planner as planner_mod
+
+    monkeypatch.setattr(planner_mod, "core_function", lambda spec: ompl_helpers.bfs_cells)
+    ss = make_problem(small)
+    ss.setPlanner(GridAStar(ss.getSpaceInformation(), world=small))
+    assert ss.solve(5.0).getStatus() == S.EXACT_SOLUTION
+    poses = _poses(ss)
+    assert poses[0][:2] == pytest.approx((small.start.x, small.start.y))
+    assert poses[-1][:2] == pytest.approx((small.goal.x, small.goal.y))
+    _assert_motions_valid(ss)
+
+
 def test_planner_names_carry_the_settings(small):
     si = make_problem(small).getSpaceInformation()
     assert HMNHS(si, world=small).getName() == "HMNHS[a5,b10,c50]"

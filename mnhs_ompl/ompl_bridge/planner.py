@@ -7,6 +7,7 @@ yaw follows the direction of travel (turn in place, then drive). The search cont
 
     search(grid: CSpaceGrid, start_uv: (u, v), goal_uv: (u, v), stop: () -> bool) -> result
         result.path_uv  k x 2 float array in grid units, start to goal
+                        (or result.cells, k x 2 int (ix, iy), read as cell centres)
         result.certain  True when the core verified it collision-free on the C-space grid
         optional: result.generations (list of dicts, per generation), result.length
     raises mnhs_ompl.errors.NoPathError                  proved: no path at the unit resolution
@@ -74,6 +75,24 @@ def core_function(spec: str) -> SearchFn:
     except (ImportError, AttributeError):
         raise MnhsError(f"{mod}.{fn} is not available in this installation (the search core is missing)") \
             from None
+
+
+def drop_collinear(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The same polyline without repeated points and without interior points of straight runs."""
+    out: list[tuple[float, float]] = []
+    for p in points:
+        if out and math.hypot(p[0] - out[-1][0], p[1] - out[-1][1]) <= 1e-12:
+            continue
+        if len(out) >= 2:
+            (ax, ay), (bx, by) = out[-2], out[-1]
+            cross = (bx - ax) * (p[1] - by) - (by - ay) * (p[0] - bx)
+            dot = (bx - ax) * (p[0] - bx) + (by - ay) * (p[1] - by)
+            scale = math.hypot(bx - ax, by - ay) * math.hypot(p[0] - bx, p[1] - by)
+            if abs(cross) <= 1e-12 * max(1.0, scale) and dot > 0:
+                out[-1] = p
+                continue
+        out.append(p)
+    return out
 
 
 def turn_and_drive(points: list[tuple[float, float]], start_yaw: float, goal_yaw: float) -> list[Pose3]:
@@ -276,7 +295,7 @@ class GridPlanner(ob.Planner):
 
     def _path(self, grid: Any, res: Any, s: Pose3, g: Pose3, s_snap: Pose3 | None,
               g_snap: Pose3 | None) -> tuple[list[Pose3], bool, str]:
-        uv = np.asarray(res.path_uv, dtype=float).reshape(-1, 2)
+        uv = path_uv_of(res)
         if uv.shape[0] == 0:
             raise MnhsError("the search returned an empty path")
         xs, ys = grid.from_units(uv[:, 0], uv[:, 1])
@@ -288,7 +307,7 @@ class GridPlanner(ob.Planner):
             pts.insert(0, s[:2])
         if g_snap is not None:
             pts.append(g[:2])
-        poses = turn_and_drive(pts, s[2], g[2])
+        poses = turn_and_drive(drop_collinear(pts), s[2], g[2])
         space = self._si.getStateSpace()
         states = [se2_state(space, *p) for p in poses]
         for i, (a, b) in enumerate(zip(states, states[1:])):
@@ -343,6 +362,15 @@ class GridPlanner(ob.Planner):
         for p in poses:
             path.append(se2_state(space, *p))
         return path
+
+
+def path_uv_of(res: Any) -> np.ndarray:
+    """The k x 2 grid-unit path of a search result: ``path_uv``, or ``cells`` (ix, iy) -> cell centres."""
+    if getattr(res, "path_uv", None) is not None:
+        return np.asarray(res.path_uv, dtype=float).reshape(-1, 2)
+    if getattr(res, "cells", None) is not None:
+        return np.asarray(res.cells, dtype=float).reshape(-1, 2) + 0.5
+    raise MnhsError(f"search result {type(res).__name__} has neither path_uv nor cells")
 
 
 def _pose(state: Any) -> Pose3:
@@ -404,10 +432,32 @@ class MNHS(_CorePlanner):
 
 
 class GridAStar(_CorePlanner):
-    """8-connected A* on the unit C-space grid (the baseline of the paper's comparisons)."""
+    """8-connected A* on the unit C-space grid (the baseline of the paper's comparisons).
+
+    The core's ``grid_astar(blocked, start_cell, goal_cell)`` works on cells and returns ``cells``
+    (k x 2 int, (ix, iy)); it runs to completion (A* on a unit grid is not anytime), so ``stop`` is only
+    checked before it starts. Its path of 8-connected cell centres without corner cutting stays in free
+    cells: certain on the grid.
+    """
 
     core = "mnhs_ompl.search.astar:grid_astar"
 
     def __init__(self, si, resolution: float | None = None, world: Any = None, **kw: Any):
         kw.setdefault("name", f"GridAStar{'[' + _res_tag(resolution)[1:] + ']' if resolution else ''}")
         super().__init__(si, resolution=resolution, world=world, **kw)
+
+    def call_core(self, fn, grid, start_uv, goal_uv, stop):
+        if stop():
+            raise SearchStopped("stopped before A* started")
+        def cell(uv: tuple[float, float]) -> tuple[int, int]:
+            return (min(max(int(math.floor(uv[0])), 0), grid.nx - 1),
+                    min(max(int(math.floor(uv[1])), 0), grid.ny - 1))
+
+        res = fn(grid.blocked, cell(start_uv), cell(goal_uv))
+        return _CellPath(path_uv_of(res), True)
+
+
+class _CellPath:
+    def __init__(self, path_uv: np.ndarray, certain: bool):
+        self.path_uv = path_uv
+        self.certain = certain
