@@ -28,15 +28,17 @@ def main() -> None:
     for n in (128, 256, 512, 1000):
         g = LazyValidityGrid.from_space_information(si, max_cells=n)
         m = -(-n // 50)
-        blocks = [(i * 50, j * 50, min(50, n - i * 50), min(50, n - j * 50)) for i in range(m) for j in range(m)]
+        blocks = [(i * 50, j * 50, min(50, n - i * 50), min(50, n - j * 50))
+                  for i in range(m) for j in range(m)]
         t = time.perf_counter()
         g.grayness(*(list(c) for c in zip(*blocks)))
         t_sampled, c_sampled = time.perf_counter() - t, g.checks
         t = time.perf_counter()
         g.blocked  # noqa: B018 -- evaluates every remaining cell
         t_full = time.perf_counter() - t
-        print(f"{n} x {n}: sampled grayness of {len(blocks)} chunks {1e3 * t_sampled:.0f} ms ({c_sampled} checks);"
-              f" every cell {t_full:.2f} s ({g.checks} checks, {1e6 * t_full / g.checks:.2f} us per cell)")
+        print(f"{n} x {n}: sampled grayness of {len(blocks)} chunks {1e3 * t_sampled:.0f} ms "
+              f"({c_sampled} checks); every cell {t_full:.2f} s ({g.checks} checks, "
+              f"{1e6 * t_full / g.checks:.2f} us per cell)")
 
 
 if __name__ == "__main__":

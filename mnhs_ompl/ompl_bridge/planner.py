@@ -28,7 +28,8 @@ Cell map source: (a) ``world=`` -> ``world.cspace``; (b) ``grid=`` -> that grid;
 ``LazyValidityGrid`` read from the space information's own validity checker. The grid is made in
 ``setup()`` and kept across ``clear()``: ``world.cspace`` is rasterised there, outside the timed solve;
 a lazy grid evaluates cells when the search first reads them, i.e. inside the first solve (under
-Benchmark: in the first run only; 1000 x 1000 cells cost about 2.5 s through a Python checker).
+Benchmark: in the first run only; 1000 x 1000 cells cost about 1 s through a plain Python checker,
+``benchmarks/lazy_grid_cost.py``).
 
 Deliberate choices where the issue is silent: several start/goal pairs are searched in order of
 straight-line distance and the first verified path is kept; a start or goal that is valid for OMPL but
