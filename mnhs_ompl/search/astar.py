@@ -1,0 +1,165 @@
+"""Unit-grid A*: the baseline the paper compares MNHS and HMNHS against (issue 3, part 1).
+
+``grid_astar`` validates its inputs and runs the numba kernel of ``mnhs_ompl.search._astar``, whose
+docstring fixes the conventions (neighbour order, FIFO tie-break on (f, counter), lazy deletion, the
+discard / re-open rule of steps 10-12 of the paper's listing) that MNHS with alpha = 1 reproduces.
+
+Cost model: 8-connected, straight steps 1, diagonal steps sqrt 2, no corner cutting (a diagonal step
+needs both orthogonal neighbours free; the Moving AI benchmark rule); or 4-connected with unit steps.
+
+Memory: flat arrays sized to the grid (41 bytes a cell), kept between calls of one grid size. Per
+query only the one-byte ``state`` array is rewritten (from ``blocked``); the kernel reads every other
+array only where it has written it first, so a query costs O(cells it reaches) plus one pass of
+n bytes. The open list holds each open cell once (decrease-key, see ``_astar``), so its array never
+has to grow: it is sized to the grid once.
+
+>>> import numpy as np
+>>> blocked = np.zeros((3, 5), dtype=bool); blocked[0:2, 2] = True   # a wall at ix = 2, iy = 0..1
+>>> p = grid_astar(blocked, (0, 0), (4, 0))
+>>> p.cells.tolist()   # no diagonal past the wall's corner: (1, 1) -> (2, 2) would cut it
+[[0, 0], [1, 1], [1, 2], [2, 2], [3, 2], [3, 1], [4, 0]]
+>>> round(p.length, 6), p.expanded
+(6.828427, 11)
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from mnhs_ompl.errors import InvalidEndpointError, NoPathError
+from mnhs_ompl.search import _astar
+
+__all__ = ["GridPath", "grid_astar", "HEURISTICS"]
+
+HEURISTICS = {
+    "octile": _astar.H_OCTILE,
+    "euclidean": _astar.H_EUCLIDEAN,
+    "manhattan": _astar.H_MANHATTAN,
+    "zero": _astar.H_ZERO,
+}
+
+
+@dataclass(frozen=True, eq=False)
+class GridPath:
+    """A path on the unit grid.
+
+    ``cells``: (k, 2) int array of (ix, iy) from start to goal. ``length``: sum of the step costs.
+    ``expanded``: nodes expanded (popped and not stale), the goal included. ``order``: int32 [ny, nx],
+    the 1-based step at which each cell was (last) expanded, 0 = never; None unless requested.
+    """
+
+    cells: np.ndarray
+    length: float
+    expanded: int
+    order: np.ndarray | None = None
+
+
+class _Workspace:
+    """Per-cell arrays of one search, kept between calls.
+
+    Only ``state`` is rewritten per query; the others are read only where the kernel has written them
+    first. Reusing them spares each query the page faults of ~40 bytes per touched cell, which on
+    512 x 512 Moving AI maps was 20-40 % of the run time.
+    """
+
+    __slots__ = ("n", "state", "g", "f", "parent", "pos", "heap")
+
+    def __init__(self, n: int):
+        self.n = n
+        self.state = np.empty(n, dtype=np.uint8)
+        self.g = np.empty(n, dtype=np.float64)
+        self.f = np.empty(n, dtype=np.float64)
+        self.parent = np.empty(n, dtype=np.int32)
+        self.pos = np.empty(n, dtype=np.int32)
+        self.heap = np.empty(2 * (n + 1), dtype=np.int64)  # each open cell once (decrease-key)
+
+
+# Idle workspaces by grid size. A caller takes one out (dict.pop is atomic under the GIL), so two
+# threads never share one; at most _POOL_SIZE sizes are kept.
+_POOL: dict[int, _Workspace] = {}
+_POOL_SIZE = 2
+_NO_ORDER = np.zeros(1, dtype=np.int32)
+
+
+def _take_workspace(n: int) -> _Workspace:
+    ws = _POOL.pop(n, None)
+    return ws if ws is not None else _Workspace(n)
+
+
+def _give_workspace(ws: _Workspace) -> None:
+    while len(_POOL) >= _POOL_SIZE:
+        try:
+            _POOL.pop(next(iter(_POOL)))
+        except (KeyError, StopIteration, RuntimeError):  # emptied by another thread meanwhile
+            break
+    _POOL[ws.n] = ws
+
+
+def _check_endpoint(which: str, cell, blocked: np.ndarray) -> tuple[int, int]:
+    try:
+        ix, iy = (int(v) for v in cell)
+        if (ix, iy) != tuple(cell):
+            raise ValueError
+    except (TypeError, ValueError):
+        raise InvalidEndpointError(which, f"must be a cell (ix, iy) of two integers, got {cell!r}") from None
+    ny, nx = blocked.shape
+    if not (0 <= ix < nx and 0 <= iy < ny):
+        raise InvalidEndpointError(which, f"cell {(ix, iy)} is outside the {nx} x {ny} grid")
+    if blocked[iy, ix]:
+        raise InvalidEndpointError(which, f"cell {(ix, iy)} is blocked")
+    return ix, iy
+
+
+def grid_astar(
+    blocked: np.ndarray,
+    start: tuple[int, int],
+    goal: tuple[int, int],
+    *,
+    connectivity: Literal[4, 8] = 8,
+    heuristic: Literal["octile", "euclidean", "manhattan", "zero"] = "octile",
+    record_order: bool = False,
+) -> GridPath:
+    """Shortest path on the unit grid ``blocked[iy, ix]`` from cell ``start`` to ``goal`` (both (ix, iy)).
+
+    Raises ``InvalidEndpointError`` for an endpoint outside the grid or blocked and ``NoPathError``
+    when the goal is unreachable. ``start == goal`` gives a one-cell path of length 0 (1 expansion).
+    "octile" and "euclidean" are consistent for both connectivities (optimal paths); "manhattan" is
+    consistent only for 4-connectivity.
+    """
+    arr = np.asarray(blocked)
+    if arr.ndim != 2 or arr.size == 0:
+        raise ValueError(f"blocked must be a non-empty 2-D array [iy, ix], got shape {arr.shape}")
+    if arr.dtype != np.bool_:
+        arr = arr != 0
+    if connectivity not in (4, 8):
+        raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
+    if heuristic not in HEURISTICS:
+        raise ValueError(f"heuristic must be one of {', '.join(HEURISTICS)}, got {heuristic!r}")
+    if arr.size >= 2**31:
+        raise ValueError(f"grid of {arr.size} cells is too large (cell ids are 32-bit)")
+    sx, sy = _check_endpoint("start", start, arr)
+    gx, gy = _check_endpoint("goal", goal, arr)
+
+    ny, nx = arr.shape
+    n = nx * ny
+    ws = _take_workspace(n)
+    try:
+        # One byte per cell: BLOCKED or UNSEEN, then OPEN / CLOSED as the kernel goes.
+        np.multiply(np.ascontiguousarray(arr).reshape(-1).view(np.uint8), _astar.BLOCKED, out=ws.state)
+        order = np.zeros(n, dtype=np.int32) if record_order else _NO_ORDER
+        s = sy * nx + sx
+        t = gy * nx + gx
+        found, expanded, _peak = _astar.astar_kernel(
+            ws.state, nx, ny, s, t, connectivity == 8, HEURISTICS[heuristic], record_order,
+            ws.g, ws.f, ws.parent, ws.pos, ws.heap, order,
+        )
+        if not found:
+            raise NoPathError(f"no {connectivity}-connected path from cell {(sx, sy)} to cell {(gx, gy)} "
+                              f"({expanded} cells reachable)")
+        cells, length = _astar.trace_path(ws.parent, nx, s, t)
+    finally:
+        _give_workspace(ws)
+    return GridPath(cells=cells, length=float(length), expanded=int(expanded),
+                    order=order.reshape(ny, nx) if record_order else None)
