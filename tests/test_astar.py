@@ -12,8 +12,7 @@ import numpy as np
 import pytest
 
 from mnhs_ompl.errors import InvalidEndpointError, NoPathError
-from mnhs_ompl.search import GridPath, grid_astar
-from mnhs_ompl.search import _astar
+from mnhs_ompl.search import GridPath, _astar, grid_astar
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 MOVINGAI = SHARED / "movingai"
@@ -48,8 +47,9 @@ def assert_valid_path(blocked: np.ndarray, path: GridPath, start, goal, connecti
     assert path.length == pytest.approx(total, abs=1e-9)
 
 
-def reference_astar(blocked, start, goal, connectivity=8, heuristic="octile"):
+def reference_astar(blocked, start, goal, connectivity=8, heuristic="octile", tie_break="fifo"):
     """The documented conventions, literally: heapq on (f, counter, cell), lazy deletion, steps 10-12.
+    (LIFO: heapq on (f, -counter, cell).)
 
     Returns (cells or None, expanded, order [ny, nx]).
     """
@@ -108,7 +108,7 @@ def reference_astar(blocked, start, goal, connectivity=8, heuristic="octile"):
                 continue
             closed.discard(m)
             g[m], f[m], parent[m] = gm, fm, n
-            heapq.heappush(heap, (fm, counter, m))
+            heapq.heappush(heap, (fm, counter if tie_break == "fifo" else -counter, m))
             counter += 1
     return None, expanded, order
 
@@ -224,7 +224,8 @@ def test_tighter_heuristic_expands_fewer_cells():
     rng = np.random.default_rng(3)
     blocked = random_map(rng, 60, 60, 0.2)
     blocked[0, 0] = blocked[59, 59] = False
-    n = {h: grid_astar(blocked, (0, 0), (59, 59), heuristic=h).expanded for h in ("octile", "euclidean", "zero")}
+    n = {h: grid_astar(blocked, (0, 0), (59, 59), heuristic=h).expanded
+         for h in ("octile", "euclidean", "zero")}
     assert n["octile"] <= n["euclidean"] < n["zero"]
 
 
@@ -401,6 +402,36 @@ def test_matches_the_literal_reference_one_for_one(conn, heuristic):
     assert compared >= 6
 
 
+@pytest.mark.parametrize("conn", [8, 4])
+def test_lifo_tie_break_matches_the_reference(conn):
+    rng = np.random.default_rng(21 + conn)
+    compared = 0
+    for _ in range(10):
+        blocked = random_map(rng, 25, 25, 0.2)
+        s, t = random_free_cell(rng, blocked), random_free_cell(rng, blocked)
+        ref_cells, ref_expanded, ref_order = reference_astar(blocked, s, t, conn, "octile", "lifo")
+        if ref_cells is None:
+            continue
+        p = grid_astar(blocked, s, t, connectivity=conn, tie_break="lifo", record_order=True)
+        assert p.cells.tolist() == [list(c) for c in ref_cells]
+        assert p.expanded == ref_expanded and np.array_equal(p.order, ref_order)
+        compared += 1
+    assert compared >= 5
+
+
+def test_fifo_floods_a_four_connected_plateau_and_lifo_does_not():
+    # Manhattan is exact on a free 4-connected grid: every cell of the start-goal rectangle has
+    # f = f*. FIFO expands the whole rectangle, LIFO only the path.
+    blocked = free(20, 30)
+    fifo = grid_astar(blocked, (2, 3), (25, 15), connectivity=4, heuristic="manhattan")
+    lifo = grid_astar(blocked, (2, 3), (25, 15), connectivity=4, heuristic="manhattan", tie_break="lifo")
+    assert fifo.length == lifo.length == 35.0
+    assert fifo.expanded == 24 * 13
+    assert lifo.expanded == 36
+    with pytest.raises(ValueError, match="tie_break"):
+        grid_astar(blocked, (0, 0), (1, 1), tie_break="random")
+
+
 def test_reopening_matches_the_reference():
     """Manhattan on 8-connectivity is inconsistent, so closed cells get re-opened (steps 10-12):
     the kernel's re-expansions must be the reference's."""
@@ -444,8 +475,11 @@ def test_workspace_reuse_across_maps_and_threads():
 
     results: dict[int, list] = {}
 
+    def interleaved(k):
+        return list(range(k, len(queries), 2)) + list(range(1 - k, len(queries), 2))
+
     def worker(k):
-        results[k] = [solve(q) for q in queries[k::2] + queries[1 - k :: 2]]
+        results[k] = [solve(queries[i]) for i in interleaved(k)]
 
     threads = [threading.Thread(target=worker, args=(k,)) for k in (0, 1)]
     for th in threads:
@@ -453,7 +487,7 @@ def test_workspace_reuse_across_maps_and_threads():
     for th in threads:
         th.join()
     for k in (0, 1):
-        assert results[k] == [serial[i] for i in list(range(k, len(queries), 2)) + list(range(1 - k, len(queries), 2))]
+        assert results[k] == [serial[i] for i in interleaved(k)]
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""numba kernels of the unit-grid A* baseline (issue 3, part 1; the A* the paper's section 2 and 6 compare with).
+"""numba kernels of the unit-grid A* baseline (issue 3, part 1): the A* of the paper's sections 2 and 6.
 
 Kernels take flat arrays and scalars only; ``mnhs_ompl.search.astar`` validates inputs, allocates the
 arrays and builds the result. Cell (ix, iy) has the flat index ``iy * nx + ix`` (arrays are [iy, ix]).
@@ -10,7 +10,8 @@ Conventions (fixed, because MNHS with alpha = 1 must reproduce these expansions 
   ``SQRT2`` = math.sqrt(2.0). A diagonal step needs both orthogonal neighbours it passes free (no corner
   cutting, the Moving AI rule); cells outside the grid count as blocked.
 - Open list: binary min-heap on the key (f, counter); counter starts at 0 for the start node and is
-  incremented on every push, so among equal f the node pushed first is popped first (FIFO).
+  incremented on every push, so among equal f the node pushed first is popped first (FIFO). An
+  option (``lifo``, not the convention) pops the node pushed last first instead.
 - Lazy deletion semantics: improving an open node acts as pushing a new entry with a fresh counter and
   skipping the old, stale entry when it would be popped (stale pops are not expansions). The kernel
   realises exactly this with an indexed heap: ``pos[cell]`` is the heap slot of an open cell, and an
@@ -69,6 +70,7 @@ DY4 = np.array([-1, 0, 1, 0], dtype=np.int64)
 
 _IDX_MASK = np.int64(0xFFFFFFFF)
 _BIG = np.int64(0x7FFFFFFFFFFFFFFF)
+_LIFO_BASE = np.int64(0x7FFFFFFF)
 
 
 @njit(cache=True)
@@ -94,13 +96,21 @@ def _less(a0, a1, b0, b1):
 
 
 @njit(cache=True)
-def astar_kernel(state, nx, ny, s, t, conn8, hcode, record, g, f, parent, pos, heap, order):
+def tie_key(counter, lifo, cell):
+    """Second half of a heap key: FIFO packs ``counter << 32 | cell``; LIFO counts down instead."""
+    if lifo:
+        return ((_LIFO_BASE - counter) << 32) | cell
+    return (counter << 32) | cell
+
+
+@njit(cache=True)
+def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, g, f, parent, pos, heap, order):
     """A* from flat index s to t over the nx * ny grid whose ``state`` (uint8) is UNSEEN or BLOCKED.
 
     ``state`` is updated in place (OPEN, CLOSED). ``g``, ``f``, ``parent``, ``pos`` (nx * ny each) and
     ``heap`` (int64, 2 * (nx * ny + 1)) may be uninitialised: a cell's entries are read only once its
-    state is OPEN or CLOSED. ``order`` is written only when ``record``.
-    Returns (found, expanded, peak size of the open list).
+    state is OPEN or CLOSED. ``order`` is written only when ``record``. ``lifo`` reverses the
+    tie-break (see ``tie_key``). Returns (found, expanded, peak size of the open list).
 
     The heap routines are written out inside this one function on purpose: numba reference-counts
     arrays passed to helper functions (an atomic increment and decrement per call), which in this loop
@@ -128,7 +138,7 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, record, g, f, parent, pos, h
     parent[s] = -1
     state[s] = OPEN
     heap[0] = fb[s]
-    heap[1] = s  # counter 0
+    heap[1] = tie_key(0, lifo, s)
     pos[s] = 0
     size = 1
     counter = np.int64(1)
@@ -206,7 +216,7 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, record, g, f, parent, pos, h
                 i = size
                 size += 1
             kf = fb[m]
-            kk = (counter << 32) | m
+            kk = tie_key(counter, lifo, m)
             counter += 1
             while i > 0:
                 p = (i - 1) >> 1
@@ -220,8 +230,7 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, record, g, f, parent, pos, h
             heap[2 * i] = kf
             heap[2 * i + 1] = kk
             pos[m] = i
-        if size > peak:
-            peak = size
+        peak = max(peak, size)
     return False, expanded, peak
 
 
