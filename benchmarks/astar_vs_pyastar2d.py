@@ -14,6 +14,9 @@ length below is recomputed from its returned cells with sqrt 2 diagonals (so it 
 cut a corner); "cuts" counts its corner-cutting steps. In 4-connected mode both find shortest
 4-connected paths with the Manhattan heuristic: the same problem, the same optimal lengths.
 
+To compare the implementations rather than the problems, mode "8-same" makes ours solve pyastar2d's
+problem (diagonal steps of cost 1, corners may be cut, Chebyshev heuristic; lengths in steps).
+
 Ties of f: ours are broken FIFO by convention (what MNHS with alpha = 1 reproduces) or LIFO on request;
 pyastar2d's std::priority_queue breaks them in no specified order. Where f has plateaus (4-connected
 open areas) FIFO floods the plateau; the "lifo" modes show what a dive-first tie-break costs instead.
@@ -34,7 +37,8 @@ from pathlib import Path
 import numpy as np
 
 from mnhs_ompl.errors import NoPathError
-from mnhs_ompl.search import grid_astar
+from mnhs_ompl.search import _astar, grid_astar
+from mnhs_ompl.search.astar import _search
 
 ROOT = Path(__file__).resolve().parents[1]
 MOVINGAI = ROOT.parent / "shared" / "movingai"
@@ -44,6 +48,7 @@ MODES = {
     "8-lifo": "8-conn, ours LIFO ties",
     "4-fifo": "4-conn, ours FIFO ties",
     "4-lifo": "4-conn, ours LIFO ties",
+    "8-same": "8-conn, pyastar2d's cost model (ours LIFO)",
 }
 SQRT2 = math.sqrt(2.0)
 
@@ -129,16 +134,21 @@ def run_case(case: Case, mode: str, repeats: int) -> Row:
     import pyastar2d
 
     conn = int(mode[0])
-    tie_break = mode.split("-")[1]
+    same = mode == "8-same"
+    tie_break = "lifo" if same else mode.split("-")[1]
     heuristic, diag = ("octile", True) if conn == 8 else ("manhattan", False)
     weights = np.where(case.blocked, np.inf, 1.0).astype(np.float32)
+
+    def one(s, t):
+        if same:  # unit-cost diagonals, corners may be cut, Chebyshev heuristic: pyastar2d's problem
+            return _search(case.blocked, s, t, 8, _astar.H_CHEBYSHEV, True, False, 1.0, True)
+        return grid_astar(case.blocked, s, t, connectivity=conn, heuristic=heuristic, tie_break=tie_break)
 
     def ours():
         out = []
         for s, t in case.queries:
             try:
-                out.append(grid_astar(case.blocked, s, t, connectivity=conn, heuristic=heuristic,
-                                      tie_break=tie_break))
+                out.append(one(s, t))
             except NoPathError:
                 out.append(None)
         return out
@@ -163,11 +173,11 @@ def run_case(case: Case, mode: str, repeats: int) -> Row:
     for p in other:
         if p is not None:
             length, c = _theirs_length_and_cuts(p, case.blocked)
-            theirs_len += length
+            theirs_len += len(p) - 1 if same else length  # its own metric (steps) in the "same" mode
             cuts += c
     return Row(case.name, mode, len(case.queries), statistics.median(t_ours), statistics.median(t_theirs),
                ours_len, theirs_len, cuts, sum(p.expanded for p in mine if p is not None),
-               case.optimal if conn == 8 else None)
+               case.optimal if conn == 8 and not same else None)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -187,7 +197,8 @@ def print_table(rows: list[Row]) -> None:
                       f"{r.ours_s / r.theirs_s:.2f}", f"{r.ours_len:.2f}", f"{r.theirs_len:.2f}",
                       str(r.cuts), "" if r.optimal is None else f"{r.optimal:.2f}", str(r.expanded))
     Console(width=200).print(table)
-    print("lengths and times of Moving AI rows are sums over all queries of the map")
+    print("lengths and times of Moving AI rows are sums over all queries of the map; "
+          "8-same lengths are step counts (diagonal = 1) for both")
 
 
 def bar_chart(rows: list[Row], path: Path) -> None:

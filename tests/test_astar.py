@@ -540,3 +540,21 @@ def test_every_movingai_query_has_its_optimal_length():
                 assert_valid_path(blocked, p, s, t)
             n += 1
     assert n == 600
+
+
+def test_pyastar2d_cost_model_used_by_the_benchmark():
+    """The private unit-diagonal, corner-cutting mode (benchmarks/astar_vs_pyastar2d.py "8-same")."""
+    from mnhs_ompl.search.astar import _search
+
+    gap = np.array([[False, True], [True, False]])
+    p = _search(gap, (0, 0), (1, 1), 8, _astar.H_CHEBYSHEV, True, False, 1.0, True)
+    assert p.cells.tolist() == [[0, 0], [1, 1]] and p.length == 1.0
+    rng = np.random.default_rng(4)
+    blocked = random_map(rng, 40, 40, 0.25)
+    s, t = random_free_cell(rng, blocked), random_free_cell(rng, blocked)
+    try:
+        steps = _search(blocked, s, t, 8, _astar.H_CHEBYSHEV, True, False, 1.0, True)
+        dijkstra = _search(blocked, s, t, 8, _astar.H_ZERO, False, False, 1.0, True)
+    except NoPathError:
+        pytest.fail("seed 4 is expected to give a connected query")
+    assert steps.length == dijkstra.length == len(steps.cells) - 1

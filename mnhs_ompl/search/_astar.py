@@ -55,6 +55,7 @@ H_OCTILE = 0
 H_EUCLIDEAN = 1
 H_MANHATTAN = 2
 H_ZERO = 3
+H_CHEBYSHEV = 4  # only for the unit-diagonal cost model (see ``astar_kernel``'s ``diag_cost``)
 
 # Cell states. BLOCKED cells are never entered, so blocking and search state share one byte per cell.
 UNSEEN = np.uint8(0)
@@ -82,6 +83,8 @@ def heuristic_value(code, ax, ay):
         return math.sqrt(float(ax * ax + ay * ay))
     if code == 2:
         return float(ax + ay)
+    if code == 4:
+        return float(max(ax, ay))
     return 0.0
 
 
@@ -104,13 +107,16 @@ def tie_key(counter, lifo, cell):
 
 
 @njit(cache=True)
-def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, g, f, parent, pos, heap, order):
+def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, diag_cost, cut_corners,
+                 g, f, parent, pos, heap, order):
     """A* from flat index s to t over the nx * ny grid whose ``state`` (uint8) is UNSEEN or BLOCKED.
 
     ``state`` is updated in place (OPEN, CLOSED). ``g``, ``f``, ``parent``, ``pos`` (nx * ny each) and
     ``heap`` (int64, 2 * (nx * ny + 1)) may be uninitialised: a cell's entries are read only once its
     state is OPEN or CLOSED. ``order`` is written only when ``record``. ``lifo`` reverses the
-    tie-break (see ``tie_key``). Returns (found, expanded, peak size of the open list).
+    tie-break (see ``tie_key``). ``diag_cost`` (SQRT2 for the model above) and ``cut_corners``
+    (False) exist so that a benchmark can also solve the cost model of other grid planners (diagonal
+    steps of cost 1, corners cut), with H_CHEBYSHEV. Returns (found, expanded, peak open-list size).
 
     The heap routines are written out inside this one function on purpose: numba reference-counts
     arrays passed to helper functions (an atomic increment and decrement per call), which in this loop
@@ -128,7 +134,7 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, g, f, parent, 
     offs = dys * nx + dxs
     costs = np.empty(nk, dtype=np.float64)
     for k in range(nk):
-        costs[k] = SQRT2 if dxs[k] != 0 and dys[k] != 0 else 1.0
+        costs[k] = diag_cost if dxs[k] != 0 and dys[k] != 0 else 1.0
     gx = t % nx
     gy = t // nx
     sx = s % nx
@@ -198,7 +204,8 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, g, f, parent, 
             sm = state[m]
             if sm == BLOCKED:
                 continue
-            if dx != 0 and dy != 0 and (state[n + dx] == BLOCKED or state[n + dy * nx] == BLOCKED):
+            if (dx != 0 and dy != 0 and not cut_corners
+                    and (state[n + dx] == BLOCKED or state[n + dy * nx] == BLOCKED)):
                 continue  # no corner cutting
             gm = gn + costs[k]
             fm = gm + heuristic_value(hcode, abs(mx - gx), abs(my - gy))
@@ -235,7 +242,7 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, g, f, parent, 
 
 
 @njit(cache=True)
-def trace_path(parent, nx, s, t):
+def trace_path(parent, nx, s, t, diag_cost):
     """Cells (ix, iy) from s to t along ``parent`` and the sum of their step costs, added from s."""
     k = 1
     n = t
@@ -251,7 +258,7 @@ def trace_path(parent, nx, s, t):
     length = 0.0
     for i in range(1, k):
         if cells[i, 0] != cells[i - 1, 0] and cells[i, 1] != cells[i - 1, 1]:
-            length += SQRT2
+            length += diag_cost
         else:
             length += 1.0
     return cells, length

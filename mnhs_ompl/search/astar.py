@@ -156,6 +156,17 @@ def grid_astar(
     sx, sy = _check_endpoint("start", start, arr)
     gx, gy = _check_endpoint("goal", goal, arr)
 
+    return _search(arr, (sx, sy), (gx, gy), connectivity, HEURISTICS[heuristic], tie_break == "lifo",
+                   record_order)
+
+
+def _search(arr: np.ndarray, start: tuple[int, int], goal: tuple[int, int], connectivity: int, hcode: int,
+            lifo: bool, record_order: bool, diag_cost: float = _astar.SQRT2,
+            cut_corners: bool = False) -> GridPath:
+    """The search itself, on validated input. ``diag_cost``/``cut_corners`` other than the defaults
+    (with ``_astar.H_CHEBYSHEV``) give the cost model of pyastar2d; only the benchmark uses them."""
+    sx, sy = start
+    gx, gy = goal
     ny, nx = arr.shape
     n = nx * ny
     ws = _take_workspace(n)
@@ -166,13 +177,13 @@ def grid_astar(
         s = sy * nx + sx
         t = gy * nx + gx
         found, expanded, _peak = _astar.astar_kernel(
-            ws.state, nx, ny, s, t, connectivity == 8, HEURISTICS[heuristic], tie_break == "lifo", record_order,
+            ws.state, nx, ny, s, t, connectivity == 8, hcode, lifo, record_order, diag_cost, cut_corners,
             ws.g, ws.f, ws.parent, ws.pos, ws.heap, order,
         )
         if not found:
             raise NoPathError(f"no {connectivity}-connected path from cell {(sx, sy)} to cell {(gx, gy)} "
                               f"({expanded} cells reachable)")
-        cells, length = _astar.trace_path(ws.parent, nx, s, t)
+        cells, length = _astar.trace_path(ws.parent, nx, s, t, diag_cost)
     finally:
         _give_workspace(ws)
     return GridPath(cells=cells, length=float(length), expanded=int(expanded),
