@@ -2,7 +2,7 @@
 
 Issue 3, part 1: the A* baseline must be a fair, well-optimised A*. Both run in one process on the same
 grids: the Moving AI maps of ``../shared/movingai`` (every query of each .scen file) and the C-space
-grids of the bundled 1000 x 1000 worlds (their start and goal). Times are medians of a few repeats,
+grids of the bundled 1000 x 1000 worlds (their start and goal). Times (CPU) are medians of repeats,
 each implementation warmed up first; the two alternate within a repeat so that they share the
 machine's load.
 
@@ -161,11 +161,13 @@ def run_case(case: Case, mode: str, repeats: int) -> Row:
     theirs()
     t_ours, t_theirs = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        # CPU time of this process: on a shared machine, less disturbed by other jobs than wall time
+        # (both run single-threaded in this process).
+        t0 = time.process_time()
         mine = ours()
-        t1 = time.perf_counter()
+        t1 = time.process_time()
         other = theirs()
-        t2 = time.perf_counter()
+        t2 = time.process_time()
         t_ours.append(t1 - t0)
         t_theirs.append(t2 - t1)
     ours_len = sum(p.length for p in mine if p is not None)
