@@ -411,14 +411,18 @@ class HMNHS(_CorePlanner):
     core = "mnhs_ompl.hierarchy:hmnhs"
 
     def __init__(self, si, alpha: int = 5, beta: int = 10, chunk: int = 50, resolution: float | None = None,
-                 world: Any = None, **kw: Any):
-        self.alpha, self.beta, self.chunk = int(alpha), int(beta), int(chunk)
-        kw.setdefault("name", f"HMNHS[a{alpha},b{beta},c{chunk}{_res_tag(resolution)}]")
+                 world: Any = None, params: Any = None, **kw: Any):
+        from mnhs_ompl.hierarchy import HMNHSParams
+
+        # every setting of the core is reachable: pass an HMNHSParams, or alpha/beta/chunk
+        self.params = params if params is not None else HMNHSParams(alpha=int(alpha), beta=int(beta),
+                                                                    chunk=int(chunk))
+        self.alpha, self.beta, self.chunk = self.params.alpha, self.params.beta, self.params.chunk
+        kw.setdefault("name", f"HMNHS[{self.params.tag()}{_res_tag(resolution)}]")
         super().__init__(si, resolution=resolution, world=world, **kw)
 
     def call_core(self, fn, grid, start_uv, goal_uv, stop):
-        params = {"alpha": self.alpha, "beta": self.beta, "chunk": self.chunk}
-        return fn(grid, start_uv, goal_uv, params, stop=stop)
+        return fn(grid, start_uv, goal_uv, self.params, stop=stop)
 
 
 class MNHS(_CorePlanner):
@@ -432,7 +436,8 @@ class MNHS(_CorePlanner):
         super().__init__(si, resolution=resolution, world=world, **kw)
 
     def call_core(self, fn, grid, start_uv, goal_uv, stop):
-        return fn(grid, start_uv, goal_uv, alpha=self.alpha, stop=stop)
+        res = fn(grid.blocked, _cell(grid, start_uv), _cell(grid, goal_uv), alpha=self.alpha, stop=stop)
+        return _CellPath(path_uv_of(res), True)
 
 
 class GridAStar(_CorePlanner):
@@ -453,12 +458,12 @@ class GridAStar(_CorePlanner):
     def call_core(self, fn, grid, start_uv, goal_uv, stop):
         if stop():
             raise SearchStopped("stopped before A* started")
-        def cell(uv: tuple[float, float]) -> tuple[int, int]:
-            return (min(max(int(math.floor(uv[0])), 0), grid.nx - 1),
-                    min(max(int(math.floor(uv[1])), 0), grid.ny - 1))
-
-        res = fn(grid.blocked, cell(start_uv), cell(goal_uv))
+        res = fn(grid.blocked, _cell(grid, start_uv), _cell(grid, goal_uv))
         return _CellPath(path_uv_of(res), True)
+
+
+def _cell(grid, uv: tuple[float, float]) -> tuple[int, int]:
+    return (min(max(int(math.floor(uv[0])), 0), grid.nx - 1), min(max(int(math.floor(uv[1])), 0), grid.ny - 1))
 
 
 class _CellPath:

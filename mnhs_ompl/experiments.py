@@ -1,0 +1,80 @@
+"""The paper's figure-8 experiment: vertices explored before the goal by MNHS and by A* on a maze.
+
+``PAPER_MAZE`` is the 10 x 9 maze of figure 8, read off the figure (a cell is free when either
+algorithm explored it; row 0 is the top row, start top-left, goal bottom-right). ``explore`` runs flat
+MNHS on the unit grid (8-connected, no corner cutting, Euclidean heuristic as in eq. 1) and returns the
+step at which each cell was expanded, as the figure prints it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mnhs_ompl.cells import CellMap
+from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.search.mnhs import mnhs
+
+PAPER_MAZE = (
+    "..........",
+    ".########.",
+    "........#.",
+    ".######.#.",
+    "......#.#.",
+    ".####.#.#.",
+    "....#...#.",
+    ".#########",
+    "..........",
+)
+PAPER_START = (0, 0)
+PAPER_GOAL = (9, 8)
+#: what figure 8 reports: the goal is explored at step 41 by MNHS (a) and 54 by A* (b)
+PAPER_EXPLORED = {"mnhs": 41, "astar": 54}
+
+
+def maze_array(rows=PAPER_MAZE) -> np.ndarray:
+    """Blocked cells as a bool array [row, column] from rows of '.' (free) and '#' (blocked)."""
+    return np.array([[ch != "." for ch in r] for r in rows], dtype=bool)
+
+
+def grid_maze(rows: int, cols: int, seed: int = 0) -> np.ndarray:
+    """A perfect maze of ``rows`` x ``cols`` rooms as a (2 rows + 1) x (2 cols + 1) blocked array."""
+    rng = np.random.default_rng(seed)
+    b = np.ones((2 * rows + 1, 2 * cols + 1), bool)
+    seen = np.zeros((rows, cols), bool)
+    stack = [(0, 0)]
+    seen[0, 0] = True
+    b[1, 1] = False
+    while stack:
+        i, j = stack[-1]
+        nb = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
+              if 0 <= i + di < rows and 0 <= j + dj < cols and not seen[i + di, j + dj]]
+        if not nb:
+            stack.pop()
+            continue
+        a, c = nb[int(rng.integers(len(nb)))]
+        seen[a, c] = True
+        b[2 * a + 1, 2 * c + 1] = False
+        b[i + a + 1, j + c + 1] = False
+        stack.append((a, c))
+    return b
+
+
+@dataclass(frozen=True)
+class Exploration:
+    alpha: int
+    explored: int  # vertices expanded before the goal was reached
+    order: np.ndarray  # [row, column] step of expansion, 0 = never
+    length: float
+
+
+def explore(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], alpha: int) -> Exploration:
+    """Flat MNHS (alpha = 1: A*) from cell ``start`` to ``goal`` (x = column, y = row)."""
+    grid = CSpaceGrid(blocked)
+    cmap = CellMap(grid, 1)
+    r = mnhs(cmap, (start[0] + 0.5, start[1] + 0.5), (goal[0] + 0.5, goal[1] + 0.5), alpha=alpha,
+             record_order=True)
+    order = np.zeros(blocked.shape, np.int32)
+    ids = np.arange(cmap.n)
+    order[cmap.y0[ids], cmap.x0[ids]] = r.order[ids]
+    return Exploration(alpha, r.expanded, order, r.length)
