@@ -34,7 +34,8 @@ def _waypoints(grid, path_uv: np.ndarray) -> list[tuple[float, float, float]]:
     return [(float(x), float(y), float(a)) for x, y, a in zip(xs, ys, yaw)]
 
 
-def _gen_json(r: float, traces) -> list[dict[str, Any]]:
+def generations_json(r: float, traces) -> list[dict[str, Any]]:
+    """Per-generation summaries for JSON (``mnhs plan --json``): lengths in world units."""
     return [{"index": t.index, "length": t.length * r, "fitness": t.fitness, "grayness": t.grayness,
              "leaves": t.leaves, "passed": t.passed, "time_s": t.time_s} for t in traces]
 
@@ -80,7 +81,7 @@ def plan_grid(grid, start_uv, goal_uv, planner: str = "hmnhs", *, time_limit: fl
             status = "exact" if res.certain else "approximate"
             return PlanOutcome(status=status, planner=name, waypoints=_waypoints(grid, res.path_uv),
                                length=res.length * res_m, raw_length=res.raw_length * res_m,
-                               time_s=time.perf_counter() - t0, generations=_gen_json(res_m, res.generations),
+                               time_s=time.perf_counter() - t0, generations=generations_json(res_m, res.generations),
                                message="" if res.certain else "stopped before the path was final; not verified",
                                extra={"result": res, "time_to_first_s": res.time_to_first_s,
                                       "expanded": res.expanded})

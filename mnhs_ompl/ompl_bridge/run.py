@@ -143,7 +143,10 @@ def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = 
     res = getattr(p, "last_result", None)
     gens = getattr(res, "generations", None)
     if gens:
-        outcome.generations = list(gens)
+        from mnhs_ompl.planning import generations_json
+
+        outcome.generations = generations_json(world.resolution, gens)
+        extra["result"] = res
     if not ss.haveSolutionPath() or status not in ("exact", "approximate"):
         if status == "timeout" and not outcome.message:
             outcome.message = f"no path within {time_limit:g} s"
