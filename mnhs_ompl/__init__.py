@@ -9,9 +9,23 @@ from __future__ import annotations
 from mnhs_ompl.cells import CellMap
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, WorldError
 from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.hierarchy import HMNHSParams, PlanResult, hmnhs
+from mnhs_ompl.outcome import PlanOutcome
+from mnhs_ompl.planning import plan_world
+from mnhs_ompl.search import grid_astar, mnhs
 from mnhs_ompl.worlds import Obstacle, Pose, Robot, World, bundled_worlds, load_world
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    # the OMPL planners import ompl; keep ``import mnhs_ompl`` free of it until they are asked for
+    if name in ("HMNHS", "MNHS", "GridAStar"):
+        from mnhs_ompl.ompl_bridge import planner
+
+        return getattr(planner, name)
+    raise AttributeError(f"module 'mnhs_ompl' has no attribute {name!r}")
+
 
 __all__ = [
     "CellMap",
@@ -27,4 +41,14 @@ __all__ = [
     "bundled_worlds",
     "load_world",
     "__version__",
+    "HMNHS",
+    "MNHS",
+    "GridAStar",
+    "hmnhs",
+    "HMNHSParams",
+    "plan_world",
+    "PlanOutcome",
+    "PlanResult",
+    "grid_astar",
+    "mnhs",
 ]

@@ -42,14 +42,16 @@ def generations_json(r: float, traces) -> list[dict[str, Any]]:
 
 def plan_world(world: World, planner: str = "hmnhs", *, time_limit: float | None = 10.0, alpha: int = 5,
                beta: int = 10, chunk: int = 50, seed: int | None = None, record_leaves: bool = False,
-               params=None, **settings: Any) -> PlanOutcome:
+               params=None, quiet_ompl: bool = True, **settings: Any) -> PlanOutcome:
     """Plan on ``world`` with ``planner``; never raises for planning failures, only for bad arguments."""
     planner = planner.lower()
     if time_limit is not None and not time_limit > 0:
         raise MnhsError(f"time limit must be positive, got {time_limit}")
     if planner in OMPL_PLANNERS:
-        from mnhs_ompl.ompl_bridge.run import solve_world
+        from mnhs_ompl.ompl_bridge.run import set_ompl_log_level, solve_world
 
+        if quiet_ompl:
+            set_ompl_log_level("warn")  # OMPL's Info lines go to stdout and would mix into JSON output
         return solve_world(world, planner, time_limit=time_limit or 10.0, seed=seed, **settings)
     grid = world.cspace
     out = plan_grid(grid, grid.to_units(*world.start.xy), grid.to_units(*world.goal.xy), planner,

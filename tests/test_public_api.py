@@ -59,3 +59,22 @@ def test_submodule_all_lists_exist():
             if not hasattr(mod, n):
                 bad.append(f"{info.name}.{n}")
     assert not bad
+
+
+def test_core_imports_without_ompl_or_pybullet():
+    """Only the OMPL adapter imports ompl and only mnhs_sim imports pybullet (design rule)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, mnhs_ompl, mnhs_ompl.hierarchy, mnhs_ompl.search, mnhs_ompl.cells, "
+            "mnhs_ompl.planning, mnhs_ompl.paths; "
+            "bad = [m for m in ('ompl', 'pybullet', 'fcl') if m in sys.modules]; print(bad); "
+            "sys.exit(1 if bad else 0)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_ompl_planners_are_reachable_lazily():
+    import ompl.base  # noqa: F401
+
+    assert mnhs_ompl.HMNHS.__name__ == "HMNHS"
