@@ -41,25 +41,15 @@ def polyline_free(blocked: np.ndarray, pts) -> bool:
 
 def portals(cmap: CellMap, cells) -> list[tuple[np.ndarray, np.ndarray]]:
     """(left, right) endpoints of each portal along the cell chain, as seen in the direction of travel."""
-    out = []
-    for a, b in zip(cells[:-1], cells[1:]):
-        x0, y0, x1, y1 = cmap.portal(int(a), int(b))
-        p = np.array([x0, y0])
-        q = np.array([x1, y1])
-        ca = np.array(cmap.center(int(a)))
-        cb = np.array(cmap.center(int(b)))
-        d = cb - ca
-        cr = d[0] * (q[1] - p[1]) - d[1] * (q[0] - p[0])
-        out.append((q, p) if cr > 0 else (p, q))
-    return out
+    left, right = cmap.portal_chain(cells)
+    return list(zip(left, right))
 
 
 def raw_path(cmap: CellMap, cells, start, goal) -> np.ndarray:
-    pts = [np.asarray(start, float)]
-    for left, right in portals(cmap, cells):
-        pts.append(0.5 * (left + right))
-    pts.append(np.asarray(goal, float))
-    return _dedupe(np.array(pts))
+    """Start, the midpoint of every portal along the cells, goal."""
+    left, right = cmap.portal_chain(cells)
+    pts = np.vstack([np.asarray(start, float)[None, :], 0.5 * (left + right), np.asarray(goal, float)[None, :]])
+    return _dedupe(pts)
 
 
 def _cross(a, b, c) -> float:
@@ -73,9 +63,9 @@ def _close(a, b) -> bool:
 
 def funnel(start, goal, ports: list[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
     """Shortest path from start to goal through the portal segments, in order (funnel algorithm)."""
-    s = np.asarray(start, float)
-    g = np.asarray(goal, float)
-    P = [(s, s)] + list(ports) + [(g, g)]
+    s = (float(start[0]), float(start[1]))
+    g = (float(goal[0]), float(goal[1]))
+    P = [(s, s)] + [((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))) for a, b in ports] + [(g, g)]
     path = [s]
     apex = s
     left = s

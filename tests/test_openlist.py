@@ -31,9 +31,9 @@ def test_skiplist_matches_sorted_reference():
             assert list(out[:k]) == ref
         if ref:
             assert sl_first(fwd) == ref[0]
-            assert sl_last(fwd) == ref[-1]
+            assert sl_last(fwd, lvl) == ref[-1]
             a = float(rng.uniform(-1, 41))
             exp = next((v for v in ref if live[v][0] >= a), -1)
-            assert sl_ceiling(fwd, key, a) == exp
+            assert sl_ceiling(fwd, lvl, key, a) == exp
         else:
-            assert sl_first(fwd) == -1 and sl_last(fwd) == -1
+            assert sl_first(fwd) == -1 and sl_last(fwd, lvl) == -1

@@ -16,13 +16,13 @@ from numba import njit
 # keeps a path from squeezing between two blocked cells that touch at a corner.
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def block_gray(sat, x0, y0, w, h):
     b = sat[y0 + h, x0 + w] - sat[y0, x0 + w] - sat[y0 + h, x0] + sat[y0, x0]
     return 1.0 - b / (w * h)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def locate(ix, iy, x0, y0, w, h, alive, first_child, cx, cy, mx):
     """Leaf covering unit cell (ix, iy): its chunk, then down the quadtree (O(depth), no raster).
 
@@ -100,7 +100,7 @@ def fill_owner(n, x0, y0, w, h, alive, owner):
             owner[y0[c]:y0[c] + h[c], x0[c]:x0[c] + w[c]] = c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _corner(c, xi, yi, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt):
     ny = blocked.shape[0]
     nx = blocked.shape[1]
@@ -127,7 +127,7 @@ def _corner(c, xi, yi, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, ma
     return cnt + 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def neighbors(c, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out):
     """Write the leaves adjacent to leaf ``c`` (sharing an edge or a corner) into ``out``; return count.
 
@@ -206,3 +206,57 @@ def portal(a, b, x0, y0, w, h, out):
     out[1] = ly
     out[2] = hx
     out[3] = hy
+
+
+@njit(cache=True)
+def portal_chain(cells, x0, y0, w, h, left, right):
+    """Portals along a chain of adjacent leaves, as (left, right) endpoints seen in the travel direction."""
+    for i in range(cells.shape[0] - 1):
+        a = cells[i]
+        b = cells[i + 1]
+        lx = max(x0[a], x0[b])
+        hx = min(x0[a] + w[a], x0[b] + w[b])
+        ly = max(y0[a], y0[b])
+        hy = min(y0[a] + h[a], y0[b] + h[b])
+        dx = (x0[b] + 0.5 * w[b]) - (x0[a] + 0.5 * w[a])
+        dy = (y0[b] + 0.5 * h[b]) - (y0[a] + 0.5 * h[a])
+        cr = dx * (hy - ly) - dy * (hx - lx)
+        if cr > 0:
+            left[i, 0] = hx
+            left[i, 1] = hy
+            right[i, 0] = lx
+            right[i, 1] = ly
+        else:
+            left[i, 0] = lx
+            left[i, 1] = ly
+            right[i, 0] = hx
+            right[i, 1] = hy
+
+
+@njit(cache=True)
+def descendants(cells, alive, first_child, n_child, out):
+    """Leaves now covering each given cell (the cell itself if it is still a leaf); returns the count."""
+    k = 0
+    stack = np.empty(64, np.int32)
+    for t in range(cells.shape[0]):
+        top = 0
+        stack[top] = cells[t]
+        top += 1
+        while top > 0:
+            top -= 1
+            x = stack[top]
+            if alive[x]:
+                if k >= out.shape[0]:
+                    return -1
+                out[k] = x
+                k += 1
+            else:
+                f = first_child[x]
+                for j in range(n_child[x]):
+                    if top >= stack.shape[0]:
+                        grown = np.empty(2 * stack.shape[0], np.int32)
+                        grown[:top] = stack[:top]
+                        stack = grown
+                    stack[top] = f + j
+                    top += 1
+    return k

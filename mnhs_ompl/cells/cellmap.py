@@ -173,6 +173,22 @@ class CellMap:
                 stack.extend(int(k) for k in self.children(x))
         return out
 
+    def descendant_leaves_of(self, cells) -> np.ndarray:
+        """Unique leaves covering any of the given cells (vectorised ``descendant_leaves``)."""
+        ids = np.ascontiguousarray(cells, dtype=np.int32)
+        out = np.empty(max(self.n, 1), np.int32)
+        k = K.descendants(ids, self.alive, self.first_child, self.n_child, out)
+        return np.unique(out[:k])
+
+    def portal_chain(self, cells) -> tuple[np.ndarray, np.ndarray]:
+        """(left, right) endpoint arrays of the portals along a chain of adjacent leaves."""
+        ids = np.ascontiguousarray(cells, dtype=np.int32)
+        m = max(ids.shape[0] - 1, 0)
+        left = np.empty((m, 2))
+        right = np.empty((m, 2))
+        K.portal_chain(ids, self.x0, self.y0, self.w, self.h, left, right)
+        return left, right
+
     def is_decomposable(self, c: int) -> bool:
         return self.w[c] > 1 or self.h[c] > 1
 

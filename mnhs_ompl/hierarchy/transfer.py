@@ -34,16 +34,9 @@ def traced_cells(state: SearchState, picks: np.ndarray, path: np.ndarray) -> np.
     parts = [path]
     for b in picks:
         parts.append(state.path_to(int(b)))
-    return np.unique(np.concatenate(parts)) if parts else np.empty(0, np.int32)
+    return np.unique(np.concatenate(parts))
 
 
 def reduced_graph_set(cmap: CellMap, old_cells: np.ndarray) -> np.ndarray:
     """Replace decomposed cells by the leaves that now cover them."""
-    out: list[int] = []
-    for c in old_cells:
-        c = int(c)
-        if cmap.alive[c]:
-            out.append(c)
-        else:
-            out.extend(cmap.descendant_leaves(c))
-    return np.unique(np.asarray(out, dtype=np.int32))
+    return cmap.descendant_leaves_of(old_cells)

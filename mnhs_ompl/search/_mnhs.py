@@ -31,7 +31,7 @@ EXHAUSTED = 1
 BUDGET = 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _point(m, x0, y0, w, h, start_leaf, goal_leaf, sx, sy, gx, gy):
     if m == start_leaf:
         return sx, sy
@@ -40,7 +40,7 @@ def _point(m, x0, y0, w, h, start_leaf, goal_leaf, sx, sy, gx, gy):
     return x0[m] + 0.5 * w[m], y0[m] + 0.5 * h[m]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _key(mode, g, lg, hh, invk, fmax):
     if mode == 0:
         return g + hh
@@ -101,14 +101,14 @@ def run(x0, y0, w, h, gray, alive, first_child, cx, cy, mx, blocked, mark, start
         ns = 1
         sel[0] = first
         if alpha > 1:
-            last = sl_last(fwd)
+            last = sl_last(fwd, lvl)
             kmin = key[first]
             kmax = key[last]
             width = (kmax - kmin) / alpha
             if width > 0.0:
                 for b in range(1, alpha):
                     lo = kmin + b * width
-                    x = sl_ceiling(fwd, key, lo)
+                    x = sl_ceiling(fwd, lvl, key, lo)
                     if x == -1:
                         break
                     if b < alpha - 1 and key[x] >= lo + width:

@@ -17,10 +17,15 @@ LEVELS = 24
 
 
 def new_skiplist(cap: int):
-    """Arrays of an empty skip list over vertex ids 0..cap-1: (fwd, lvl, rng)."""
+    """Arrays of an empty skip list over vertex ids 0..cap-1: (fwd, lvl, rng).
+
+    ``rng[0]`` is the xorshift state; ``rng[1:]`` is scratch space for the insert path (kept here so
+    that an insert allocates nothing).
+    """
     fwd = np.full((cap + 1, LEVELS), -1, np.int32)
     lvl = np.zeros(cap + 1, np.int8)
-    rng = np.array([0x9E3779B97F4A7C15 & 0x7FFFFFFFFFFFFFFF], np.int64)
+    rng = np.zeros(LEVELS + 1, np.int64)
+    rng[0] = 0x9E3779B97F4A7C15 & 0x7FFFFFFFFFFFFFFF
     return fwd, lvl, rng
 
 
@@ -31,7 +36,7 @@ def _less(key, tie, a, b):
     return ka < kb or (ka == kb and tie[a] < tie[b])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _random_level(rng):
     x = rng[0]
     x ^= (x << 13) & 0x7FFFFFFFFFFFFFFF
@@ -48,31 +53,33 @@ def _random_level(rng):
     return lv
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sl_insert(fwd, lvl, rng, key, tie, x):
     head = fwd.shape[0] - 1
-    update = np.empty(LEVELS, np.int32)
+    h = _random_level(rng)
+    if h > lvl[head]:
+        lvl[head] = h  # the head's level is the highest level in use: searches start there
     cur = head
-    for lv in range(LEVELS - 1, -1, -1):
+    for lv in range(lvl[head] - 1, -1, -1):
         nxt = fwd[cur, lv]
         while nxt != -1 and _less(key, tie, nxt, x):
             cur = nxt
             nxt = fwd[cur, lv]
-        update[lv] = cur
-    h = _random_level(rng)
+        rng[1 + lv] = cur
     for lv in range(h):
-        fwd[x, lv] = fwd[update[lv], lv]
-        fwd[update[lv], lv] = x
+        u = rng[1 + lv]
+        fwd[x, lv] = fwd[u, lv]
+        fwd[u, lv] = x
     for lv in range(h, LEVELS):
         fwd[x, lv] = -1
     lvl[x] = h
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sl_remove(fwd, lvl, key, tie, x):
     head = fwd.shape[0] - 1
     cur = head
-    for lv in range(LEVELS - 1, -1, -1):
+    for lv in range(lvl[head] - 1, -1, -1):
         nxt = fwd[cur, lv]
         while nxt != -1 and nxt != x and _less(key, tie, nxt, x):
             cur = nxt
@@ -82,15 +89,15 @@ def sl_remove(fwd, lvl, key, tie, x):
     lvl[x] = 0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sl_first(fwd):
     return fwd[fwd.shape[0] - 1, 0]
 
 
-@njit(cache=True)
-def sl_last(fwd):
+@njit(cache=True, inline="always")
+def sl_last(fwd, lvl):
     cur = fwd.shape[0] - 1
-    for lv in range(LEVELS - 1, -1, -1):
+    for lv in range(lvl[cur] - 1, -1, -1):
         nxt = fwd[cur, lv]
         while nxt != -1:
             cur = nxt
@@ -100,11 +107,11 @@ def sl_last(fwd):
     return cur
 
 
-@njit(cache=True)
-def sl_ceiling(fwd, key, a):
+@njit(cache=True, inline="always")
+def sl_ceiling(fwd, lvl, key, a):
     """First vertex with key >= a (or -1)."""
     cur = fwd.shape[0] - 1
-    for lv in range(LEVELS - 1, -1, -1):
+    for lv in range(lvl[cur] - 1, -1, -1):
         nxt = fwd[cur, lv]
         while nxt != -1 and key[nxt] < a:
             cur = nxt
