@@ -1,8 +1,8 @@
 """Issue 4's "done" tests for the real planners: HMNHS (and flat MNHS, grid A*) as OMPL planners on every
 bundled world, and in one ompl.tools.Benchmark with RRT* and PRM.
 
-They need the search core (``mnhs_ompl.hierarchy.hmnhs``, ``mnhs_ompl.search.mnhs.mnhs_grid``,
-``mnhs_ompl.search.astar.grid_astar``); on a branch without it they are skipped with that reason.
+They use the real search core (``mnhs_ompl.hierarchy.hmnhs``, ``mnhs_ompl.search.mnhs.mnhs_grid``,
+``mnhs_ompl.search.astar.grid_astar``); a missing core is a failure, not a skip.
 """
 from __future__ import annotations
 
@@ -16,8 +16,7 @@ from mnhs_ompl.worlds import bundled_worlds, load_world
 
 
 def _need(cls):
-    if not cls.core_available():
-        pytest.skip(f"search core {cls.core.replace(':', '.')} is not in this tree yet")
+    assert cls.core_available(), f"search core {cls.core} is missing"
 
 
 @pytest.mark.parametrize("name", bundled_worlds())
