@@ -100,3 +100,19 @@ def test_shorten_never_lengthens_and_stays_free():
     assert polyline_free(b, s) and polyline_free_sampled(b, s)
     assert polyline_length(s) <= polyline_length(pts) + 1e-9
     assert np.allclose(s[0], pts[0]) and np.allclose(s[-1], pts[-1])
+
+
+def test_tighten_pulls_a_detour_taut_and_stays_free():
+    from mnhs_ompl.paths import tighten
+
+    b = np.zeros((40, 40), bool)
+    b[10:30, 18:22] = True  # one block; a wide detour around it
+    pts = np.array([(2.0, 20.0), (2.0, 38.0), (38.0, 38.0), (38.0, 20.0)])
+    assert polyline_free(b, pts)
+    t = tighten(b, pts)
+    assert polyline_free(b, t) and polyline_free_sampled(b, t, step=0.01)
+    assert np.allclose(t[0], pts[0]) and np.allclose(t[-1], pts[-1])
+    # the taut path passes the block's top corners (18, 30) and (22, 30)
+    taut = np.hypot(16, 10) + 4 + np.hypot(16, 10)
+    assert polyline_length(t) <= polyline_length(pts)
+    assert polyline_length(t) == pytest.approx(taut, rel=2e-3)
