@@ -37,7 +37,7 @@ def main() -> None:
     ap.add_argument("--time-limit", type=float, default=20.0)
     ap.add_argument("--worlds", default="free,single,scalability,scatter,maze")
     args = ap.parse_args()
-    console = Console()
+    console = Console(width=150)
     t = Table(title=f"paper-literal vs default HMNHS (time limit {args.time_limit:g} s per run)")
     for c in ("world", "variant", "status", "generations", "time (ms)", "length (m)"):
         t.add_column(c)
