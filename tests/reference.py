@@ -78,23 +78,7 @@ def random_map(rng, ny: int, nx: int, kind: str) -> np.ndarray:
             b[rng.integers(0, ny), x] = False
         return b
     if kind == "maze":
-        b = np.ones((ny, nx), bool)
-        cy, cx = (ny - 1) // 2, (nx - 1) // 2
-        seen = np.zeros((max(cy, 1), max(cx, 1)), bool)
-        stack = [(0, 0)]
-        seen[0, 0] = True
-        b[1, 1] = False
-        while stack:
-            i, j = stack[-1]
-            nb = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
-                  if 0 <= i + di < seen.shape[0] and 0 <= j + dj < seen.shape[1] and not seen[i + di, j + dj]]
-            if not nb:
-                stack.pop()
-                continue
-            a, c = nb[rng.integers(len(nb))]
-            seen[a, c] = True
-            b[2 * a + 1, 2 * c + 1] = False
-            b[i + a + 1, j + c + 1] = False
-            stack.append((a, c))
-        return b
+        from mnhs_ompl.experiments import grid_maze
+
+        return grid_maze(max((ny - 1) // 2, 1), max((nx - 1) // 2, 1), seed=int(rng.integers(1 << 30)))
     raise ValueError(kind)
