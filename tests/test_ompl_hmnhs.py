@@ -50,3 +50,43 @@ def test_benchmark_hmnhs_rrtstar_prm(tmp_path):
     assert counts == {("small", "HMNHS[a5,b10,c50]"): 2, ("small", "RRTstar"): 2, ("small", "PRM"): 2}
     hm = next(s for s in res.summaries["small"] if s.planner.startswith("HMNHS"))
     assert hm.successes == 2
+
+
+def _walled_goal_world():
+    from mnhs_ompl.worlds import parse_world
+
+    g = (4.0, 4.0)
+    walls = [{"type": "box", "center": [g[0], g[1] + 0.6], "size": [1.4, 0.2]},
+             {"type": "box", "center": [g[0], g[1] - 0.6], "size": [1.4, 0.2]},
+             {"type": "box", "center": [g[0] + 0.6, g[1]], "size": [0.2, 1.4]},
+             {"type": "box", "center": [g[0] - 0.6, g[1]], "size": [0.2, 1.4]}]
+    return parse_world({"workspace": {"width": 5.0, "height": 5.0, "resolution": 0.05},
+                        "robot": {"radius": 0.1}, "start": [0.5, 0.5, 0.0], "goal": [g[0], g[1], 0.0],
+                        "obstacles": walls}, "<enclosed goal>")
+
+
+def test_unreachable_goal_is_infeasible_in_finite_time():
+    world = _walled_goal_world()
+    ss = make_problem(world)
+    ss.setPlanner(HMNHS(ss.getSpaceInformation(), world=world, chunk=10))
+    st = ss.solve(30.0)
+    assert st.getStatus() == ob.PlannerStatus.INFEASIBLE, st.asString()
+
+
+def test_solve_honours_the_termination_condition():
+    from mnhs_ompl.hierarchy import HMNHSParams
+
+    world = load_world("maze")
+    ss = make_problem(world)
+    planner = HMNHS(ss.getSpaceInformation(), world=world, params=HMNHSParams.paper_literal())
+    ss.setPlanner(planner)
+    st = ss.solve(0.3)
+    # the paper-literal variant needs tens of seconds on the maze (benchmarks/literal_vs_default.py):
+    # the condition stops it with the best path so far (approximate, or exact if every segment happens
+    # to pass checkMotion) or with none (timeout)
+    res = planner.last_result
+    if st.getStatus() == ob.PlannerStatus.TIMEOUT:
+        assert res is None or getattr(res, "stopped", True)
+    else:
+        assert st.getStatus() in (ob.PlannerStatus.APPROXIMATE_SOLUTION, ob.PlannerStatus.EXACT_SOLUTION)
+        assert res.stopped and not res.certain
