@@ -1,6 +1,8 @@
 """``mnhs sim WORLD`` end to end: plan with ``mnhs_ompl.planning.plan_world``, drive, report, draw.
 
-Needs the planning front end (``mnhs_ompl/planning.py``, written on the planner branch)."""
+The planning time limit is generous: with a cold numba cache (a fresh clone, or this test run alone)
+the first HMNHS call compiles its kernels inside the limit (about 5-7 s), and at 5 s it returned an
+approximate, unverified path through the obstacles (measured), which the robot then drove into."""
 from __future__ import annotations
 
 import json
@@ -9,10 +11,10 @@ from mnhs_ompl.cli import main
 
 
 def test_sim_plans_and_drives_the_small_world_without_contact(tmp_path, capsys):
-    code = main(["sim", "small", "--json", "-o", str(tmp_path), "--time-limit", "5"])
+    code = main(["sim", "small", "--json", "-o", str(tmp_path), "--time-limit", "120"])
     out = capsys.readouterr().out
     report = json.loads(out)
-    assert report["plan"]["status"] in ("exact", "approximate"), report["plan"]
+    assert report["plan"]["status"] == "exact", report["plan"]
     assert report["status"] == "reached" and report["reached"] is True, report
     assert report["contacts"] == 0 and report["first_contact"] is None
     assert report["min_clearance"] > 0.0
