@@ -1,8 +1,9 @@
 """Pictures of an execution (issue 5, "Command line and pictures").
 
 ``plot_execution``: a top-down PNG of the world (``mnhs_ompl.plots.draw_world``) with the planned path,
-the driven trajectory and the first contact. ``GifRecorder``: an optional headless video, frames from
-pybullet's TinyRenderer (``ER_TINY_RENDERER``, no display or GPU needed) written as a GIF with Pillow.
+the driven trajectory and the first contact (``draw_execution`` draws a run on any axes, e.g. one panel
+of a grid of runs). ``GifRecorder``: an optional headless video, frames from pybullet's TinyRenderer
+(``ER_TINY_RENDERER``, no display or GPU needed) written as a GIF with Pillow.
 The camera follows the robot from behind and above in large worlds and shows the whole arena in
 small ones (at most ``SMALL_WORLD`` metres across).
 """
@@ -29,25 +30,36 @@ SMALL_WORLD = 12.0
 def plot_execution(world: World, report: ExecutionReport, path: str | Path, *,
                    title: str | None = None) -> Path:
     """Write the top-down picture of a run to ``path`` (PNG) and return the path."""
-    head = (f"{report.status}: contacts {report.contacts}, min clearance "
+    fig, ax = world_figure(world, title=f"{title or world.name}\n{headline(report)}")
+    draw_execution(ax, world, report)
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
+    return save(fig, path)
+
+
+def headline(report: ExecutionReport) -> str:
+    """One line: status, contacts, min clearance, max deviation, simulated time."""
+    return (f"{report.status}: contacts {report.contacts}, min clearance "
             f"{_fmt(report.min_clearance)} m, max deviation {report.max_deviation:.3f} m, "
             f"{report.sim_time_s:.1f} s")
-    fig, ax = world_figure(world, title=f"{title or world.name}\n{head}")
-    draw_path(ax, [w[:2] for w in report.waypoints], color="tab:blue", lw=1.2, ls="--", marker=".", ms=4,
-              label="planned path")
+
+
+def draw_execution(ax, world: World, report: ExecutionReport, *, lw: float = 1.4,
+                   marker_size: float = 13) -> None:
+    """Planned path, driven trajectory, first contact and the robot's final pose on an axes that already
+    shows the world (``mnhs_ompl.plots.draw_world``); for a figure of one run or a grid of runs."""
+    draw_path(ax, [w[:2] for w in report.waypoints], color="tab:blue", lw=0.85 * lw, ls="--", marker=".",
+              ms=4 * lw / 1.4, label="planned path")
     tr = report.trajectory
-    draw_path(ax, tr[:, :2], color="tab:orange", lw=1.4, label="driven", zorder=6)
+    draw_path(ax, tr[:, :2], color="tab:orange", lw=lw, label="driven", zorder=6)
     if report.first_contact is not None:
         c = report.first_contact
-        ax.plot(c.x, c.y, "X", color="m", ms=13, mec="k", zorder=8,
+        ax.plot(c.x, c.y, "X", color="m", ms=marker_size, mec="k", zorder=8,
                 label=f"first contact (obstacle {c.obstacle}, t={c.t:.1f} s)")
     if len(tr):
         x, y, yaw = tr[-1, :3]
         r = world.robot.radius
         ax.add_patch(_disc(x, y, r))
         ax.plot([x, x + r * math.cos(yaw)], [y, y + r * math.sin(yaw)], color="k", lw=1, zorder=7)
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
-    return save(fig, path)
 
 
 def _disc(x: float, y: float, r: float):

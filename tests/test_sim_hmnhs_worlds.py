@@ -37,3 +37,15 @@ def test_hmnhs_path_is_driven_to_the_goal_without_contact(name):
     assert r.driven_length == pytest.approx(plan.length, rel=0.02, abs=0.05)
     end = shapely.Point(r.trajectory[-1, :2])
     assert end.distance(shapely.Point(world.goal.xy)) <= r.goal_tolerance
+
+
+def test_straight_line_through_the_scatter_world_is_caught_as_a_collision():
+    """The same check on a 1000 x 1000 world can fail: start to goal in a straight line hits a scatterer."""
+    world = load_world("scatter")
+    line = shapely.LineString([world.start.xy, world.goal.xy])
+    hit = [i for i, o in enumerate(world.obstacles) if o.geometry.distance(line) < world.robot.radius]
+    assert hit
+    r = execute_path(world, [world.start.xy, world.goal.xy], stop_on_contact=True)
+    assert r.status == "collision" and r.contacts > 0 and not r.reached
+    assert r.first_contact is not None and r.first_contact.obstacle in hit
+    assert r.min_clearance is not None and r.min_clearance <= 0.0
