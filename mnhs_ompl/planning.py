@@ -69,6 +69,9 @@ def plan_grid(grid, start_uv, goal_uv, planner: str = "hmnhs", *, time_limit: fl
         raise MnhsError(f"unknown planner {planner!r}; expected one of {', '.join(GRID_PLANNERS + OMPL_PLANNERS)}")
     start = (float(start_uv[0]), float(start_uv[1]))
     goal = (float(goal_uv[0]), float(goal_uv[1]))
+    from mnhs_ompl.hierarchy import warm_up
+
+    warm_up()  # kernel loading/compiling happens before the time limit starts
     stop = _deadline(time_limit)
     t0 = time.perf_counter()
     name = planner

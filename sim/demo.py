@@ -82,12 +82,9 @@ def run_demo(world_name: str = "scalability", out_dir: str | Path = "report", *,
 
 
 def _warm_up() -> None:
-    from mnhs_ompl.grid import CSpaceGrid
-    from mnhs_ompl.hierarchy import hmnhs
+    from mnhs_ompl.hierarchy import warm_up
 
-    b = np.zeros((16, 16), bool)
-    b[4:12, 8] = True
-    hmnhs(CSpaceGrid(b), (0.5, 0.5), (15.5, 15.5), HMNHSParams(chunk=4))
+    warm_up()
 
 
 def draw_report(report: DemoReport, out: Path) -> list[Path]:

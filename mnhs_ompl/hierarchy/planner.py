@@ -231,4 +231,23 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
                       cellmap=cmap)
 
 
-__all__ = ["HMNHSParams", "PlanResult", "hmnhs"]
+_warm = {"done": False}
+
+
+def warm_up() -> None:
+    """Load (or, on a cold cache, compile) every numba kernel the planner uses, once per process.
+
+    Front ends call it before they start a time limit: compiling is not planning (a cold cache costs
+    several seconds once after installation; a warm one a few hundred milliseconds per process).
+    """
+    if _warm["done"]:
+        return
+    b = np.zeros((24, 24), bool)
+    b[4:20, 11:13] = True
+    grid = CSpaceGrid(b)
+    for p in (HMNHSParams(chunk=6, alpha=2, beta=3), HMNHSParams.paper_literal(chunk=6, alpha=2, beta=3)):
+        hmnhs(grid, (1.5, 1.5), (22.5, 22.5), p)
+    _warm["done"] = True
+
+
+__all__ = ["HMNHSParams", "PlanResult", "hmnhs", "warm_up"]

@@ -155,6 +155,9 @@ class GridPlanner(ob.Planner):
     def setup(self) -> None:
         super().setup()
         self.cell_source()
+        from mnhs_ompl.hierarchy import warm_up
+
+        warm_up()  # SimpleSetup runs setup() before it starts the time limit: compiling is not planning
 
     def clear(self) -> None:
         super().clear()
