@@ -28,6 +28,22 @@ class WorldError(MnhsError, ValueError):
         super().__init__(f"{where}: {problem} (value: {shown})")
 
 
+class CampaignError(MnhsError, ValueError):
+    """A benchmark campaign file (or the campaign built from the command line) is invalid: names the file,
+    the field (a path such as ``planners[2].settings``) and the value, like ``WorldError``."""
+
+    def __init__(self, file: str | Path | None, field: str | None, value: Any, problem: str):
+        self.file = str(file) if file is not None else "<campaign>"
+        self.field = field
+        self.value = value
+        self.problem = problem
+        where = self.file if field is None else f"{self.file}: field '{field}'"
+        shown = repr(value)
+        if len(shown) > 80:
+            shown = shown[:77] + "..."
+        super().__init__(f"{where}: {problem} (value: {shown})")
+
+
 class NoPathError(MnhsError):
     """The search proved that no path exists between start and goal at the unit resolution."""
 

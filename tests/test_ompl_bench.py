@@ -62,7 +62,7 @@ def test_mnhs_bench_command_prints_tables_and_no_nanobind_noise(tmp_path):
     assert proc.returncode == 0, text[-3000:]
     assert "nanobind" not in text and "leaked" not in text
     assert "RRTConnect" in proc.stdout and "PRM" in proc.stdout and "benchmark.db" in proc.stdout
-    for name in ("small.log", "benchmark.db", "small.png"):
+    for name in ("logs/000-small--rrtconnect.log", "logs/001-small--prm.log", "benchmark.db", "small.png"):
         assert (tmp_path / "out" / name).is_file()
 
 

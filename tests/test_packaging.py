@@ -53,3 +53,12 @@ def test_bundled_world_files_are_package_data():
     for f in (ROOT / "worlds").iterdir():
         if f.is_file() and f.name != "__init__.py" and not f.name.endswith(".pyc"):
             assert any(f.match(p) for p in patterns), f"{f.name} would not be installed"
+
+
+def test_bundled_campaign_files_are_package_data():
+    patterns = _config()["package-data"]["mnhs_ompl.bench"]
+    files = sorted((ROOT / "mnhs_ompl" / "bench" / "campaigns").iterdir())
+    assert [f.name for f in files] == ["chunk_sweep.yaml", "five_worlds.yaml"]
+    for f in files:
+        rel = f.relative_to(ROOT / "mnhs_ompl" / "bench")
+        assert any(rel.match(p) for p in patterns), f"{rel} would not be installed"

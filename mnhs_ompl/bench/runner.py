@@ -10,6 +10,11 @@ Each experiment records, as experiment parameters, the grid it plans on: ``cells
 ``resolution`` in metres and ``cspace_build_time`` -- the time to rasterise the C-space grid once per
 world. The grid planners build it in ``setup()`` (outside OMPL's timed ``solve``, like the collision
 manager the sampling planners use), so it is reported here rather than hidden.
+
+``benchmark_experiment`` is the unit both front ends share: one experiment (one world, any planner
+configurations) written as one OMPL log. ``run_benchmark`` runs it for every world in this process;
+campaigns (``mnhs_ompl.bench.campaign_run``, issue 8) run it for one (world, planner, settings) per
+process.
 """
 from __future__ import annotations
 
@@ -42,11 +47,87 @@ class BenchResult:
 RunCallback = Callable[[str, str, int, bool], None]
 
 
+#: one planner configuration of an experiment: (planner name, settings, name in the log or None)
+PlannerConfig = tuple[str, dict[str, Any], str | None]
+
+
+def build_planner(key: str, si: Any, world: Any, settings: dict[str, Any], name: str | None = None) -> Any:
+    """``make_planner`` for one configuration; ``name`` replaces the planner's own name in the log."""
+    planner = make_planner(key, si, world=world if key in GRID else None, **settings)
+    if name:
+        planner.setName(name)
+    return planner
+
+
+def benchmark_experiment(world: Any, planners: Sequence[PlannerConfig], log: str | Path, *, runs: int = 10,
+                         time_limit: float = 5.0, memory_mb: float = 4096.0, simplify: bool = False,
+                         on_run: RunCallback | None = None,
+                         factory: Callable[..., Any] | None = None, warm_up: bool = True) -> dict[str, Any]:
+    """One OMPL Benchmark experiment (named after the world) of ``planners`` on ``world``, saved as OMPL's
+    log file ``log``; returns the grid setup recorded as experiment parameters. ``factory`` (default
+    ``build_planner``, same signature) makes each planner.
+
+    ``warm_up``: each grid planner first solves the problem once, untimed and unrecorded, in a separate
+    ``SimpleSetup``, so that loading its numba kernels (0.2-0.5 s per process, more when they compile)
+    is not charged to its first recorded run; a campaign runs every experiment in a fresh process.
+    Sampling planners have nothing to load and are not warmed up."""
+    factory = factory or build_planner
+    t0 = time.perf_counter()
+    grid = world.cspace
+    build = time.perf_counter() - t0
+    setup = {"cells": grid.nx * grid.ny, "resolution": world.resolution, "cspace_build_time": build}
+    checker = FclChecker(world)
+    ss = make_problem(world, checker)
+    si = ss.getSpaceInformation()
+    bm = ot.Benchmark(ss, world.name)
+    bm.addExperimentParameter("cells", "INTEGER", str(grid.nx * grid.ny))
+    bm.addExperimentParameter("resolution", "REAL", repr(float(world.resolution)))
+    bm.addExperimentParameter("cspace_build_time", "REAL", f"{build:.6f}")
+    # the Python planner objects must outlive the benchmark that holds their C++ side
+    keep: list[Any] = []
+    if warm_up and factory is build_planner:
+        for k, st, nm in planners:
+            if k in GRID:
+                ss_w = make_problem(world, checker)
+                p_w = factory(k, ss_w.getSpaceInformation(), world, dict(st), nm)
+                ss_w.setPlanner(p_w)
+                ss_w.solve(float(time_limit))
+                keep += [ss_w, p_w]
+    timed = [factory(k, si, world, dict(st), nm) for k, st, nm in planners]
+    keep += timed
+    for p in timed:
+        bm.addPlanner(p)
+    counter = {"planner": "", "run": 0}
+
+    def pre(planner) -> None:
+        name = planner.getName()
+        if name != counter["planner"]:
+            counter["planner"], counter["run"] = name, 0
+        if on_run is not None:
+            on_run(world.name, name, counter["run"], False)
+
+    def post(planner, _run) -> None:
+        if on_run is not None:
+            on_run(world.name, planner.getName(), counter["run"], True)
+        counter["run"] += 1
+
+    bm.setPreRunEvent(pre)
+    bm.setPostRunEvent(post)
+    req = ot.Request(float(time_limit), float(memory_mb), int(runs), 0.05, False, False, bool(simplify))
+    bm.benchmark(req)
+    log = Path(log)
+    log.parent.mkdir(parents=True, exist_ok=True)
+    if not bm.saveResultsToFile(str(log)):
+        raise OSError(f"OMPL could not write {log}")
+    del bm, keep
+    return setup
+
+
 def run_benchmark(worlds: Sequence[Any], planners: Sequence[str], *, runs: int = 10, time_limit: float = 5.0,
                   out_dir: str | Path = "bench", memory_mb: float = 4096.0, simplify: bool = False,
                   settings: dict[str, dict[str, Any]] | None = None, on_run: RunCallback | None = None,
                   plots: bool = True) -> BenchResult:
-    """Benchmark every planner on every world; see the module docstring for the files written."""
+    """Benchmark every planner on every world in this process; see the module docstring for the files."""
     keys = [check_planner_name(p) for p in planners]
     for k in keys:
         require_available(k)
@@ -63,45 +144,11 @@ def run_benchmark(worlds: Sequence[Any], planners: Sequence[str], *, runs: int =
     logs: list[Path] = []
     setup: dict[str, dict[str, Any]] = {}
     for world in worlds:
-        t0 = time.perf_counter()
-        grid = world.cspace
-        build = time.perf_counter() - t0
-        setup[world.name] = {"cells": grid.nx * grid.ny, "resolution": world.resolution,
-                             "cspace_build_time": build}
-        checker = FclChecker(world)
-        ss = make_problem(world, checker)
-        si = ss.getSpaceInformation()
-        bm = ot.Benchmark(ss, world.name)
-        bm.addExperimentParameter("cells", "INTEGER", str(grid.nx * grid.ny))
-        bm.addExperimentParameter("resolution", "REAL", repr(float(world.resolution)))
-        bm.addExperimentParameter("cspace_build_time", "REAL", f"{build:.6f}")
-        # the Python planner objects must outlive the benchmark that holds their C++ side
-        keep = [make_planner(k, si, world=world if k in GRID else None, **settings.get(k, {})) for k in keys]
-        for p in keep:
-            bm.addPlanner(p)
-        counter = {"planner": "", "run": 0}
-
-        def pre(planner, _w=world.name, _c=counter) -> None:
-            name = planner.getName()
-            if name != _c["planner"]:
-                _c["planner"], _c["run"] = name, 0
-            if on_run is not None:
-                on_run(_w, name, _c["run"], False)
-
-        def post(planner, _run, _w=world.name, _c=counter) -> None:
-            if on_run is not None:
-                on_run(_w, planner.getName(), _c["run"], True)
-            _c["run"] += 1
-
-        bm.setPreRunEvent(pre)
-        bm.setPostRunEvent(post)
-        req = ot.Request(float(time_limit), float(memory_mb), int(runs), 0.05, False, False, bool(simplify))
-        bm.benchmark(req)
         log = out / f"{world.name}.log"
-        if not bm.saveResultsToFile(str(log)):
-            raise OSError(f"OMPL could not write {log}")
+        setup[world.name] = benchmark_experiment(
+            world, [(k, settings.get(k, {}), None) for k in keys], log, runs=runs, time_limit=time_limit,
+            memory_mb=memory_mb, simplify=simplify, on_run=on_run)
         logs.append(log)
-        del bm, keep
     database = logs_to_database(logs, out / "benchmark.db")
     summaries = read_summaries(database)
     pngs = [box_plots(w, s, out / f"{w}.png", time_limit) for w, s in summaries.items()] if plots else []

@@ -35,11 +35,13 @@ def stats_script() -> Path:
     return Path(spec.origin)
 
 
-def logs_to_database(logs: Sequence[str | Path], database: str | Path) -> Path:
-    """Convert OMPL benchmark logs into a (new) SQLite database with OMPL's statistics script."""
+def logs_to_database(logs: Sequence[str | Path], database: str | Path, *, append: bool = False) -> Path:
+    """Convert OMPL benchmark logs into a SQLite database with OMPL's statistics script: a new database,
+    or with ``append`` added to an existing one (the script's ``-a``; every log becomes one experiment)."""
     database = Path(database)
     stats_script()
-    cmd = [sys.executable, "-m", "ompl.ompl_benchmark_statistics", "-d", str(database), *map(str, logs)]
+    cmd = [sys.executable, "-m", "ompl.ompl_benchmark_statistics", *(["-a"] if append else []),
+           "-d", str(database), *map(str, logs)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0 or not database.exists():
         lines = [ln for ln in (proc.stderr or proc.stdout).splitlines()
@@ -47,6 +49,42 @@ def logs_to_database(logs: Sequence[str | Path], database: str | Path) -> Path:
         raise MnhsError(f"ompl_benchmark_statistics failed on {', '.join(map(str, logs))}: "
                         f"{lines[-1] if lines else 'exit status ' + str(proc.returncode)}")
     return database
+
+
+def experiment_setup(database: str | Path) -> dict[str, dict[str, float]]:
+    """Per experiment name: the grid recorded by ``benchmark_experiment`` (``cells``, and the median
+    ``cspace_build_time`` over the experiments of that name: a campaign has one per task)."""
+    con = sqlite3.connect(str(database))
+    try:
+        cols = {d[1] for d in con.execute("PRAGMA table_info(experiments)")}
+        if not {"cells", "cspace_build_time"} <= cols:
+            return {}
+        rows = con.execute("SELECT name, cells, cspace_build_time FROM experiments ORDER BY id").fetchall()
+    finally:
+        con.close()
+    grouped: dict[str, list[tuple[float, float]]] = {}
+    for name, cells, build in rows:
+        grouped.setdefault(name, []).append((float(cells or 0), float(build or 0.0)))
+    return {name: {"cells": v[0][0], "cspace_build_time": float(np.median([b for _, b in v]))}
+            for name, v in grouped.items()}
+
+
+def run_keys(database: str | Path) -> list[tuple[str, str, int]]:
+    """Every stored run as (experiment name, planner name, run number within that pair, from 0), sorted:
+    the identity of a run however the campaign was scheduled (ids and experiment rows differ)."""
+    con = sqlite3.connect(str(database))
+    try:
+        rows = con.execute("SELECT e.name, p.name FROM runs r JOIN experiments e ON r.experimentid = e.id "
+                           "JOIN plannerConfigs p ON r.plannerid = p.id ORDER BY r.id").fetchall()
+    finally:
+        con.close()
+    seen: dict[tuple[str, str], int] = {}
+    keys = []
+    for exp, planner in rows:
+        n = seen.get((exp, planner), 0)
+        seen[(exp, planner)] = n + 1
+        keys.append((exp, planner, n))
+    return sorted(keys)
 
 
 @dataclass
