@@ -228,3 +228,22 @@ def test_cli_bad_campaign_file_is_one_line(tmp_path, capsys):
     assert main(["bench", "--campaign", str(f)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and f"{f}: field 'runs': must be an integer (value: 'zero')" in err[0]
+
+
+def test_a_log_the_statistics_script_rejects_fails_only_its_task(tmp_path):
+    from mnhs_ompl.bench.campaign_run import TaskReport, _merge
+    from mnhs_ompl.bench.execute import AttemptResult
+    from mnhs_ompl.bench.runner import benchmark_experiment
+    from mnhs_ompl.worlds import load_world
+
+    camp = parse_campaign({**BASE, "planners": ["rrtconnect", "prm"], "runs": 1, "time_limit": 0.1}, "<test>")
+    good, bad = (TaskReport(t, [AttemptResult(True)]) for t in camp.tasks())
+    benchmark_experiment(load_world("small"), [("rrtconnect", {}, None)], tmp_path / "good.log", runs=1,
+                         time_limit=0.1)
+    (tmp_path / "bad.log").write_text("OMPL version 2.0.1\nthis is not a benchmark log\n")
+    db = tmp_path / "b.db"
+    _merge([(good, tmp_path / "good.log"), (bad, tmp_path / "bad.log")], db)
+    assert good.ok and good.log == tmp_path / "good.log"
+    assert not bad.ok and bad.log is None and bad.attempts[-1].reason.startswith("merging its log failed")
+    assert not (tmp_path / "bad.log").exists()
+    assert run_keys(db) == [("small", "geometric_RRTConnect", 0)]  # the failed batch left no duplicate

@@ -4,8 +4,9 @@
 experiment of one planner configuration on one world) to ``pool`` (``execute.LocalPool`` for serial or
 ``--workers N`` runs, ``ray_pool.RayPool`` for Ray). As each attempt finishes, the driver -- and only
 the driver -- writes its OMPL log to ``<out>/logs/<task>.log`` and appends it to ``<out>/benchmark.db``
-with OMPL's own statistics script in append mode (``-a``). A finished task's results are therefore in
-the database as soon as it ends, whatever happens to the rest of the campaign.
+with OMPL's own statistics script in append mode (``-a``; the logs of attempts that ended together in
+one call, so that on a large cluster the driver is not limited to one script start per task). A finished
+task's results are therefore in the database as soon as it ends, whatever happens to the rest.
 
 A failed attempt (crash, error, timeout, a log the statistics script rejects) is written to
 ``<out>/failures/<task>.attempt<k>.txt`` (reason and the end of its output) and the task is submitted
@@ -130,6 +131,30 @@ def _fresh(out: Path) -> tuple[Path, Path, Path]:
     return db, logs, failures
 
 
+def _merge(fresh: list[tuple[TaskReport, Path]], db: Path) -> None:
+    """Append the logs of attempts that just ended, in one call of the statistics script when they all
+    parse (it commits once, at the end, so a log it rejects leaves the database as it was), else one by
+    one to find the log it rejects: that attempt becomes a failure."""
+    if not fresh:
+        return
+    try:
+        logs_to_database([log for _, log in fresh], db, append=True)
+    except MnhsError:
+        pass
+    else:
+        for rep, log in fresh:
+            rep.log = log
+        return
+    for rep, log in fresh:
+        try:
+            logs_to_database([log], db, append=True)
+            rep.log = log
+        except MnhsError as e:
+            log.unlink(missing_ok=True)
+            res = rep.attempts[-1]
+            res.ok, res.reason = False, f"merging its log failed: {e}"
+
+
 def run_campaign(campaign: Campaign, out_dir: str | Path, pool: Pool, *,
                  on_attempt: AttemptCallback | None = None, on_tick: Callable[[], None] | None = None,
                  plots: bool = True) -> CampaignResult:
@@ -152,19 +177,19 @@ def run_campaign(campaign: Campaign, out_dir: str | Path, pool: Pool, *,
         for t in tasks:
             submit(t, 1)
         while pool.pending():
-            for idx, res in pool.wait(on_tick):
+            finished = pool.wait(on_tick)
+            fresh: list[tuple[TaskReport, Path]] = []
+            for idx, res in finished:
                 rep = reports[idx]
                 rep.attempts.append(res)
-                k = len(rep.attempts)
                 if res.ok:
                     log = logs_dir / f"{rep.task.slug}.log"
                     log.write_text(res.log_text or "")
-                    try:
-                        logs_to_database([log], db, append=True)
-                        rep.log = log
-                    except MnhsError as e:
-                        log.unlink(missing_ok=True)
-                        res.ok, res.reason = False, f"merging its log failed: {e}"
+                    fresh.append((rep, log))
+            _merge(fresh, db)
+            for idx, res in finished:
+                rep = reports[idx]
+                k = len(rep.attempts)
                 if not res.ok:
                     (failures_dir / f"{rep.task.slug}.attempt{k}.txt").write_text(
                         f"task: {rep.task.name}\nattempt: {k}\nhost: {res.host}\nreason: {res.reason}\n"

@@ -26,7 +26,6 @@ from typing import Any
 
 import ompl.tools as ot
 
-from mnhs_ompl.bench.plots import box_plots
 from mnhs_ompl.bench.stats import PlannerSummary, logs_to_database, read_summaries
 from mnhs_ompl.ompl_bridge.baselines import GRID, check_planner_name, make_planner, require_available
 from mnhs_ompl.ompl_bridge.spaces import make_problem
@@ -151,5 +150,7 @@ def run_benchmark(worlds: Sequence[Any], planners: Sequence[str], *, runs: int =
         logs.append(log)
     database = logs_to_database(logs, out / "benchmark.db")
     summaries = read_summaries(database)
+    from mnhs_ompl.bench.plots import box_plots  # matplotlib: not needed by a campaign's task processes
+
     pngs = [box_plots(w, s, out / f"{w}.png", time_limit) for w, s in summaries.items()] if plots else []
     return BenchResult(out, logs, database, pngs, summaries, setup)
