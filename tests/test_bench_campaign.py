@@ -123,6 +123,7 @@ def test_cli_ray_without_ray_says_how_to_install_it(monkeypatch, capsys):
 
 @pytest.mark.parametrize("args, needle", [
     (["small", "--workers", "0"], "--workers must be >= 1"),
+    *([(["--ray", "small"], "put --ray after the worlds")] if HAVE_RAY else []),
     (["--campaign", "no_such_campaign"],
      "no bundled campaign of that name (bundled: chunk_sweep, five_worlds)"),
     (["small", "--campaign", "five_worlds"], "not both"),

@@ -34,7 +34,8 @@ def add_parser(sub) -> None:
     p.add_argument("--workers", type=int, help="run N tasks at once in local processes (default 1: serial); "
                    "with --ray and no ADDRESS: the CPUs of the local Ray cluster")
     p.add_argument("--ray", nargs="?", const="", metavar="ADDRESS", help="run the tasks on Ray: the cluster "
-                   "at ADDRESS (auto, HOST:PORT, ray://HOST:10001) or, without ADDRESS, a new local one")
+                   "at ADDRESS (auto, HOST:PORT, ray://HOST:10001) or, without ADDRESS (or 'local'), a new "
+                   "local one")
     p.add_argument("--memory", type=float, help="memory limit per run in MB (default 4096)")
     p.add_argument("--simplify", action="store_true", help="let OMPL simplify each solution (recorded "
                    "separately as simplified_* columns)")
@@ -109,6 +110,11 @@ def run(args: argparse.Namespace) -> int:
         from mnhs_ompl.bench.ray_pool import import_ray
 
         import_ray()  # first: without Ray, one line saying how to install it
+        if args.ray not in ("", "auto", "local") and ":" not in args.ray:
+            raise MnhsError(f"--ray ADDRESS is auto, HOST:PORT or ray://HOST:PORT, got {args.ray!r} (an "
+                            "optional value: put --ray after the worlds, or write --ray=ADDRESS)")
+        if args.ray == "local":
+            args.ray = ""
     campaign = _campaign(args)
     from mnhs_ompl.bench.campaign_run import run_campaign
 
