@@ -1,13 +1,13 @@
-"""Pictures of worlds, cell maps and paths (matplotlib, Agg backend; files, never windows)."""
+"""Pictures of worlds, cell maps and paths (matplotlib; written to files).
+
+The module does not pick a backend: the ``mnhs`` command line selects Agg, notebooks keep theirs.
+"""
 from __future__ import annotations
 
 from pathlib import Path
 from typing import TYPE_CHECKING, Sequence
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 import numpy as np  # noqa: E402
 from matplotlib.collections import PolyCollection  # noqa: E402
 

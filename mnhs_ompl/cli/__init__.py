@@ -44,6 +44,8 @@ def _exit(code: int) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # commands only write picture files: never open a window, whatever backend the user has configured
+    os.environ.setdefault("MPLBACKEND", "Agg")
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
