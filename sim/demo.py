@@ -156,17 +156,19 @@ def _measures_figure(gens):
 
     idx = [g.index for g in gens]
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
-    ax[0].plot(idx, [g.fitness for g in gens], "o-", label="fitness C (eq. 5)")
-    ax[0].plot(idx, [g.grayness for g in gens], "s-", label="grayness Grey(P) (eq. 4)")
+    # C (eq. 5) is within 1e-3 of 1 for a long path (f_n saturates), so plot 1 - C on a log axis
+    ax[0].semilogy(idx, [max(1.0 - g.fitness, 1e-300) for g in gens], "o-", label="1 - fitness C (eq. 5)")
+    ax[0].semilogy(idx, [max(g.grayness, 1e-300) for g in gens], "s-", label="grayness Grey(P) (eq. 4)")
     ax[0].set_xlabel("generation")
-    ax[0].set_ylim(-0.05, 1.05)
-    ax[0].legend(fontsize=8)
+    ax[0].set_xticks(idx)
+    ax[0].legend(fontsize=8, loc="upper left")
     ax2 = ax[0].twinx()
     ax2.plot(idx, [g.cost for g in gens], "^--", color="tab:green", label="cost f (cells)")
     ax2.set_ylabel("cost f (cells)")
     ax2.legend(loc="lower right", fontsize=8)
     ax[0].set_title("cost, fitness and grayness per generation (cf. figures 11, 16, 21, 26)")
     ax[1].bar(idx, [g.time_s * 1e3 for g in gens])
+    ax[1].set_xticks(idx)
     ax[1].set_xlabel("generation")
     ax[1].set_ylabel("time (ms)")
     ax[1].set_title("time per generation (cf. figures 13, 18, 23, 28)")
