@@ -45,6 +45,16 @@ def timed(fn: Callable[..., Any], *args: Any, **kw: Any) -> tuple[float, Any]:
     return time.perf_counter() - t0, out
 
 
+def timed_cpu(fn: Callable[..., Any], *args: Any, **kw: Any) -> tuple[float, float, Any]:
+    """(wall seconds, CPU seconds of this process, result) of one call: on a shared machine the CPU
+    time is less disturbed by other jobs (everything here runs single-threaded in this process)."""
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    out = fn(*args, **kw)
+    c1 = time.process_time()
+    return time.perf_counter() - t0, c1 - c0, out
+
+
 def rotations(items: Sequence[Any], k: int) -> list[Any]:
     """``items`` rotated by k: repeat k runs the planners in a different order, so that load noise and
     cache effects of "who runs first" hit every planner equally over the repeats."""
@@ -114,7 +124,7 @@ def print_table(title: str, columns: Sequence[str], rows: Sequence[Sequence[Any]
         table.add_column(escape(c), justify="left" if i < left else "right")
     for r in rows:
         table.add_row(*(escape(str(v)) for v in r))
-    Console(width=max(120, 12 * len(columns) + 40)).print(table)
+    Console(width=400).print(table)  # tables take their natural width; never wrapped by a narrow pipe
 
 
 def fmt_ms(s: float | None, digits: int = 1) -> str:

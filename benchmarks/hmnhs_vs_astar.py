@@ -28,7 +28,8 @@ of the per-query time ratio. Lengths are in grid units: HMNHS's is its shortened
 A*'s its 8-connected cell path.
 
 Run: ``python benchmarks/hmnhs_vs_astar.py [--quick]`` (``--quick``: 20 queries per map, 3 repeats;
-default: all queries, 5 repeats on the worlds and 3 on the maps). Writes ``out/hmnhs_vs_astar.png``.
+default: all queries, 9 repeats on the worlds and 3 on the maps; about 30 minutes, most of it HMNHS on
+maze512). Writes ``out/hmnhs_vs_astar.png``.
 """
 from __future__ import annotations
 
@@ -72,6 +73,7 @@ class Timing:
     final: list[list[float]] = field(default_factory=list)
     astar: list[list[float]] = field(default_factory=list)
     pyastar: list[list[float]] = field(default_factory=list)
+    cpu: dict[str, list[list[float]]] = field(default_factory=dict)  # planner -> [query][repeat] CPU s
     h_len: list[float] = field(default_factory=list)
     h_raw: list[float] = field(default_factory=list)
     a_len: list[float] = field(default_factory=list)
@@ -131,32 +133,34 @@ def run_case(case: Case, repeats: int, params, progress=None, task=None) -> Timi
     tm.final = [[] for _ in range(nq)]
     tm.astar = [[] for _ in range(nq)]
     tm.pyastar = [[] for _ in range(nq)]
+    tm.cpu = {p: [[] for _ in range(nq)] for p in PLANNERS}
     results: list[dict] = [{} for _ in range(nq)]
 
     def run(planner: str, i: int, q: Query) -> None:
         if planner == "hmnhs":
-            t, r = C.timed(hmnhs, grid, q.start_uv, q.goal_uv, params)
+            t, c, r = C.timed_cpu(hmnhs, grid, q.start_uv, q.goal_uv, params)
             tm.final[i].append(t)
             tm.first[i].append(r.time_to_first_s)
             results[i]["hmnhs"] = r
         elif planner == "astar":
             try:
-                t, r = C.timed(grid_astar, grid.blocked, q.start_cell, q.goal_cell)
+                t, c, r = C.timed_cpu(grid_astar, grid.blocked, q.start_cell, q.goal_cell)
             except NoPathError:
-                t, r = float("nan"), None
+                t, c, r = float("nan"), float("nan"), None
             tm.astar[i].append(t)
             results[i]["astar"] = r
         else:
-            t, _ = C.timed(pyastar2d.astar_path, weights, (q.start_cell[1], q.start_cell[0]),
-                           (q.goal_cell[1], q.goal_cell[0]), allow_diagonal=True)
+            t, c, _ = C.timed_cpu(pyastar2d.astar_path, weights, (q.start_cell[1], q.start_cell[0]),
+                                  (q.goal_cell[1], q.goal_cell[0]), allow_diagonal=True)
             tm.pyastar[i].append(t)
+        tm.cpu[planner][i].append(c)
 
     # Untimed warm-up on this map: A* allocates its per-grid-size workspace on the first call (page
     # faults of ~41 bytes a cell), pyastar2d and HMNHS touch their arrays for the first time.
     q0 = case.queries[0]
     for planner in PLANNERS:
         run(planner, 0, q0)
-    for lst in (tm.first, tm.final, tm.astar, tm.pyastar):
+    for lst in (tm.first, tm.final, tm.astar, tm.pyastar, *tm.cpu.values()):
         lst[0].clear()
     for k in range(repeats):
         for i, q in enumerate(case.queries):
@@ -201,10 +205,14 @@ class Row:
     def pyastar(self) -> np.ndarray:
         return _med(self.tm.pyastar)
 
+    def cpu(self, planner: str) -> np.ndarray:
+        return _med(self.tm.cpu[planner])
+
 
 def print_tables(rows: list[Row], repeats: dict[str, int]) -> None:
     cols = ["case", "queries", "C-space+SAT ms (per map)", "SAT ms", "CellMap ms", "HMNHS first ms",
             "HMNHS final ms", "A* ms", "pyastar2d ms", "final / A*", "final / pyastar2d", "first / A*",
+            "final / A* (CPU)",
             "len HMNHS / A*", "generations", "certain"]
     body = []
     for r in rows:
@@ -214,14 +222,17 @@ def print_tables(rows: list[Row], repeats: dict[str, int]) -> None:
             r.case.name, len(r.case.queries), C.fmt_ms(r.case.cspace_s), C.fmt_ms(r.case.sat_s),
             C.fmt_ms(r.case.cellmap_s), C.fmt_ms(np.median(first)), C.fmt_ms(np.median(final)),
             C.fmt_ms(np.nanmedian(astar)), C.fmt_ms(np.median(pya)), C.fmt(np.nanmedian(final / astar)),
-            C.fmt(np.median(final / pya)), C.fmt(np.nanmedian(first / astar)), C.fmt(np.nanmedian(lr), ".4f"),
+            C.fmt(np.median(final / pya)), C.fmt(np.nanmedian(first / astar)),
+            C.fmt(np.nanmedian(r.cpu("hmnhs") / r.cpu("astar"))), C.fmt(np.nanmedian(lr), ".4f"),
             f"{int(np.median(r.tm.gens))}" + (f" (max {max(r.tm.gens)})" if len(r.tm.gens) > 1 else ""),
             f"{sum(r.tm.certain)}/{len(r.tm.certain)}"])
     C.print_table(
         "HMNHS vs grid A* (numba) vs pyastar2d (C++), same C-space grid: medians", cols, body,
         caption=(f"repeats: worlds {repeats['world']}, Moving AI {repeats['movingai']}; Moving AI rows: median "
                  "over queries of per-query medians; ratios are medians of per-query ratios. C-space, SAT "
-                 "and CellMap are one-off per-map costs (CellMap is also inside every HMNHS time)."))
+                 "and CellMap are one-off per-map costs (CellMap is also inside every HMNHS time). Times are wall "
+                 "time (perf_counter); the CPU column is the same ratio in process CPU time, less disturbed by "
+                 "other jobs on a shared machine."))
     mai = [r for r in rows if r.case.kind == "movingai"]
     if mai:
         cols = ["map", "queries", "HMNHS first s (sum)", "HMNHS final s (sum)", "A* s (sum)",
@@ -299,7 +310,7 @@ def plot(rows: list[Row], path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="20 queries per Moving AI map, 3 repeats")
-    ap.add_argument("--repeats", type=int, default=None, help="repeats on the bundled worlds (default 5; quick 3)")
+    ap.add_argument("--repeats", type=int, default=None, help="repeats on the bundled worlds (default 9; quick 3)")
     ap.add_argument("--map-repeats", type=int, default=None, help="repeats on Moving AI maps (default 3)")
     ap.add_argument("--per-map", type=int, default=None, help="evenly spaced sample of N queries per map")
     ap.add_argument("--worlds", nargs="*", default=C.WORLDS)
@@ -316,7 +327,7 @@ def main(argv: list[str] | None = None) -> int:
     from mnhs_ompl.hierarchy import HMNHSParams
 
     params = HMNHSParams()
-    repeats = {"world": args.repeats or (3 if args.quick else 5),
+    repeats = {"world": args.repeats or (3 if args.quick else 9),
                "movingai": args.map_repeats or 3}
     per_map = args.per_map if args.per_map is not None else (20 if args.quick else None)
     print(C.load_note())

@@ -128,15 +128,22 @@ def print_tables(table: dict, refs: dict, worlds: list[str], budgets: list[float
             h = table[(name, "hmnhs", 0.5)]
             rate = h["success"] / h["runs"]
             o_rates = {k: table[(name, k, 0.5)]["success"] / table[(name, k, 0.5)]["runs"] for k in others}
-            shorter = np.isfinite(h["ratio"]) and all(
-                not np.isfinite(table[(name, k, 0.5)]["ratio"]) or h["ratio"] < table[(name, k, 0.5)]["ratio"]
-                for k in others)
+            theirs = [table[(name, k, 0.5)]["ratio"] for k in others]
+            theirs = [x for x in theirs if np.isfinite(x)]
+            if not np.isfinite(h["ratio"]):
+                shorter = "no path"
+            elif all(h["ratio"] < x * (1 - 1e-4) for x in theirs):
+                shorter = "yes"
+            elif all(h["ratio"] <= x * (1 + 1e-4) for x in theirs):
+                shorter = "tie (within 1e-4)"
+            else:
+                shorter = "no"
             rows.append([name, f"{h['success']}/{h['runs']}",
                          ", ".join(f"{PLANNERS[k]} {table[(name, k, 0.5)]['success']}/{table[(name, k, 0.5)]['runs']}"
                                    for k in others),
                          "yes" if all(rate >= r for r in o_rates.values()) else "no",
                          "yes" if all(rate > r for r in o_rates.values()) else "no",
-                         "yes" if shorter else "no"])
+                         shorter])
         C.print_table("issue 7 target at 0.5 s against RRT*, PRM, RRTConnect",
                       ["world", "HMNHS success", "others' success", "success >= each", "success > each",
                        "HMNHS shorter than each"], rows,

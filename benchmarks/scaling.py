@@ -6,8 +6,10 @@ What the generators keep constant (``mnhs_ompl/worlds/generate.py``; the first t
 
 - scatter: the obstacle count is 600 (N / 1000)^2, i.e. the density per area is fixed, with the same
   size distribution; start and goal stay 1 m from opposite corners, so the path grows like N. Its
-  spacing rule (outlines at least 0.9 m apart) is only checked against the last 400 obstacles placed,
-  so from about 1000 cells on later obstacles may crowd or overlap earlier ones ("close pairs").
+  spacing rule (centres at least r1 + r2 + 0.9 m apart; a box's corners reach 1.2 r, so outlines keep
+  >= 0.76 m) is only checked against the last 400 obstacles placed, so from about 1000 cells on later
+  obstacles crowd or overlap earlier ones: the table counts pairs closer than 0.6 m (the robot's
+  planning diameter: a gap it cannot pass) and overlapping pairs.
 - maze: always 10 x 10 rooms; the room (so the corridor) grows with N: corridors are N / 10 cells
   minus the 0.4 m wall. It keeps the topology, not the corridor width; the path grows like N.
   ``--families maze-fixed`` adds a maze with N / 100 rooms a side (5 m rooms at every size, so a
@@ -72,6 +74,7 @@ class Point:
     obstacles: int
     blocked_frac: float
     close_pairs: int
+    overlaps: int
     corridor_cells: float | None
     first: list[float] = field(default_factory=list)
     final: list[float] = field(default_factory=list)
@@ -84,15 +87,18 @@ class Point:
     problem: str = ""  # why this size could not be planned (then it is left out of the fits)
 
 
-def _close_pairs(world, gap: float = 0.9) -> int:
-    """Obstacle pairs whose outlines are closer than the generator's intended gap (0.9 m)."""
+def _close_pairs(world, gap: float) -> int:
+    """Obstacle pairs whose outlines are closer than ``gap`` (0: overlapping or touching)."""
     import shapely
 
     geoms = [o.geometry for o in world.obstacles]
     if len(geoms) < 2:
         return 0
     tree = shapely.STRtree(geoms)
-    a, b = tree.query(geoms, predicate="dwithin", distance=gap - 1e-9)
+    if gap <= 0:
+        a, b = tree.query(geoms, predicate="intersects")
+    else:
+        a, b = tree.query(geoms, predicate="dwithin", distance=gap - 1e-9)
     return int(np.sum(a < b))
 
 
@@ -196,7 +202,7 @@ def measure(family: str, n: int, repeats: int, tmp: Path, with_memory: bool) -> 
     t_cs, grid = C.timed(CSpaceGrid.from_world, world)
     t_sat = min(C.timed(summed_area_table, grid.blocked)[0] for _ in range(2))
     p = Point(family, n, t_gen, t_cs, t_sat, len(world.obstacles), float(grid.blocked.mean()),
-              _close_pairs(world), _corridor_cells(world, family))
+              _close_pairs(world, 0.6), _close_pairs(world, 0.0), _corridor_cells(world, family))
     q = {"start_uv": grid.to_units(*world.start.xy), "goal_uv": grid.to_units(*world.goal.xy),
          "start_cell": grid.cell_of(*world.start.xy), "goal_cell": grid.cell_of(*world.goal.xy)}
     # untimed warm-up on this grid size (A* workspace allocation, first touch of HMNHS's arrays)
@@ -237,10 +243,10 @@ def _mb(v) -> str:
 def print_tables(points: list[Point]) -> None:
     C.print_table(
         "generated families: what stays constant",
-        ["family", "N", "world m", "obstacles", "per 100 m^2", "C-space blocked %", "close pairs (< 0.9 m)",
+        ["family", "N", "world m", "obstacles", "per 100 m^2", "C-space blocked %", "pairs < 0.6 m apart", "overlapping pairs",
          "corridor cells (C-space)", "A* length / N", "generate s"],
         [[p.family, p.n, f"{p.n * 0.05:g}", p.obstacles, f"{100 * p.obstacles / (p.n * 0.05) ** 2:.2f}",
-          f"{100 * p.blocked_frac:.1f}", p.close_pairs, C.fmt(p.corridor_cells, ".0f"), f"{p.a_len / p.n:.3f}" if not p.problem else "start/goal blocked",
+          f"{100 * p.blocked_frac:.1f}", p.close_pairs, p.overlaps, C.fmt(p.corridor_cells, ".0f"), f"{p.a_len / p.n:.3f}" if not p.problem else "start/goal blocked",
           f"{p.gen_s:.2f}"] for p in points])
     for p in points:
         if p.problem:
