@@ -13,11 +13,13 @@ class MnhsError(Exception):
     """Base class of all errors the package raises on purpose."""
 
 
-class WorldError(MnhsError, ValueError):
-    """A world file (or world definition) is invalid: names the file, the field and the value."""
+class FileFieldError(MnhsError, ValueError):
+    """A file is invalid: the message names the file, the field (a dotted path) and the value."""
+
+    default_file = "<input>"
 
     def __init__(self, file: str | Path | None, field: str | None, value: Any, problem: str):
-        self.file = str(file) if file is not None else "<world>"
+        self.file = str(file) if file is not None else self.default_file
         self.field = field
         self.value = value
         self.problem = problem
@@ -28,20 +30,17 @@ class WorldError(MnhsError, ValueError):
         super().__init__(f"{where}: {problem} (value: {shown})")
 
 
-class CampaignError(MnhsError, ValueError):
+class WorldError(FileFieldError):
+    """A world file (or world definition) is invalid: names the file, the field and the value."""
+
+    default_file = "<world>"
+
+
+class CampaignError(FileFieldError):
     """A benchmark campaign file (or the campaign built from the command line) is invalid: names the file,
     the field (a path such as ``planners[2].settings``) and the value, like ``WorldError``."""
 
-    def __init__(self, file: str | Path | None, field: str | None, value: Any, problem: str):
-        self.file = str(file) if file is not None else "<campaign>"
-        self.field = field
-        self.value = value
-        self.problem = problem
-        where = self.file if field is None else f"{self.file}: field '{field}'"
-        shown = repr(value)
-        if len(shown) > 80:
-            shown = shown[:77] + "..."
-        super().__init__(f"{where}: {problem} (value: {shown})")
+    default_file = "<campaign>"
 
 
 class NoPathError(MnhsError):

@@ -41,6 +41,7 @@ from typing import Any
 
 import yaml
 
+from mnhs_ompl._yamlio import read_yaml
 from mnhs_ompl.errors import CampaignError, MnhsError, WorldError
 
 TOP_FIELDS = {"name", "description", "worlds", "planners", "runs", "time_limit", "memory_mb", "simplify",
@@ -188,20 +189,7 @@ def load_campaign(spec: str | Path, **overrides: Any) -> Campaign:
     """Read and check a campaign file (or bundled campaign name); ``overrides`` replace top-level fields
     (``runs=1``) before checking, as the command line's ``--runs`` / ``--time-limit`` do."""
     path = campaign_path(spec)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise CampaignError(path, None, str(path), f"cannot read file: {e}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        if mark is None:
-            raise CampaignError(path, None, str(path), f"malformed YAML: {e}") from None
-        lines = text.splitlines()
-        shown = lines[mark.line].strip() if mark.line < len(lines) else ""
-        raise CampaignError(path, f"line {mark.line + 1}", shown,
-                            f"malformed YAML: {getattr(e, 'problem', None) or e}") from None
+    _, data = read_yaml(path, CampaignError)
     if isinstance(data, dict):
         data = {**data, **{k: v for k, v in overrides.items() if v is not None}}
     return parse_campaign(data, path, base_dir=path.parent, default_name=path.stem)

@@ -13,6 +13,7 @@ import shapely
 import yaml
 from shapely import affinity
 
+from mnhs_ompl._yamlio import read_yaml
 from mnhs_ompl.errors import WorldError
 from mnhs_ompl.worlds.model import Obstacle, Pose, Robot, World
 
@@ -199,23 +200,7 @@ def parse_world(data: Any, file: str | Path = "<world>", name: str | None = None
 def load_yaml_world(path: str | Path) -> World:
     """Load a YAML world file. A ROS map_server YAML (with an ``image`` key) is delegated to its loader."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as e:
-        problem = f"not a UTF-8 text file ({e.reason} at byte {e.start})"
-        raise WorldError(path, None, str(path), problem) from None
-    except OSError as e:
-        raise WorldError(path, None, str(path), f"cannot read file: {e.strerror or e}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        if mark is None:
-            raise WorldError(path, None, str(path), f"malformed YAML: {e}") from None
-        lines = text.splitlines()
-        shown = lines[mark.line].strip() if mark.line < len(lines) else ""
-        raise WorldError(path, f"line {mark.line + 1}", shown,
-                         f"malformed YAML: {getattr(e, 'problem', None) or e}") from None
+    _, data = read_yaml(path, WorldError)
     if isinstance(data, dict) and "image" in data:
         from mnhs_ompl.worlds.ros_map import load_ros_map
 
