@@ -33,7 +33,8 @@ def test_notebook_is_stored_without_outputs(path: Path):
     assert code, f"{path.name} has no code cells"
     dirty = [i for i, c in enumerate(nb.cells)
              if c.cell_type == "code" and (c.get("outputs") or c.get("execution_count") is not None)]
-    assert not dirty, f"{path.name}: cells {dirty} carry outputs or an execution count; strip them before committing"
+    assert not dirty, (f"{path.name}: cells {dirty} carry outputs or an execution count; "
+                       "strip them before committing (notebooks/README.md)")
 
 
 @pytest.mark.parametrize("path", _notebooks(), ids=lambda p: p.stem)
@@ -42,7 +43,8 @@ def test_notebook_runs_in_the_small_setting(path: Path, tmp_path: Path, monkeypa
 
     monkeypatch.setenv("MNHS_NB_SMALL", "1")  # the kernel inherits the environment
     nb = nbformat.read(path, as_version=4)
-    client = NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
+    client = NotebookClient(nb, timeout=600, kernel_name="python3",
+                            resources={"metadata": {"path": str(tmp_path)}})
     client.execute()  # raises CellExecutionError on the first failing cell
     ran = [c for c in nb.cells if c.cell_type == "code"]
     assert all(c.execution_count is not None for c in ran)
