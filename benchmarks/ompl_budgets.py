@@ -155,17 +155,18 @@ def plot(table: dict, worlds: list[str], budgets: list[float], path: Path) -> No
     fig, axes = plt.subplots(2, len(worlds), figsize=(3.3 * len(worlds), 6.4), squeeze=False, sharex=True)
     colors = dict(zip(PLANNERS, ["tab:blue", "tab:green", "tab:red", "tab:purple", "tab:brown"]))
     for j, name in enumerate(worlds):
-        for key, lab in PLANNERS.items():
-            sr = [table[(name, key, b)]["success"] / table[(name, key, b)]["runs"] for b in budgets]
+        for i, (key, lab) in enumerate(PLANNERS.items()):
+            # success rates are offset by planner (up to +-0.03) so that equal rates stay visible
+            sr = [table[(name, key, b)]["success"] / table[(name, key, b)]["runs"] + 0.015 * (i - 2) for b in budgets]
             lr = [table[(name, key, b)]["ratio"] for b in budgets]
             axes[0, j].plot(budgets, sr, "-o", color=colors[key], label=lab, ms=4)
             axes[1, j].plot(budgets, lr, "-o", color=colors[key], label=lab, ms=4)
         axes[0, j].set_title(name, fontsize=10)
-        axes[0, j].set_ylim(-0.05, 1.05)
+        axes[0, j].set_ylim(-0.07, 1.07)
         axes[1, j].set_xscale("log")
         axes[1, j].set_xlabel("time budget [s]")
         axes[1, j].axhline(1.0, color="k", lw=0.6)
-    axes[0, 0].set_ylabel("success rate (verified path)")
+    axes[0, 0].set_ylabel("success rate (verified path; offset by planner)")
     axes[1, 0].set_ylabel("median length / reference")
     axes[0, 0].legend(fontsize=7)
     fig.tight_layout()

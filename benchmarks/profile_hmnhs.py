@@ -10,7 +10,7 @@ shortcut, tighten, exact check). Each phase's time excludes the wrapped phases i
 planner's loop itself. The kernel's expansions per second are set against grid A*'s on the same grid.
 
 Run: ``python benchmarks/profile_hmnhs.py [WORLD ...] [--repeats 5] [--kernels] [--cprofile]`` (worlds: bundled
-names or Moving AI ``.map.scen`` paths with ``--query``). Prints one table per world; ``--cprofile``
+names, world files, Moving AI ``.map.scen`` paths with ``--query``, or FAMILY@N such as scatter@4000). Prints one table per world; ``--cprofile``
 adds cProfile's top functions by own time (its overhead inflates the Python-side phases).
 """
 from __future__ import annotations
@@ -154,8 +154,13 @@ def kernel_micro(cm, blocked) -> list[list]:
 
 
 def load(spec: str, query: int):
+    """A bundled name, a world file, or FAMILY@N for a generated world (``make_world(FAMILY, cells=N)``)."""
     from mnhs_ompl.worlds import load_world
+    from mnhs_ompl.worlds.generate import make_world
 
+    if "@" in spec:
+        family, n = spec.split("@")
+        return make_world(family, cells=int(n))
     return load_world(spec, query=query)
 
 

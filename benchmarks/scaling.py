@@ -73,8 +73,8 @@ class Point:
     sat_s: float
     obstacles: int
     blocked_frac: float
-    close_pairs: int
-    overlaps: int
+    close_pairs: int | None  # scatter only: maze walls overlap at their joints by design
+    overlaps: int | None
     corridor_cells: float | None
     first: list[float] = field(default_factory=list)
     final: list[float] = field(default_factory=list)
@@ -202,7 +202,8 @@ def measure(family: str, n: int, repeats: int, tmp: Path, with_memory: bool) -> 
     t_cs, grid = C.timed(CSpaceGrid.from_world, world)
     t_sat = min(C.timed(summed_area_table, grid.blocked)[0] for _ in range(2))
     p = Point(family, n, t_gen, t_cs, t_sat, len(world.obstacles), float(grid.blocked.mean()),
-              _close_pairs(world, 0.6), _close_pairs(world, 0.0), _corridor_cells(world, family))
+              *((_close_pairs(world, 0.6), _close_pairs(world, 0.0)) if family == "scatter" else (None, None)),
+              _corridor_cells(world, family))
     q = {"start_uv": grid.to_units(*world.start.xy), "goal_uv": grid.to_units(*world.goal.xy),
          "start_cell": grid.cell_of(*world.start.xy), "goal_cell": grid.cell_of(*world.goal.xy)}
     # untimed warm-up on this grid size (A* workspace allocation, first touch of HMNHS's arrays)
@@ -246,7 +247,7 @@ def print_tables(points: list[Point]) -> None:
         ["family", "N", "world m", "obstacles", "per 100 m^2", "C-space blocked %", "pairs < 0.6 m apart", "overlapping pairs",
          "corridor cells (C-space)", "A* length / N", "generate s"],
         [[p.family, p.n, f"{p.n * 0.05:g}", p.obstacles, f"{100 * p.obstacles / (p.n * 0.05) ** 2:.2f}",
-          f"{100 * p.blocked_frac:.1f}", p.close_pairs, p.overlaps, C.fmt(p.corridor_cells, ".0f"), f"{p.a_len / p.n:.3f}" if not p.problem else "start/goal blocked",
+          f"{100 * p.blocked_frac:.1f}", C.fmt(p.close_pairs, "d"), C.fmt(p.overlaps, "d"), C.fmt(p.corridor_cells, ".0f"), f"{p.a_len / p.n:.3f}" if not p.problem else "start/goal blocked",
           f"{p.gen_s:.2f}"] for p in points])
     for p in points:
         if p.problem:
