@@ -28,7 +28,7 @@ of the per-query time ratio. Lengths are in grid units: HMNHS's is its shortened
 A*'s its 8-connected cell path.
 
 Run: ``python benchmarks/hmnhs_vs_astar.py [--quick]`` (``--quick``: 20 queries per map, 3 repeats;
-default: all queries, 9 repeats on the worlds and 3 on the maps; about 30 minutes, most of it HMNHS on
+default: all queries, 9 repeats on the worlds and 3 on the maps; about 15 minutes, most of it HMNHS on
 maze512). Writes ``out/hmnhs_vs_astar.png``.
 """
 from __future__ import annotations

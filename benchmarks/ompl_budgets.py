@@ -21,7 +21,7 @@ and under a time limit they are not bit-reproducible. The order of the planners 
 run so that load noise hits all of them alike.
 
 Run: ``python benchmarks/ompl_budgets.py [--quick]`` (quick: 2 runs per planner, world and budget;
-default 5: about 10 minutes). Writes ``out/ompl_budgets.png``.
+default 5: about 3 minutes). Writes ``out/ompl_budgets.png``.
 """
 from __future__ import annotations
 
