@@ -79,29 +79,16 @@ class Row:
 # inputs
 
 
-def _read_movingai_map(path: Path) -> np.ndarray:
-    # A minimal private reader (mnhs_ompl.worlds.movingai is the real one); passable: . G S.
-    lines = path.read_text().splitlines()
-    header: dict[str, str] = {}
-    i = 0
-    while lines[i].strip() != "map":
-        key, value = lines[i].split()
-        header[key] = value
-        i += 1
-    h, w = int(header["height"]), int(header["width"])
-    return np.array([[c not in ".GS" for c in row[:w]] for row in lines[i + 1 : i + 1 + h]], dtype=bool)
-
-
 def movingai_cases(folder: Path, limit: int | None) -> list[Case]:
     cases = []
     for scen in sorted(folder.glob("*.scen")):
-        rows = [ln.split("\t") for ln in scen.read_text().splitlines()
-                if ln.strip() and not ln.startswith("version")]
+        from mnhs_ompl.worlds.movingai import read_map, read_scenario
+
+        rows = read_scenario(scen)
         rows = rows[:limit] if limit else rows
-        blocked = _read_movingai_map(scen.parent / rows[0][1])
-        queries = [((int(r[4]), int(r[5])), (int(r[6]), int(r[7]))) for r in rows]
-        cases.append(Case(scen.name.removesuffix(".map.scen"), blocked, queries,
-                          sum(float(r[8]) for r in rows)))
+        blocked = read_map(scen.parent / rows[0].map)
+        queries = [(q.start, q.goal) for q in rows]
+        cases.append(Case(scen.name.removesuffix(".map.scen"), blocked, queries, sum(q.optimal for q in rows)))
     return cases
 
 

@@ -66,8 +66,8 @@ def main() -> None:
                      os.getloadavg()[0]))
         print(f"{res.pool}: {total:.1f} s ({started:.1f} s to start the pool)", flush=True)
     base = rows[0][1]
-    print(f"\n| pool | wall s (pool start) | campaign s | sum of task processes s | sum of OMPL run times s | "
-          f"speed-up | failed | load before/after |\n|---|---|---|---|---|---|---|---|")
+    print("\n| pool | wall s (pool start) | campaign s | sum of task processes s | sum of OMPL run times s | "
+          "speed-up | failed | load before/after |\n|---|---|---|---|---|---|---|---|")
     for pool, total, started, wall, proc, runs, failed, l0, l1 in rows:
         print(f"| {pool} | {total:.1f} ({started:.1f}) | {wall:.1f} | {proc:.1f} | {runs:.1f} | "
               f"{base / total:.2f} | {failed} | {l0:.1f} / {l1:.1f} |")

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mnhs_ompl.worlds.movingai import read_map, read_scenario
 from mnhs_ompl.errors import InvalidEndpointError, NoPathError
 from mnhs_ompl.search import GridPath, _astar, grid_astar
 
@@ -494,32 +495,6 @@ def test_workspace_reuse_across_maps_and_threads():
 # Moving AI benchmark: every query's optimal length
 
 
-def _read_movingai_map(path: Path) -> np.ndarray:
-    """Minimal private reader (the real one is mnhs_ompl.worlds.movingai): blocked[iy, ix], iy = row."""
-    lines = path.read_text().splitlines()
-    header = {}
-    i = 0
-    while lines[i].strip() != "map":
-        key, value = lines[i].split()
-        header[key] = value
-        i += 1
-    h, w = int(header["height"]), int(header["width"])
-    rows = lines[i + 1 : i + 1 + h]
-    assert len(rows) == h and all(len(r) >= w for r in rows)
-    return np.array([[c not in ".GS" for c in r[:w]] for r in rows], dtype=bool)
-
-
-def _read_scen(path: Path):
-    out = []
-    for line in path.read_text().splitlines():
-        if not line.strip() or line.startswith("version"):
-            continue
-        f = line.split("\t")
-        assert len(f) == 9, line
-        out.append((f[1], int(f[2]), int(f[3]), (int(f[4]), int(f[5])), (int(f[6]), int(f[7])), float(f[8])))
-    return out
-
-
 def _scen_files():
     return sorted(MOVINGAI.glob("*.scen")) if MOVINGAI.is_dir() else []
 
@@ -530,10 +505,11 @@ def test_every_movingai_query_has_its_optimal_length():
         pytest.skip("../shared/movingai not present (only in the development workspace)")
     n = 0
     for scen in files:
-        queries = _read_scen(scen)
-        blocked = _read_movingai_map(scen.parent / queries[0][0])
-        for k, (_, w, h, s, t, optimal) in enumerate(queries):
-            assert blocked.shape == (h, w)
+        queries = read_scenario(scen)
+        blocked = read_map(scen.parent / queries[0].map)
+        for k, q in enumerate(queries):
+            s, t, optimal = q.start, q.goal, q.optimal
+            assert blocked.shape == (q.height, q.width)
             p = grid_astar(blocked, s, t)
             assert abs(p.length - optimal) < 1e-6, (scen.name, k, s, t, p.length, optimal)
             if k % 50 == 0:
