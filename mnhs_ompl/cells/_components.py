@@ -1,0 +1,177 @@
+"""numba kernels of the connectivity-aware cell map (paper 3.1, eq. 2-3; issue 11).
+
+A chunk of ``c x c`` unit cells is split into its free *4-connected components*; each component is a
+vertex of the coarse graph. 4-connectivity is the reachability of 8-connected moves without corner
+cutting (a diagonal step needs both orthogonal cells free, so it can be replaced by two straight steps),
+so two cells are connected on the unit grid exactly when a chain of components joined by *crossings*
+(pairs of free, 4-adjacent cells on either side of a chunk border) connects their components.
+
+A *portal* is a maximal run of crossings along one chunk border between the same two components; it is
+the shared boundary segment the coarse graph may cross, so the graph never claims a crossing the map
+does not have (the leaf graph of ``_kernels`` joins any two gray cells that touch).
+
+Kernels take arrays and scalars only; ``mnhs_ompl.cells.components`` validates and owns the arrays.
+Cells are flat indices ``iy * nx + ix``; ``label[i]`` is the component of cell i, -1 when blocked.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def label_chunks(blocked, c, label, stack):
+    """Label the free 4-connected components of every ``c x c`` chunk (flood fill); return their count.
+
+    Components are numbered chunk by chunk (chunks row-major, cells row-major inside a chunk), so the
+    components of one chunk have consecutive ids. ``stack`` needs c * c entries.
+    """
+    ny, nx = blocked.shape
+    ncomp = 0
+    for cy0 in range(0, ny, c):
+        cy1 = min(cy0 + c, ny)
+        for cx0 in range(0, nx, c):
+            cx1 = min(cx0 + c, nx)
+            for y in range(cy0, cy1):
+                for x in range(cx0, cx1):
+                    i = y * nx + x
+                    if blocked[y, x]:
+                        label[i] = -1
+                        continue
+                    label[i] = -2  # free, not yet labelled
+            for y in range(cy0, cy1):
+                for x in range(cx0, cx1):
+                    i = y * nx + x
+                    if label[i] != -2:
+                        continue
+                    label[i] = ncomp
+                    top = 0
+                    stack[top] = i
+                    top += 1
+                    while top > 0:
+                        top -= 1
+                        j = stack[top]
+                        jy = j // nx
+                        jx = j - jy * nx
+                        if jx > cx0 and label[j - 1] == -2:
+                            label[j - 1] = ncomp
+                            stack[top] = j - 1
+                            top += 1
+                        if jx + 1 < cx1 and label[j + 1] == -2:
+                            label[j + 1] = ncomp
+                            stack[top] = j + 1
+                            top += 1
+                        if jy > cy0 and label[j - nx] == -2:
+                            label[j - nx] = ncomp
+                            stack[top] = j - nx
+                            top += 1
+                        if jy + 1 < cy1 and label[j + nx] == -2:
+                            label[j + nx] = ncomp
+                            stack[top] = j + nx
+                            top += 1
+                    ncomp += 1
+    return ncomp
+
+
+@njit(cache=True)
+def component_stats(label, nx, ncomp, size, sx, sy):
+    """Cell count and sums of cell centres (for centroids) of every component."""
+    for k in range(ncomp):
+        size[k] = 0
+        sx[k] = 0.0
+        sy[k] = 0.0
+    for i in range(label.shape[0]):
+        k = label[i]
+        if k >= 0:
+            size[k] += 1
+            y = i // nx
+            sx[k] += i - y * nx + 0.5
+            sy[k] += y + 0.5
+
+
+@njit(cache=True)
+def border_portals(label, nx, ny, c, out):
+    """Portals across every chunk border: rows (a, b, x0, y0, x1, y1) of ``out``; returns their count.
+
+    (x0, y0)-(x1, y1) is the shared boundary segment in grid units (a vertical border at x = x0 = x1,
+    a horizontal one at y = y0 = y1). ``out`` needs one row per border cell pair.
+    """
+    k = 0
+    # vertical borders between columns x - 1 and x
+    for x in range(c, nx, c):
+        pa = -1
+        pb = -1
+        start = 0
+        for y in range(ny + 1):
+            a = -1
+            b = -1
+            if y < ny:
+                a = label[y * nx + x - 1]
+                b = label[y * nx + x]
+                if a < 0 or b < 0:
+                    a = -1
+                    b = -1
+            if a != pa or b != pb:
+                if pa >= 0:
+                    out[k, 0] = pa
+                    out[k, 1] = pb
+                    out[k, 2] = x
+                    out[k, 3] = start
+                    out[k, 4] = x
+                    out[k, 5] = y
+                    k += 1
+                pa = a
+                pb = b
+                start = y
+    # horizontal borders between rows y - 1 and y
+    for y in range(c, ny, c):
+        pa = -1
+        pb = -1
+        start = 0
+        for x in range(nx + 1):
+            a = -1
+            b = -1
+            if x < nx:
+                a = label[(y - 1) * nx + x]
+                b = label[y * nx + x]
+                if a < 0 or b < 0:
+                    a = -1
+                    b = -1
+            if a != pa or b != pb:
+                if pa >= 0:
+                    out[k, 0] = pa
+                    out[k, 1] = pb
+                    out[k, 2] = start
+                    out[k, 3] = y
+                    out[k, 4] = x
+                    out[k, 5] = y
+                    k += 1
+                pa = a
+                pb = b
+                start = x
+    return k
+
+
+@njit(cache=True)
+def build_csr(ncomp, portals, npor, indptr, nbr, pid):
+    """Adjacency of the component graph in CSR form: each portal gives an edge both ways.
+
+    ``indptr`` (ncomp + 1), ``nbr`` and ``pid`` (2 * npor: neighbour component and portal row).
+    """
+    for k in range(ncomp + 1):
+        indptr[k] = 0
+    for p in range(npor):
+        indptr[portals[p, 0] + 1] += 1
+        indptr[portals[p, 1] + 1] += 1
+    for k in range(ncomp):
+        indptr[k + 1] += indptr[k]
+    fill = indptr[:ncomp].copy()
+    for p in range(npor):
+        a = portals[p, 0]
+        b = portals[p, 1]
+        nbr[fill[a]] = b
+        pid[fill[a]] = p
+        fill[a] += 1
+        nbr[fill[b]] = a
+        pid[fill[b]] = p
+        fill[b] += 1

@@ -1,0 +1,192 @@
+"""numba kernels: the taut (any-angle) path through a chain of unit cells (string pulling, issue 11).
+
+The unit-cell path of the final generation is a chain of 8-connected cells without corner cutting. A
+diagonal step a -> b passes the two orthogonal cells, both free; inserting one of them makes the chain
+edge-connected, and the shared edges of consecutive cells are *portals*. The shortest path from start
+to goal crossing those portals in order (the funnel algorithm, as in ``paths.funnel``, which works on
+the coarse leaf cells) lies inside the union of the chain's closed free squares, so it is never longer
+than the cell path and is at most the any-angle shortest path of that channel. The caller verifies it
+with the exact segment test (``paths.polyline_free``) before calling it exact.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from mnhs_ompl._paths import segment_free
+
+
+@njit(cache=True)
+def chain_portals(cells, nx, blocked, left, right):
+    """Portals (left, right endpoints in the travel direction) along an 8-connected cell chain.
+
+    ``left``/``right`` need 2 * (len(cells) - 1) rows. Returns the number of portals.
+    """
+    k = 0
+    for i in range(cells.shape[0] - 1):
+        a = cells[i]
+        b = cells[i + 1]
+        ay = a // nx
+        ax = a - ay * nx
+        by = b // nx
+        bx = b - by * nx
+        dx = bx - ax
+        dy = by - ay
+        if dx != 0 and dy != 0:
+            # through the free orthogonal cell (ax + dx, ay) (both are free: no corner cutting)
+            if not blocked[ay, ax + dx]:
+                k = _edge(ax, ay, dx, 0, left, right, k)
+                k = _edge(ax + dx, ay, 0, dy, left, right, k)
+            else:
+                k = _edge(ax, ay, 0, dy, left, right, k)
+                k = _edge(ax, ay + dy, dx, 0, left, right, k)
+        else:
+            k = _edge(ax, ay, dx, dy, left, right, k)
+    return k
+
+
+@njit(cache=True, inline="always")
+def _edge(x, y, dx, dy, left, right, k):
+    # shared edge of cell (x, y) and (x + dx, y + dy); left/right as seen moving in (dx, dy)
+    if dx == 1:
+        left[k, 0] = x + 1.0
+        left[k, 1] = y + 1.0
+        right[k, 0] = x + 1.0
+        right[k, 1] = y + 0.0
+    elif dx == -1:
+        left[k, 0] = x + 0.0
+        left[k, 1] = y + 0.0
+        right[k, 0] = x + 0.0
+        right[k, 1] = y + 1.0
+    elif dy == 1:
+        left[k, 0] = x + 0.0
+        left[k, 1] = y + 1.0
+        right[k, 0] = x + 1.0
+        right[k, 1] = y + 1.0
+    else:
+        left[k, 0] = x + 1.0
+        left[k, 1] = y + 0.0
+        right[k, 0] = x + 0.0
+        right[k, 1] = y + 0.0
+    return k + 1
+
+
+@njit(cache=True, inline="always")
+def _cross(ax, ay, bx, by, cx, cy):
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+@njit(cache=True)
+def funnel(sx, sy, gx, gy, left, right, npor, out):
+    """Shortest path from (sx, sy) to (gx, gy) through portals 0..npor-1 in order; returns point count.
+
+    ``out`` needs npor + 2 rows. Portal i is (left[i], right[i]); the start and goal are degenerate
+    portals. The simple stupid funnel algorithm (Mononen): restart from the apex when a side crosses.
+    """
+    n = npor + 2
+    lx = np.empty(n)
+    ly = np.empty(n)
+    rx = np.empty(n)
+    ry = np.empty(n)
+    lx[0] = sx
+    ly[0] = sy
+    rx[0] = sx
+    ry[0] = sy
+    for i in range(npor):
+        lx[i + 1] = left[i, 0]
+        ly[i + 1] = left[i, 1]
+        rx[i + 1] = right[i, 0]
+        ry[i + 1] = right[i, 1]
+    lx[n - 1] = gx
+    ly[n - 1] = gy
+    rx[n - 1] = gx
+    ry[n - 1] = gy
+    k = 0
+    out[k, 0] = sx
+    out[k, 1] = sy
+    k += 1
+    apx = sx
+    apy = sy
+    flx = sx
+    fly = sy
+    frx = sx
+    fry = sy
+    li = 0
+    ri = 0
+    i = 1
+    guard = 0
+    while i < n:
+        guard += 1
+        if guard > 64 * n + 1000:
+            break
+        plx = lx[i]
+        ply = ly[i]
+        prx = rx[i]
+        pry = ry[i]
+        # right side
+        if _cross(apx, apy, frx, fry, prx, pry) >= 0.0:
+            same = abs(apx - frx) < 1e-12 and abs(apy - fry) < 1e-12
+            if same or _cross(apx, apy, flx, fly, prx, pry) < 0.0:
+                frx = prx
+                fry = pry
+                ri = i
+            else:
+                apx = flx
+                apy = fly
+                out[k, 0] = apx
+                out[k, 1] = apy
+                k += 1
+                ai = li
+                frx = apx
+                fry = apy
+                ri = ai
+                i = ai + 1
+                continue
+        # left side
+        if _cross(apx, apy, flx, fly, plx, ply) <= 0.0:
+            same = abs(apx - flx) < 1e-12 and abs(apy - fly) < 1e-12
+            if same or _cross(apx, apy, frx, fry, plx, ply) > 0.0:
+                flx = plx
+                fly = ply
+                li = i
+            else:
+                apx = frx
+                apy = fry
+                out[k, 0] = apx
+                out[k, 1] = apy
+                k += 1
+                ai = ri
+                flx = apx
+                fly = apy
+                li = ai
+                i = ai + 1
+                continue
+        i += 1
+    if abs(out[k - 1, 0] - gx) > 1e-12 or abs(out[k - 1, 1] - gy) > 1e-12:
+        out[k, 0] = gx
+        out[k, 1] = gy
+        k += 1
+    return k
+
+
+@njit(cache=True)
+def shortcut_forward(blocked, pts, keep):
+    """Line-of-sight string pulling: from each kept point go as far along the polyline as stays visible.
+
+    Visibility is the segment test of ``paths`` (``_paths.segment_free``). The walk stops at the first
+    point that is not visible, so the cost is the summed length of the segments tried, not quadratic in
+    the number of points. Returns the count of kept indices written to ``keep``.
+    """
+    n = pts.shape[0]
+    k = 0
+    keep[k] = 0
+    k += 1
+    i = 0
+    while i < n - 1:
+        j = i + 1
+        while j + 1 < n and segment_free(blocked, pts[i, 0], pts[i, 1], pts[j + 1, 0], pts[j + 1, 1]):
+            j += 1
+        keep[k] = j
+        k += 1
+        i = j
+    return k

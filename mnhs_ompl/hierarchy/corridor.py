@@ -1,0 +1,296 @@
+"""HMNHS on connectivity-aware cells: a coarse generation over components, a unit one in its corridor.
+
+The paper's generations (3.4) search a coarse probabilistic map, decompose the path's cells and search
+again; on gray-heavy maps (mazes, clutter, game maps) the coarse graph claims crossings that gray cells do
+not have, so generation after generation is refuted (issue 11). This engine keeps the scheme and makes
+the coarse graph honest:
+
+- *Generation 1* runs MNHS (alpha neurons, eq. 4-5 with the grayness of each component) over the
+  ``ComponentMap``: one vertex per free 4-connected component of a chunk, adjacent only through real
+  crossings. Its path is never refuted: every component is connected and every portal is a crossing.
+- *Transfer* (3.4): beta open vertices spread from best to worst key are picked and their paths traced;
+  the components on them, the found path's components (and with ``corridor_ring`` their neighbours)
+  form the *reduced graph set*.
+- *Generation 2* decomposes all of those components to unit cells at once and runs the paper's local A*
+  over the reduced graph set at unit resolution; the section-4 remark that "the entire path is generated
+  by this A* algorithm in negligible time" is literal here. Backup paths are the beta paths: the local A*
+  takes one of them where it is shorter.
+- The cell path is pulled taut through its cells (funnel), shortened by line of sight and checked with
+  the exact segment test; any-angle paths come out shorter than the 8-connected optimum.
+
+Resolution complete: the start's and goal's components are joined by a component path exactly when a
+unit path joins the cells, and the local A* over the path's components always reaches the goal.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from typing import TYPE_CHECKING, Callable
+
+import numpy as np
+
+from mnhs_ompl.cells.components import ComponentMap, component_map
+from mnhs_ompl.errors import NoPathError
+from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.hierarchy import _anyangle as A
+from mnhs_ompl.hierarchy.trace import GenerationTrace
+from mnhs_ompl.paths import polyline_free, polyline_length
+from mnhs_ompl.search import _corridor as K
+from mnhs_ompl.search._openlist import LEVELS, sl_to_array
+
+if TYPE_CHECKING:
+    from mnhs_ompl.hierarchy.planner import HMNHSParams, PlanResult
+
+_MODES = {"distance": 0, "log": 1, "literal": 2}
+
+
+class _RouteSpace:
+    """Per-component arrays of the generation-1 search, kept with the ComponentMap between queries."""
+
+    def __init__(self, n: int):
+        self.g = np.empty(n)
+        self.lg = np.empty(n)
+        self.key = np.empty(n)
+        self.parent = np.empty(n, np.int32)
+        self.ppar = np.empty(n, np.int32)
+        self.state = np.zeros(n, np.uint8)
+        self.tie = np.empty(n, np.int64)
+        self.px = np.empty(n)
+        self.py = np.empty(n)
+        self.fwd = np.full((n + 1, LEVELS), -1, np.int32)
+        self.lvl = np.zeros(n + 1, np.int8)
+        self.rng = np.zeros(LEVELS + 1, np.int64)
+        self.ctr = np.zeros(2, np.int64)
+        self.cmark = np.zeros(n, np.int32)
+        self.cstamp = 0
+        self.touched = np.empty(n, np.int32)
+        self.buf = np.empty(n, np.int32)
+
+    def reset(self) -> None:
+        # only the list head and the states are read before being written (see route_search)
+        self.state[:] = 0
+        self.fwd[-1, :] = -1
+        self.lvl[-1] = 0
+        self.rng[0] = 0x9E3779B97F4A7C15 & 0x7FFFFFFFFFFFFFFF
+        self.ctr[:] = 0
+
+
+class _CellSpace:
+    """Per-unit-cell arrays of the generation-2 local A*, reused between queries through a stamp."""
+
+    def __init__(self, n: int):
+        self.seen = np.zeros(n, np.int32)
+        self.stamp = 0
+        self.closed = np.empty(n, np.uint8)
+        self.g = np.empty(n)
+        self.parent = np.empty(n, np.int32)
+        self.pos = np.empty(n, np.int32)
+        self.hkey = np.empty(n)
+        self.hcell = np.empty(n, np.int32)
+        self.ctr = np.zeros(1, np.int64)
+        self.out = np.empty(n, np.int32)
+
+    def next_stamp(self) -> int:
+        self.stamp += 1
+        if self.stamp >= 2**31 - 1:
+            self.seen[:] = 0
+            self.stamp = 1
+        return self.stamp
+
+
+_spaces_lock = threading.Lock()
+_route_spaces: dict[int, tuple[ComponentMap, _RouteSpace]] = {}
+_cell_spaces: dict[int, _CellSpace] = {}
+
+
+def _take(cm: ComponentMap, ncells: int) -> tuple[_RouteSpace, _CellSpace]:
+    with _spaces_lock:
+        r = _route_spaces.pop(id(cm), None)
+        c = _cell_spaces.pop(ncells, None)
+    rs = r[1] if r is not None and r[0] is cm else _RouteSpace(cm.n)
+    cs = c if c is not None else _CellSpace(ncells)
+    return rs, cs
+
+
+def _give(cm: ComponentMap, rs: _RouteSpace, cs: _CellSpace, ncells: int) -> None:
+    with _spaces_lock:
+        while len(_route_spaces) >= 4:
+            _route_spaces.pop(next(iter(_route_spaces)))
+        _route_spaces[id(cm)] = (cm, rs)
+        while len(_cell_spaces) >= 2:
+            _cell_spaces.pop(next(iter(_cell_spaces)))
+        _cell_spaces[ncells] = cs
+
+
+def _cell_of(grid: CSpaceGrid, uv) -> tuple[int, int]:
+    return min(int(uv[0]), grid.nx - 1), min(int(uv[1]), grid.ny - 1)
+
+
+def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[float, float], p: HMNHSParams,
+                    stop: Callable[[], bool] | None, on_generation: Callable[[GenerationTrace], None] | None,
+                    t0: float, fmax: float) -> PlanResult:
+    """The component engine behind ``hmnhs`` (endpoints already validated)."""
+    from mnhs_ompl.hierarchy.planner import PlanResult
+
+    cm = component_map(grid, p.chunk, cache=p.keep_map)
+    nx = grid.nx
+    ncells = grid.nx * grid.ny
+    sx, sy = _cell_of(grid, start)
+    gx, gy = _cell_of(grid, goal)
+    s_cell = sy * nx + sx
+    t_cell = gy * nx + gx
+    sc = int(cm.label[s_cell])
+    tc = int(cm.label[t_cell])
+    rs, cs = _take(cm, ncells)
+    try:
+        # -- generation 1: MNHS over the component graph (eq. 4-5 with per-component grayness) -------
+        tg = time.perf_counter()
+        rs.reset()
+        mode = _MODES[p.fitness]
+        invk = 1.0 / p.scale
+        K.route_init(sc, cm.gray[sc], start[0], start[1], goal[0], goal[1], mode, invk, fmax, rs.g, rs.lg,
+                     rs.key, rs.parent, rs.ppar, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl, rs.rng, rs.ctr)
+        sel = np.empty(max(p.alpha, 1), np.int32)
+        budget = 1 << 62 if stop is None else max(p.budget, 1)
+        while True:
+            if stop is not None and stop():
+                from mnhs_ompl.search.mnhs import SearchStopped
+
+                raise SearchStopped(f"stopped before the first path ({int(rs.ctr[1])} expansions)")
+            code = K.route_search(cm.indptr, cm.nbr, cm.pid, cm.pmx, cm.pmy, cm.cx, cm.cy, cm.gray, sc, tc, start[0],
+                                  start[1], goal[0], goal[1], p.alpha, mode, invk, fmax, p.route_weight, budget, rs.g, rs.lg,
+                                  rs.key, rs.parent, rs.ppar, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl,
+                                  rs.rng, rs.ctr, sel)
+            if code != K.BUDGET:
+                break
+        if code == K.EXHAUSTED:
+            raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal "
+                              f"({int(rs.ctr[1])} components expanded)")
+        exp1 = int(rs.ctr[1])
+        k = K.trace(rs.parent, tc, rs.buf)
+        route = rs.buf[:k].copy()
+        route_pts = np.empty((k + 1, 2))
+        route_pts[0] = start
+        for i in range(1, k):
+            pp = rs.ppar[route[i]]
+            route_pts[i] = (cm.pmx[pp], cm.pmy[pp])
+        route_pts[k] = goal
+        grey = float(np.prod(cm.gray[route]))
+        cost = float(rs.g[tc])
+        fit = _fitness(cost, grey, p, fmax)
+        now = time.perf_counter()
+        t_first_coarse = now - t0
+        traces: list[GenerationTrace] = []
+        tr1 = GenerationTrace(index=1, cells=route.copy(), cell_rects=_comp_rects(cm, route), path_uv=route_pts,
+                              length=polyline_length(route_pts), cost=cost, grayness=grey, fitness=fit,
+                              leaves=cm.n, expanded=exp1, time_s=now - tg, elapsed_s=now - t0)
+        # -- transfer: beta points spread over the open list, their paths join the reduced graph set ---
+        picks = _select_beta(rs, p.beta, tc)
+        parts = [route]
+        for b in picks:
+            kb = K.trace(rs.parent, int(b), rs.buf)
+            parts.append(rs.buf[:kb].copy())
+        reduced = np.concatenate(parts) if len(parts) > 1 else route
+        tr1.beta_points = np.stack([rs.px[picks], rs.py[picks]], 1) if picks.size else np.empty((0, 2))
+        rs.cstamp += 1
+        if rs.cstamp >= 2**31 - 1:
+            rs.cmark[:] = 0
+            rs.cstamp = 1
+        ncorr = K.mark_corridor(reduced.astype(np.int32), reduced.size, cm.indptr, cm.nbr, p.corridor_ring,
+                                rs.cmark, rs.cstamp, rs.touched)
+        tr1.passed = int(ncorr)
+        traces.append(tr1)
+        if on_generation is not None:
+            on_generation(tr1)
+        if stop is not None and stop():
+            # anytime: the coarse path through the portals is all there is (not verified)
+            return PlanResult(path_uv=route_pts, raw_uv=route_pts, length=tr1.length, raw_length=tr1.length,
+                              certain=False, stopped=True, cells=route, generations=traces, expanded=exp1,
+                              time_s=time.perf_counter() - t0, time_to_first_s=t_first_coarse, cellmap=None)
+        # -- generation 2: the local A* over the reduced graph set at unit resolution -------------------
+        tg = time.perf_counter()
+        stamp = cs.next_stamp()
+        cs.ctr[0] = 0
+        found = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell, p.corridor_weight,
+                                 cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr)
+        if not found:  # cannot happen (the route's components are connected); keep the promise anyway
+            raise RuntimeError(f"local A* found no path inside a connected corridor ({start} -> {goal})")
+        exp2 = int(cs.ctr[0])
+        kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
+        flat = cs.out[:kc].copy()
+        ulen = float(cs.g[t_cell])
+    finally:
+        _give(cm, rs, cs, ncells)
+    cells_xy = np.stack([flat % nx, flat // nx], 1).astype(np.int64)
+    centres = cells_xy + 0.5
+    raw = centres.copy()
+    raw[0] = start
+    raw[-1] = goal
+    path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten)
+    now = time.perf_counter()
+    tr2 = GenerationTrace(index=2, cells=flat, cell_rects=np.concatenate([cells_xy, np.ones_like(cells_xy)], 1),
+                          path_uv=raw, length=polyline_length(raw), cost=ulen, grayness=1.0,
+                          fitness=_fitness(ulen, 1.0, p, fmax), leaves=int(tr1.passed), passed=0,
+                          expanded=exp2, local_expanded=exp2, time_s=now - tg, elapsed_s=now - t0)
+    traces.append(tr2)
+    if on_generation is not None:
+        on_generation(tr2)
+    return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
+                      certain=certain, stopped=False, cells=cells_xy, generations=traces, expanded=exp1 + exp2,
+                      time_s=now - t0, time_to_first_s=now - t0, cellmap=None)
+
+
+def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray, do_shorten: bool):
+    blocked = grid.blocked
+    m = flat.size
+    if m >= 2:
+        left = np.empty((2 * (m - 1), 2))
+        right = np.empty((2 * (m - 1), 2))
+        npor = A.chain_portals(flat, grid.nx, blocked, left, right)
+        out = np.empty((npor + 2, 2))
+        k = A.funnel(float(start[0]), float(start[1]), float(goal[0]), float(goal[1]), left, right, npor, out)
+        taut = out[:k].copy()
+    else:
+        taut = np.array([start, goal], float)
+    candidates = []
+    if do_shorten:
+        keep = np.empty(taut.shape[0], np.int64)
+        ks = A.shortcut_forward(blocked, taut, keep)
+        candidates.append(taut[keep[:ks]])
+    candidates.append(taut)
+    candidates.append(raw)
+    for c in candidates:
+        if polyline_free(blocked, c):
+            return c, True
+    return raw, False
+
+
+def _select_beta(rs: _RouteSpace, beta: int, goal: int) -> np.ndarray:
+    if beta <= 0:
+        return np.empty(0, np.int32)
+    out = np.empty(rs.state.shape[0], np.int32)
+    k = sl_to_array(rs.fwd, out)
+    order = out[:k]
+    order = order[order != goal]
+    if order.size <= beta:
+        return order
+    idx = np.unique(np.round(np.linspace(0, order.size - 1, beta)).astype(np.int64))
+    return order[idx]
+
+
+def _comp_rects(cm: ComponentMap, comps: np.ndarray) -> np.ndarray:
+    ch = cm.comp_chunk[comps]
+    x0 = (ch % cm.mx) * cm.chunk
+    y0 = (ch // cm.mx) * cm.chunk
+    w = np.minimum(cm.chunk, cm.nx - x0)
+    h = np.minimum(cm.chunk, cm.ny - y0)
+    return np.stack([x0, y0, w, h], 1)
+
+
+def _fitness(cost: float, grey: float, p: HMNHSParams, fmax: float) -> float:
+    if p.fitness == "log":
+        fn = 1.0 - math.exp(-cost / p.scale)
+    else:
+        fn = min(1.0, cost / fmax)
+    return fn * grey + 1.0 - grey

@@ -1,0 +1,339 @@
+"""numba kernels of the component-graph engine (issue 11): MNHS over components, corridor A*.
+
+1. ``route_search``: MNHS (paper section 2: alpha neurons over equal cost bands; alpha = 1 is A*) over
+   the component graph of ``cells._components`` (CSR arrays), with the probability-based fitness of
+   section 5 (eq. 4-5, the same three key modes as ``search._mnhs``).
+2. ``corridor_astar``: A* on the unit grid (8-connected, no corner cutting, octile heuristic) over the
+   cells whose component is marked: the local A* over the reduced graph set (paper 3.4 and 4) at unit
+   resolution. Per-cell arrays are reused between queries with a stamp (no per-query clearing), so a
+   query costs what it touches.
+
+Kernels take arrays and scalars only; ``hierarchy.corridor`` validates and owns the arrays.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from mnhs_ompl.search._openlist import sl_ceiling, sl_first, sl_insert, sl_last, sl_remove
+
+FOUND = 0
+EXHAUSTED = 1
+BUDGET = 2
+
+SQRT2 = math.sqrt(2.0)
+
+
+@njit(cache=True, inline="always")
+def _key(mode, g, lg, hh, invk, fmax):
+    if mode == 0:
+        return g + hh
+    if mode == 1:
+        return g * invk + lg + hh * invk
+    fn = (g + hh) / fmax
+    if fn > 1.0:
+        fn = 1.0
+    return fn * lg + 1.0 - lg
+
+
+@njit(cache=True)
+def route_search(indptr, nbr, pid, pmx, pmy, cx, cy, gray, s, t, sx, sy, gx, gy, alpha, mode, invk, fmax,
+                 hweight, max_rounds, g, lg, key, parent, ppar, state, tie, px, py, fwd, lvl, rng, ctr, sel):
+    """MNHS from component s to component t; state 0 unseen, 1 open, 2 closed. Returns a code.
+
+    A vertex's point is its component's centroid (the start and goal for their components), and the
+    edge through portal p costs |point(a) - mid(p)| + |mid(p) - point(b)|: a static graph on which the
+    Euclidean heuristic is consistent, so parent chains never loop whatever the reopen rule does.
+    ``ppar[m]`` is the portal through which m was entered. ``ctr``: [push counter, expansions].
+    Arrays must be initialised by ``route_init`` (only entries of touched vertices are read).
+    """
+    rounds = 0
+    while True:
+        first = sl_first(fwd)
+        if first == -1:
+            return EXHAUSTED
+        if rounds >= max_rounds:
+            return BUDGET
+        rounds += 1
+        ns = 1
+        sel[0] = first
+        if alpha > 1:
+            last = sl_last(fwd, lvl)
+            kmin = key[first]
+            kmax = key[last]
+            width = (kmax - kmin) / alpha
+            if width > 0.0:
+                for b in range(1, alpha):
+                    lo = kmin + b * width
+                    x = sl_ceiling(fwd, lvl, key, lo)
+                    if x == -1:
+                        break
+                    if b < alpha - 1 and key[x] >= lo + width:
+                        continue
+                    dup = False
+                    for q in range(ns):
+                        if sel[q] == x:
+                            dup = True
+                    if not dup:
+                        sel[ns] = x
+                        ns += 1
+        for q in range(ns):
+            if sel[q] == t:
+                return FOUND
+        for q in range(ns):
+            n = sel[q]
+            if state[n] != 1:
+                continue
+            sl_remove(fwd, lvl, key, tie, n)
+            state[n] = 2
+            ctr[1] += 1
+            pxn = px[n]
+            pyn = py[n]
+            for e in range(indptr[n], indptr[n + 1]):
+                m = nbr[e]
+                if m == s:
+                    continue
+                p = pid[e]
+                if m == t:
+                    qx = gx
+                    qy = gy
+                else:
+                    qx = cx[m]
+                    qy = cy[m]
+                mpx = pmx[p]
+                mpy = pmy[p]
+                gnew = g[n] + math.hypot(mpx - pxn, mpy - pyn) + math.hypot(qx - mpx, qy - mpy)
+                gm = gray[m]
+                if mode == 2:
+                    lnew = lg[n] * gm
+                elif mode == 1:
+                    lnew = lg[n] - math.log(gm)
+                else:
+                    lnew = 0.0
+                hh = hweight * math.hypot(qx - gx, qy - gy)
+                knew = _key(mode, gnew, lnew, hh, invk, fmax)
+                st = state[m]
+                if st != 0 and key[m] <= knew:
+                    continue  # steps 10-11
+                if st == 1:
+                    sl_remove(fwd, lvl, key, tie, m)  # step 12
+                g[m] = gnew
+                lg[m] = lnew
+                key[m] = knew
+                parent[m] = n
+                ppar[m] = p
+                px[m] = qx
+                py[m] = qy
+                tie[m] = ctr[0]
+                ctr[0] += 1
+                state[m] = 1
+                sl_insert(fwd, lvl, rng, key, tie, m)
+
+
+@njit(cache=True)
+def route_init(s, gray_s, sx, sy, gx, gy, mode, invk, fmax, g, lg, key, parent, ppar, state, tie, px, py,
+               fwd, lvl, rng, ctr):
+    px[s] = sx
+    py[s] = sy
+    g[s] = 0.0
+    if mode == 2:
+        lg[s] = gray_s
+    elif mode == 1:
+        lg[s] = -math.log(gray_s)
+    else:
+        lg[s] = 0.0
+    key[s] = _key(mode, 0.0, lg[s], math.hypot(sx - gx, sy - gy), invk, fmax)
+    parent[s] = -1
+    ppar[s] = -1
+    state[s] = 1
+    tie[s] = ctr[0]
+    ctr[0] += 1
+    sl_insert(fwd, lvl, rng, key, tie, s)
+
+
+@njit(cache=True)
+def trace(parent, node, out):
+    """Vertex chain start -> node along ``parent`` into ``out``; returns its length."""
+    k = 0
+    x = node
+    while x != -1 and k < out.shape[0]:
+        out[k] = x
+        k += 1
+        x = parent[x]
+    for i in range(k // 2):
+        tmp = out[i]
+        out[i] = out[k - 1 - i]
+        out[k - 1 - i] = tmp
+    return k
+
+
+@njit(cache=True)
+def mark_corridor(route, nroute, indptr, nbr, ring, cmark, stamp, touched):
+    """Mark the route's components (and, with ``ring`` >= 1, their neighbours ``ring`` steps out)."""
+    k = 0
+    for i in range(nroute):
+        c = route[i]
+        if cmark[c] != stamp:
+            cmark[c] = stamp
+            touched[k] = c
+            k += 1
+    lo = 0
+    for _r in range(ring):
+        hi = k
+        for i in range(lo, hi):
+            c = touched[i]
+            for e in range(indptr[c], indptr[c + 1]):
+                m = nbr[e]
+                if cmark[m] != stamp:
+                    cmark[m] = stamp
+                    touched[k] = m
+                    k += 1
+        lo = hi
+    return k
+
+
+@njit(cache=True)
+def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, seen, sstamp, closed, g, parent, pos,
+                   hkey, hcell, ctr):
+    """A* from flat cell s to t over the free cells whose component has ``cmark == cstamp``.
+
+    8-connected, straight steps 1, diagonal sqrt 2, no corner cutting (judged on the grid itself, so a
+    diagonal step may pass a free cell outside the corridor), octile heuristic times ``weight``
+    (1: optimal inside the corridor; > 1: weighted A*, at most ``weight`` times the corridor optimum).
+    The open list is an indexed binary heap holding each open cell once (decrease-key), keys stored
+    in the heap itself; among equal keys the deeper cell (larger g) comes first.
+    ``seen[i] == sstamp`` says the other per-cell arrays hold this query's values. Returns found;
+    ``ctr[0]`` += expansions.
+    """
+    ny, nx = blocked.shape
+    gxc = t % nx
+    gyc = t // nx
+    sxc = s % nx
+    syc = s // nx
+    ax = abs(sxc - gxc)
+    ay = abs(syc - gyc)
+    seen[s] = sstamp
+    closed[s] = 0
+    g[s] = 0.0
+    parent[s] = -1
+    # key = f - tiny * g: ties broken towards larger g without a second key
+    hkey[0] = weight * (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay))
+    hcell[0] = s
+    pos[s] = 0
+    size = 1
+    expanded = 0
+    while size > 0:
+        n = hcell[0]
+        size -= 1
+        if size > 0:
+            lk = hkey[size]
+            lc = hcell[size]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= size:
+                    break
+                if c + 1 < size and hkey[c + 1] < hkey[c]:
+                    c += 1
+                if hkey[c] < lk:
+                    hkey[i] = hkey[c]
+                    hcell[i] = hcell[c]
+                    pos[hcell[i]] = i
+                    i = c
+                else:
+                    break
+            hkey[i] = lk
+            hcell[i] = lc
+            pos[lc] = i
+        closed[n] = 1
+        expanded += 1
+        if n == t:
+            ctr[0] += expanded
+            return True
+        gn = g[n]
+        y = n // nx
+        x = n - y * nx
+        for k in range(8):
+            if k == 0:
+                dx, dy = -1, -1
+            elif k == 1:
+                dx, dy = 0, -1
+            elif k == 2:
+                dx, dy = 1, -1
+            elif k == 3:
+                dx, dy = 1, 0
+            elif k == 4:
+                dx, dy = 1, 1
+            elif k == 5:
+                dx, dy = 0, 1
+            elif k == 6:
+                dx, dy = -1, 1
+            else:
+                dx, dy = -1, 0
+            mx = x + dx
+            my = y + dy
+            if mx < 0 or mx >= nx or my < 0 or my >= ny:
+                continue
+            m = my * nx + mx
+            lm = label[m]
+            if lm < 0 or cmark[lm] != cstamp:
+                continue
+            if dx != 0 and dy != 0:
+                if blocked[y, mx] or blocked[my, x]:
+                    continue
+                gm = gn + SQRT2
+            else:
+                gm = gn + 1.0
+            if seen[m] == sstamp:
+                if gm >= g[m] - 1e-12:
+                    continue
+                if closed[m]:
+                    closed[m] = 0  # weighted A* may improve a closed cell: re-open it
+                    i = size
+                    size += 1
+                else:
+                    i = pos[m]
+            else:
+                seen[m] = sstamp
+                closed[m] = 0
+                i = size
+                size += 1
+            ax = abs(mx - gxc)
+            ay = abs(my - gyc)
+            fm = gm + weight * (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay)) - 1e-9 * gm
+            g[m] = gm
+            parent[m] = n
+            while i > 0:
+                p = (i - 1) >> 1
+                if fm < hkey[p]:
+                    hkey[i] = hkey[p]
+                    hcell[i] = hcell[p]
+                    pos[hcell[i]] = i
+                    i = p
+                else:
+                    break
+            hkey[i] = fm
+            hcell[i] = m
+            pos[m] = i
+    ctr[0] += expanded
+    return False
+
+
+@njit(cache=True)
+def trace_cells(parent, s, t, out):
+    """Flat cells s -> t along ``parent`` into ``out``; returns the count."""
+    k = 0
+    n = t
+    while True:
+        out[k] = n
+        k += 1
+        if n == s:
+            break
+        n = parent[n]
+    for i in range(k // 2):
+        tmp = out[i]
+        out[i] = out[k - 1 - i]
+        out[k - 1 - i] = tmp
+    return k
