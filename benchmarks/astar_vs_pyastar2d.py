@@ -37,8 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from mnhs_ompl.errors import NoPathError
-from mnhs_ompl.search import _astar, grid_astar
-from mnhs_ompl.search.astar import _search
+from mnhs_ompl.search.astar import grid_astar, grid_astar_unit_diagonals
 
 ROOT = Path(__file__).resolve().parents[1]
 MOVINGAI = ROOT.parent / "shared" / "movingai"
@@ -128,7 +127,7 @@ def run_case(case: Case, mode: str, repeats: int) -> Row:
 
     def one(s, t):
         if same:  # unit-cost diagonals, corners may be cut, Chebyshev heuristic: pyastar2d's problem
-            return _search(case.blocked, s, t, 8, _astar.H_CHEBYSHEV, True, False, 1.0, True)
+            return grid_astar_unit_diagonals(case.blocked, s, t)
         return grid_astar(case.blocked, s, t, connectivity=conn, heuristic=heuristic, tie_break=tie_break)
 
     def ours():

@@ -82,74 +82,17 @@ def instrument() -> None:
     P.geometric_path = _wrap("geometric_path (funnel, shortcut, tighten, check)", P.geometric_path)
 
 
-def kernel_micro(cm, blocked) -> list[list]:
-    """Per-operation costs of the search kernel's two data structures, in numba loops: the skip-list
-    open list (remove the first, insert one: one expansion's bookkeeping; the band selection of one
-    MNHS round) and the quadtree neighbour walk over every leaf of the final map."""
-    from numba import njit
-
-    from mnhs_ompl.cells._kernels import neighbors
-    from mnhs_ompl.search._openlist import new_skiplist, sl_ceiling, sl_first, sl_insert, sl_last, sl_remove
-
-    @njit
-    def sl_bench(fwd, lvl, rng, key, tie, n, ops):
-        for i in range(n):
-            sl_insert(fwd, lvl, rng, key, tie, i)
-        t = n
-        s = 0
-        for k in range(ops):
-            f = sl_first(fwd)
-            sl_remove(fwd, lvl, key, tie, f)
-            key[f] = key[f] + 1.0 + (k % 7) * 0.37
-            tie[f] = t
-            t += 1
-            sl_insert(fwd, lvl, rng, key, tie, f)
-            s += f
-        return s
-
-    @njit
-    def band_bench(fwd, key, ops):
-        s = 0
-        for _ in range(ops):
-            f = sl_first(fwd)
-            last = sl_last(fwd)
-            kmin = key[f]
-            wd = (key[last] - kmin) / 5
-            for b in range(1, 5):
-                s += sl_ceiling(fwd, key, kmin + b * wd)
-        return s
-
-    @njit
-    def nb_bench(ids, x0, y0, w, h, alive, fc, cx, cy, mx, blocked, mark, out, reps):
-        tot = 0
-        st = 1
-        for _ in range(reps):
-            for c in ids:
-                st += 1
-                tot += neighbors(c, x0, y0, w, h, alive, fc, cx, cy, mx, blocked, mark, st, out)
-        return tot
+def kernel_micro(cm) -> list[list]:
+    """Per-operation costs of the search kernel's two data structures (``search.kernel_costs``)."""
+    from mnhs_ompl.search.kernel_costs import neighbour_walk_cost, open_list_costs
 
     rows = []
-    ops = 200_000
     for n in (1000, 10000):
-        key = np.random.default_rng(0).random(n + 1) * 1000
-        tie = np.arange(n + 1, dtype=np.int64)
-        fwd, lvl, rng = new_skiplist(n + 1)
-        sl_bench(fwd, lvl, rng, key.copy(), tie.copy(), 10, 10)
-        band_bench(fwd, key, 10)
-        fwd, lvl, rng = new_skiplist(n + 1)
-        dt, _ = C.timed(sl_bench, fwd, lvl, rng, key, tie, n, ops)
-        db, _ = C.timed(band_bench, fwd, key, ops)
-        rows.append([f"open list of {n}: remove first + insert", f"{dt / ops * 1e9:.0f}"])
-        rows.append([f"open list of {n}: band selection (last + 4 ceilings)", f"{db / ops * 1e9:.0f}"])
-    ids = cm.leaf_ids()
-    mark = np.zeros(cm.capacity, np.int64)
-    out = np.empty(4 * (int(cm.w.max()) + int(cm.h.max())) + 16, np.int32)
-    args = (cm.x0, cm.y0, cm.w, cm.h, cm.alive, cm.first_child, cm.chunk[0], cm.chunk[1], cm.mx, blocked, mark, out)
-    nb_bench(ids[:10], *args, 1)
-    dt, tot = C.timed(nb_bench, ids, *args, 20)
-    rows.append([f"neighbors() of a leaf ({tot / (20 * len(ids)):.1f} neighbours on average)",
-                 f"{dt / (20 * len(ids)) * 1e9:.0f}"])
+        churn, bands = open_list_costs(n)
+        rows.append([f"open list of {n}: remove first + insert", f"{churn:.0f}"])
+        rows.append([f"open list of {n}: band selection (last + 4 ceilings)", f"{bands:.0f}"])
+    ns, degree = neighbour_walk_cost(cm)
+    rows.append([f"neighbors() of a leaf ({degree:.1f} neighbours on average)", f"{ns:.0f}"])
     return rows
 
 
@@ -210,7 +153,7 @@ def profile_world(spec: str, query: int, repeats: int, use_cprofile: bool, kerne
                  f"{deg.mean():.1f} (max {deg.max()}), path cells' mean degree {path_deg.mean():.1f}"))
     if kernels:
         C.print_table(f"kernel micro-costs on {w.name}'s final cell map (numba loops)", ["operation", "ns"],
-                      kernel_micro(cm, g.blocked))
+                      kernel_micro(cm))
     if use_cprofile:
         pr = cProfile.Profile()
         pr.enable()

@@ -1,7 +1,7 @@
 """Typed errors of the package.
 
 Every error a user can cause by bad input is a ``MnhsError``; the CLI prints its message on one line and
-exits non-zero. Search failures are typed too (``NoPathError``) so callers never test for ``None``.
+exits non-zero. Search failures are typed too (``NoPathError``, ``SearchStopped``) so callers never test for ``None``.
 """
 from __future__ import annotations
 
@@ -45,6 +45,10 @@ class CampaignError(FileFieldError):
 
 class NoPathError(MnhsError):
     """The search proved that no path exists between start and goal at the unit resolution."""
+
+
+class SearchStopped(MnhsError):
+    """The search's stop condition (time limit, OMPL termination condition) fired before any path."""
 
 
 class InvalidEndpointError(MnhsError, ValueError):

@@ -519,18 +519,18 @@ def test_every_movingai_query_has_its_optimal_length():
 
 
 def test_pyastar2d_cost_model_used_by_the_benchmark():
-    """The private unit-diagonal, corner-cutting mode (benchmarks/astar_vs_pyastar2d.py "8-same")."""
-    from mnhs_ompl.search.astar import _search
+    """The unit-diagonal, corner-cutting mode (benchmarks/astar_vs_pyastar2d.py "8-same")."""
+    from mnhs_ompl.search.astar import grid_astar_unit_diagonals
 
     gap = np.array([[False, True], [True, False]])
-    p = _search(gap, (0, 0), (1, 1), 8, _astar.H_CHEBYSHEV, True, False, 1.0, True)
+    p = grid_astar_unit_diagonals(gap, (0, 0), (1, 1))
     assert p.cells.tolist() == [[0, 0], [1, 1]] and p.length == 1.0
     rng = np.random.default_rng(4)
     blocked = random_map(rng, 40, 40, 0.25)
     s, t = random_free_cell(rng, blocked), random_free_cell(rng, blocked)
     try:
-        steps = _search(blocked, s, t, 8, _astar.H_CHEBYSHEV, True, False, 1.0, True)
-        dijkstra = _search(blocked, s, t, 8, _astar.H_ZERO, False, False, 1.0, True)
+        steps = grid_astar_unit_diagonals(blocked, s, t)
+        dijkstra = grid_astar_unit_diagonals(blocked, s, t, heuristic="zero", tie_break="fifo")
     except NoPathError:
         pytest.fail("seed 4 is expected to give a connected query")
     assert steps.length == dijkstra.length == len(steps.cells) - 1

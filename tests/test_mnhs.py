@@ -92,3 +92,32 @@ def test_log_fitness_prefers_free_cells_over_gray_ones():
     cm2 = CellMap(grid, 4)
     grey2 = float(np.prod(cm2.gray[r2.cells]))
     assert grey >= grey2
+
+
+def test_one_search_stopped_under_mnhs_error():
+    import importlib
+
+    from mnhs_ompl import errors, search
+
+    mnhs_module = importlib.import_module("mnhs_ompl.search.mnhs")
+
+    assert search.SearchStopped is mnhs_module.SearchStopped is errors.SearchStopped
+    assert issubclass(errors.SearchStopped, errors.MnhsError)
+
+
+def test_search_state_reports_a_public_result():
+    from mnhs_ompl.search.mnhs import SearchResult, SearchState
+
+    b = np.zeros((6, 6), bool)
+    b[:, 3] = True
+    cm = CellMap(CSpaceGrid(b), 1)
+    st = SearchState(cm, (0.5, 0.5), (5.5, 5.5))
+    st.seed_start()
+    assert st.run() is SearchResult.EXHAUSTED
+    b[0, 3] = False
+    cm = CellMap(CSpaceGrid(b), 1)
+    st = SearchState(cm, (0.5, 0.5), (5.5, 5.5))
+    st.seed_start()
+    assert st.run_until(lambda: True) is SearchResult.STOPPED
+    assert st.run() is SearchResult.FOUND
+    assert st.path_to(st.goal_leaf)[-1] == st.goal_leaf

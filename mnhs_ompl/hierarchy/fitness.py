@@ -5,7 +5,7 @@ with f normalised to [0, 1]. Two normalisations:
 - ``log`` (default): f_n = 1 - exp(-f / K). With it eq. 5 equals 1 - exp(-(f/K - ln Grey(P))), so ranking
   by C is ranking by the additive cost f/K + sum(-ln Grey(p_i)), which A*/MNHS can search soundly.
   K (``fitness_scale``, grid units) sets how much distance one unit of -ln(grayness) is worth.
-- ``literal``: f_n = min(1, f / f_max) with f_max an upper bound on path cost (``search.mnhs._fmax``).
+- ``literal``: f_n = min(1, f / f_max) with f_max an upper bound on path cost (``search.mnhs.fitness_bound``).
 """
 from __future__ import annotations
 

@@ -31,14 +31,13 @@ from typing import Callable
 import numpy as np
 
 from mnhs_ompl.cells import CellMap
-from mnhs_ompl.errors import NoPathError
+from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.grid import CSpaceGrid
 from mnhs_ompl.hierarchy.fitness import path_fitness
 from mnhs_ompl.hierarchy.trace import GenerationTrace
 from mnhs_ompl.hierarchy.transfer import reduced_graph_set, select_beta, traced_cells
 from mnhs_ompl.paths import geometric_path, polyline_length, raw_path
-from mnhs_ompl.search import _mnhs as K
-from mnhs_ompl.search.mnhs import SearchState, SearchStopped, _check_endpoints, _fmax
+from mnhs_ompl.search.mnhs import SearchResult, SearchState, Transfer, check_endpoints, fitness_bound
 
 
 @dataclass(frozen=True)
@@ -130,6 +129,100 @@ def _decomposable(cmap: CellMap, cells: np.ndarray, p: HMNHSParams) -> np.ndarra
     return cells[big & want]
 
 
+@dataclass
+class _Run:
+    """What one call of ``hmnhs`` carries from generation to generation."""
+
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    p: HMNHSParams
+    cmap: CellMap
+    fmax: float
+    t0: float
+    traces: list[GenerationTrace] = field(default_factory=list)
+    reduced: np.ndarray | None = None  # reduced graph set for the next generation's transfer (3.4)
+    best_cells: np.ndarray | None = None
+    best_raw: np.ndarray | None = None
+    t_first: float = 0.0
+    expanded: int = 0
+
+
+def _search(run: _Run, stop: Callable[[], bool] | None) -> tuple[SearchState, SearchResult, Transfer | None]:
+    """One generation's MNHS (section 2), seeded from the previous generation's transfer when there is one."""
+    p = run.p
+    st = SearchState(run.cmap, run.start, run.goal, alpha=p.alpha, mode=p.fitness, fitness_scale=p.scale,
+                     fmax=run.fmax)
+    if run.reduced is None:
+        st.seed_start()
+        seeds = None
+    else:
+        seeds = st.seed_from(run.reduced)
+    code = st.run_until(stop, budget=p.budget)
+    run.expanded += st.expanded + (seeds.expanded if seeds is not None else 0)
+    return st, code, seeds
+
+
+def _trace(run: _Run, st: SearchState, seeds: Transfer | None) -> GenerationTrace:
+    """The found path of this generation and its fitness (eq. 4-5), as the trace records it."""
+    cmap, p = run.cmap, run.p
+    cells = st.path_to(st.goal_leaf)
+    raw = raw_path(cmap, cells, run.start, run.goal)
+    pf = path_fitness(float(st.g[st.goal_leaf]), cmap.gray[cells], mode=p.fitness, scale=p.scale, fmax=run.fmax)
+    tr = GenerationTrace(
+        index=len(run.traces) + 1, cells=cells.copy(),
+        cell_rects=np.stack([cmap.x0[cells], cmap.y0[cells], cmap.w[cells], cmap.h[cells]], 1),
+        path_uv=raw, length=polyline_length(raw), cost=pf.cost, grayness=pf.grayness, fitness=pf.fitness,
+        leaves=cmap.n_leaves, passed=seeds.passed if seeds is not None else 0,
+        passed_points=seeds.points if seeds is not None else None, expanded=st.expanded,
+        local_expanded=seeds.expanded if seeds is not None else 0)
+    if p.record_leaves:
+        ids = cmap.leaf_ids()
+        tr.leaf_rects = np.stack([cmap.x0[ids], cmap.y0[ids], cmap.w[ids], cmap.h[ids], cmap.gray[ids]], 1)
+    run.best_cells, run.best_raw = cells, raw
+    if not run.traces:
+        run.t_first = time.perf_counter() - run.t0
+    return tr
+
+
+def _refine(cmap: CellMap, todo: np.ndarray, p: HMNHSParams) -> None:
+    """Split the decomposable path cells into 4 (3.3), then their mixed pieces down to ``refine_depth``."""
+    new = cmap.decompose(todo)
+    depth = 1
+    while new.size and (p.refine_depth is None or depth < p.refine_depth):
+        g_new = cmap.gray[new]
+        mixed = new[(g_new > 0.0) & (g_new < 1.0) & ((cmap.w[new] > 1) | (cmap.h[new] > 1))]
+        new = cmap.decompose(mixed) if mixed.size else mixed
+        depth += 1
+
+
+def _refine_and_transfer(run: _Run, st: SearchState, tr: GenerationTrace, todo: np.ndarray) -> None:
+    """Pick beta open points, refine the path cells, and keep the reduced graph set for the next
+    generation (3.4): the traced cells are read on the old map, before the decomposition replaces them."""
+    picks = select_beta(st, run.p.beta)
+    tr.beta_points = np.stack([st.px[picks], st.py[picks]], 1) if picks.size else np.empty((0, 2))
+    old = traced_cells(st, picks, tr.cells)
+    _refine(run.cmap, todo, run.p)
+    run.reduced = reduced_graph_set(run.cmap, old)
+
+
+def _result(run: _Run, stopped: bool) -> PlanResult:
+    """The best path: as found when the run was stopped, else through the final geometry (funnel,
+    line-of-sight shortening, exact check on the unit grid)."""
+    if run.best_cells is None:
+        raise SearchStopped(f"stopped before the first path ({run.expanded} expansions)")
+    assert run.best_raw is not None
+    if stopped:
+        raw = path = run.best_raw
+        certain = False
+    else:
+        raw, path, certain = geometric_path(run.cmap, run.best_cells, run.start, run.goal,
+                                            shorten_los=run.p.shorten)
+    return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
+                      certain=certain, stopped=stopped, cells=run.best_cells, generations=run.traces,
+                      expanded=run.expanded, time_s=time.perf_counter() - run.t0, time_to_first_s=run.t_first,
+                      cellmap=run.cmap)
+
+
 def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None, *,
           stop: Callable[[], bool] | None = None,
           on_generation: Callable[[GenerationTrace], None] | None = None) -> PlanResult:
@@ -142,93 +235,31 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
     t0 = time.perf_counter()
     start = (float(start_uv[0]), float(start_uv[1]))
     goal = (float(goal_uv[0]), float(goal_uv[1]))
-    _check_endpoints(grid, start, goal)
-    cmap = CellMap(grid, p.chunk)
-    fmax = _fmax(grid)
-    traces: list[GenerationTrace] = []
-    reduced: np.ndarray | None = None
-    best_cells: np.ndarray | None = None
-    best_raw: np.ndarray | None = None
-    t_first = 0.0
-    total_exp = 0
-    stopped = False
+    check_endpoints(grid, start, goal)
+    run = _Run(start, goal, p, CellMap(grid, p.chunk), fitness_bound(grid), t0)
     while True:
         tg = time.perf_counter()
-        st = SearchState(cmap, start, goal, alpha=p.alpha, mode=p.fitness, fitness_scale=p.scale, fmax=fmax)
-        st.seed_start()
-        local_exp = 0
-        passed = 0
-        passed_pts = None
-        if reduced is not None:
-            mask = np.zeros(cmap.capacity, np.uint8)
-            mask[reduced] = 1
-            st.run(alpha=1, restrict=mask)
-            local_exp = st.expanded
-            st.ctr[2] = 0
-            seeded = np.flatnonzero(st.state[: cmap.n] != 0)
-            passed = int(seeded.size)
-            passed_pts = np.stack([st.px[seeded], st.py[seeded]], 1)
-            st.unpark()
-        code = st.run_until(stop, budget=p.budget)
-        total_exp += st.expanded + local_exp
-        if code == K.BUDGET:
-            stopped = True
-            break
-        if code == K.EXHAUSTED:
+        st, code, seeds = _search(run, stop)
+        if code == SearchResult.STOPPED:
+            return _result(run, stopped=True)
+        if code == SearchResult.EXHAUSTED:
             raise NoPathError(f"no path from {start} to {goal}: the open list ran empty in generation "
-                              f"{len(traces) + 1} ({total_exp} expansions)")
-        cells = st.path_to(st.goal_leaf)
-        raw = raw_path(cmap, cells, start, goal)
-        pf = path_fitness(float(st.g[st.goal_leaf]), cmap.gray[cells], mode=p.fitness, scale=p.scale, fmax=fmax)
-        tr = GenerationTrace(
-            index=len(traces) + 1, cells=cells.copy(),
-            cell_rects=np.stack([cmap.x0[cells], cmap.y0[cells], cmap.w[cells], cmap.h[cells]], 1),
-            path_uv=raw, length=polyline_length(raw), cost=pf.cost, grayness=pf.grayness, fitness=pf.fitness,
-            leaves=cmap.n_leaves, passed=passed, passed_points=passed_pts, expanded=st.expanded,
-            local_expanded=local_exp)
-        if p.record_leaves:
-            ids = cmap.leaf_ids()
-            tr.leaf_rects = np.stack([cmap.x0[ids], cmap.y0[ids], cmap.w[ids], cmap.h[ids], cmap.gray[ids]], 1)
-        best_cells, best_raw = cells, raw
-        if not traces:
-            t_first = time.perf_counter() - t0
-        todo = _decomposable(cmap, cells, p)
+                              f"{len(run.traces) + 1} ({run.expanded} expansions)")
+        tr = _trace(run, st, seeds)
+        todo = _decomposable(run.cmap, tr.cells, p)
         final = todo.size == 0
-        if not final and len(traces) + 1 < p.max_generations:
-            picks = select_beta(st, p.beta)
-            tr.beta_points = np.stack([st.px[picks], st.py[picks]], 1) if picks.size else np.empty((0, 2))
-            old = traced_cells(st, picks, cells)
-            new = cmap.decompose(todo)
-            depth = 1
-            while new.size and (p.refine_depth is None or depth < p.refine_depth):
-                g_new = cmap.gray[new]
-                mixed = new[(g_new > 0.0) & (g_new < 1.0) & ((cmap.w[new] > 1) | (cmap.h[new] > 1))]
-                new = cmap.decompose(mixed) if mixed.size else mixed
-                depth += 1
-            reduced = reduced_graph_set(cmap, old)
+        if not final and len(run.traces) + 1 < p.max_generations:
+            _refine_and_transfer(run, st, tr, todo)
         now = time.perf_counter()
         tr.time_s = now - tg
         tr.elapsed_s = now - t0
-        traces.append(tr)
+        run.traces.append(tr)
         if on_generation is not None:
             on_generation(tr)
         if final:
-            break
-        if len(traces) >= p.max_generations or (stop is not None and stop()):
-            stopped = True
-            break
-    if best_cells is None:
-        raise SearchStopped(f"stopped before the first path ({total_exp} expansions)")
-    assert best_raw is not None
-    if stopped:
-        path, certain = best_raw, False
-        raw = best_raw
-    else:
-        raw, path, certain = geometric_path(cmap, best_cells, start, goal, shorten_los=p.shorten)
-    return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
-                      certain=certain, stopped=stopped, cells=best_cells, generations=traces,
-                      expanded=total_exp, time_s=time.perf_counter() - t0, time_to_first_s=t_first,
-                      cellmap=cmap)
+            return _result(run, stopped=False)
+        if len(run.traces) >= p.max_generations or (stop is not None and stop()):
+            return _result(run, stopped=True)
 
 
 _warm = {"done": False}

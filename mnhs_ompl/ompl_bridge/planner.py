@@ -50,15 +50,9 @@ import numpy as np
 import ompl.base as ob
 import ompl.util as ou
 
-from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError
+from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, SearchStopped
 from mnhs_ompl.ompl_bridge.lazygrid import DEFAULT_SAMPLES, LazyValidityGrid
 from mnhs_ompl.ompl_bridge.spaces import pin, se2_state, start_states
-
-try:  # the core will define it; until then a local stand-in with the same meaning
-    from mnhs_ompl.search import SearchStopped  # type: ignore[attr-defined]
-except ImportError:
-    class SearchStopped(MnhsError):  # type: ignore[no-redef]
-        """The search's stop condition fired before any path was found."""
 
 SearchFn = Callable[..., Any]
 Pose3 = tuple[float, float, float]

@@ -3,8 +3,9 @@
 Pure functions: a grid or cell map in, a path out; typed errors (``NoPathError``, ``SearchStopped``,
 ``InvalidEndpointError``) instead of ``None``.
 """
-from mnhs_ompl.errors import NoPathError
+from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.search.astar import GridPath, grid_astar
-from mnhs_ompl.search.mnhs import LeafPath, SearchStopped, mnhs, mnhs_grid
+from mnhs_ompl.search.mnhs import LeafPath, SearchResult, mnhs, mnhs_grid
 
-__all__ = ["GridPath", "LeafPath", "NoPathError", "SearchStopped", "grid_astar", "mnhs", "mnhs_grid"]
+__all__ = ["GridPath", "LeafPath", "NoPathError", "SearchResult", "SearchStopped", "grid_astar", "mnhs",
+           "mnhs_grid"]

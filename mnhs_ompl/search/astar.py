@@ -31,7 +31,7 @@ import numpy as np
 from mnhs_ompl.errors import InvalidEndpointError, NoPathError
 from mnhs_ompl.search import _astar
 
-__all__ = ["HEURISTICS", "GridPath", "grid_astar"]
+__all__ = ["HEURISTICS", "GridPath", "grid_astar", "grid_astar_unit_diagonals"]
 
 HEURISTICS = {
     "octile": _astar.H_OCTILE,
@@ -140,31 +140,52 @@ def grid_astar(
     connections and the octile heuristic the two expanded within 1.5 % of each other on every bundled
     world.
     """
+    if connectivity not in (4, 8):
+        raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
+    if heuristic not in HEURISTICS:
+        raise ValueError(f"heuristic must be one of {', '.join(HEURISTICS)}, got {heuristic!r}")
+    arr, s, t = _checked(blocked, start, goal, tie_break)
+    return _search(arr, s, t, connectivity, HEURISTICS[heuristic], tie_break == "lifo", record_order)
+
+
+def grid_astar_unit_diagonals(
+    blocked: np.ndarray,
+    start: tuple[int, int],
+    goal: tuple[int, int],
+    *,
+    heuristic: Literal["chebyshev", "zero"] = "chebyshev",
+    tie_break: Literal["fifo", "lifo"] = "lifo",
+) -> GridPath:
+    """A* under pyastar2d's cost model, for side-by-side comparison with it
+    (``benchmarks/astar_vs_pyastar2d.py``): 8-connected, diagonal steps cost 1, corners may be cut
+    (a diagonal step between two blocked orthogonal neighbours is allowed). Not the Moving AI rule:
+    ``grid_astar`` is the planner's A*. Same errors as ``grid_astar``."""
+    codes = {"chebyshev": _astar.H_CHEBYSHEV, "zero": _astar.H_ZERO}
+    if heuristic not in codes:
+        raise ValueError(f"heuristic must be chebyshev or zero, got {heuristic!r}")
+    arr, s, t = _checked(blocked, start, goal, tie_break)
+    return _search(arr, s, t, 8, codes[heuristic], tie_break == "lifo", False, 1.0, True)
+
+
+def _checked(blocked, start, goal, tie_break: str) -> tuple[np.ndarray, tuple[int, int], tuple[int, int]]:
+    """The grid as a bool array and both endpoints as cells, or the ValueError naming what is wrong."""
     arr = np.asarray(blocked)
     if arr.ndim != 2 or arr.size == 0:
         raise ValueError(f"blocked must be a non-empty 2-D array [iy, ix], got shape {arr.shape}")
     if arr.dtype != np.bool_:
         arr = arr != 0
-    if connectivity not in (4, 8):
-        raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
-    if heuristic not in HEURISTICS:
-        raise ValueError(f"heuristic must be one of {', '.join(HEURISTICS)}, got {heuristic!r}")
     if tie_break not in ("fifo", "lifo"):
         raise ValueError(f"tie_break must be 'fifo' or 'lifo', got {tie_break!r}")
     if arr.size > _MAX_CELLS:
         raise ValueError(f"grid of {arr.size} cells is too large (at most {_MAX_CELLS})")
-    sx, sy = _check_endpoint("start", start, arr)
-    gx, gy = _check_endpoint("goal", goal, arr)
-
-    return _search(arr, (sx, sy), (gx, gy), connectivity, HEURISTICS[heuristic], tie_break == "lifo",
-                   record_order)
+    return arr, _check_endpoint("start", start, arr), _check_endpoint("goal", goal, arr)
 
 
 def _search(arr: np.ndarray, start: tuple[int, int], goal: tuple[int, int], connectivity: int, hcode: int,
             lifo: bool, record_order: bool, diag_cost: float = _astar.SQRT2,
             cut_corners: bool = False) -> GridPath:
     """The search itself, on validated input. ``diag_cost``/``cut_corners`` other than the defaults
-    (with ``_astar.H_CHEBYSHEV``) give the cost model of pyastar2d; only the benchmark uses them."""
+    (with ``_astar.H_CHEBYSHEV``) give the cost model of pyastar2d (``grid_astar_unit_diagonals``)."""
     sx, sy = start
     gx, gy = goal
     ny, nx = arr.shape

@@ -11,19 +11,22 @@ The open list is a skip list keyed on (key, push counter) (``_openlist``): it an
 "worst key" and "best vertex with key >= a" in O(log n) each, so a round costs O(alpha log n) with no
 scanning. A heap cannot answer the band query; a sorted array would make every push O(n).
 
-``SearchState`` holds the per-vertex arrays so the hierarchy can seed a search, run it in budgets
-(checking a stop callback between budgets) and read the open list back in cost order.
+``SearchState`` holds the per-vertex arrays so the hierarchy can seed a search (from the start, or from
+the reduced graph set of the previous generation: ``seed_from``, section 3.4), run it in budgets
+(checking a stop callback between budgets, ``SearchResult``) and read the open list back in cost order.
+``check_endpoints`` and ``fitness_bound`` are the checks and bounds every search on a grid shares.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import IntEnum
 from typing import Callable
 
 import numpy as np
 
 from mnhs_ompl.cells import CellMap
-from mnhs_ompl.errors import InvalidEndpointError, NoPathError
+from mnhs_ompl.errors import InvalidEndpointError, NoPathError, SearchStopped
 from mnhs_ompl.grid import CSpaceGrid
 from mnhs_ompl.search import _mnhs as K
 from mnhs_ompl.search._openlist import new_skiplist, sl_to_array
@@ -31,8 +34,28 @@ from mnhs_ompl.search._openlist import new_skiplist, sl_to_array
 MODES = {"distance": 0, "log": 1, "literal": 2}
 
 
-class SearchStopped(Exception):
-    """The stop callback fired before any path was found."""
+__all__ = ["MODES", "LeafPath", "SearchResult", "SearchState", "SearchStopped", "Transfer", "check_endpoints",
+           "fitness_bound", "mnhs", "mnhs_grid"]
+
+
+class SearchResult(IntEnum):
+    """How a run of the search ended."""
+
+    FOUND = K.FOUND  # a neuron holds the goal
+    EXHAUSTED = K.EXHAUSTED  # the open list ran empty: no path on this leaf graph
+    STOPPED = K.BUDGET  # the round budget was spent or the stop callback fired
+
+
+@dataclass(frozen=True)
+class Transfer:
+    """What ``SearchState.seed_from`` carried into a generation (section 3.4)."""
+
+    expanded: int  # vertices the local A* over the reduced graph set expanded
+    points: np.ndarray  # (m, 2) points of the vertices it reached (open, closed and parked seeds)
+
+    @property
+    def passed(self) -> int:
+        return int(self.points.shape[0])
 
 
 @dataclass(frozen=True)
@@ -89,14 +112,30 @@ class SearchState:
                      self.parent, self.state, self.tie, self.px, self.py, self.fwd, self.lvl, self.rng,
                      self.ctr)
 
+    def seed_from(self, reduced: np.ndarray) -> Transfer:
+        """Seed the search from the previous generation (section 3.4): a local A* from the start over the
+        cells ``reduced`` (the reduced graph set); vertices it generates outside the set are costed but
+        parked, then every reached vertex becomes a seed of this search's open and closed lists. The local
+        A*'s expansions are returned, not counted in ``expanded``."""
+        self.seed_start()
+        mask = np.zeros(self.cmap.capacity, np.uint8)
+        mask[reduced] = 1
+        self.run(alpha=1, restrict=mask)
+        local = self.expanded
+        self.ctr[2] = 0
+        seeded = np.flatnonzero(self.state[: self.cmap.n] != 0)
+        points = np.stack([self.px[seeded], self.py[seeded]], 1)
+        self.unpark()
+        return Transfer(local, points)
+
     def run(self, *, alpha: int | None = None, restrict: np.ndarray | None = None,
-            max_rounds: int = 1 << 62) -> int:
+            max_rounds: int = 1 << 62) -> SearchResult:
         c = self.cmap
         a = self.alpha if alpha is None else int(alpha)
         if a > self.sel.shape[0]:
             self.sel = np.empty(a, np.int32)
         mask = restrict if restrict is not None else self.state[:1]
-        return int(K.run(c.x0, c.y0, c.w, c.h, c.gray, c.alive, c.first_child, c.chunk[0], c.chunk[1], c.mx,
+        return SearchResult(K.run(c.x0, c.y0, c.w, c.h, c.gray, c.alive, c.first_child, c.chunk[0], c.chunk[1], c.mx,
                          c.grid.blocked, self.mark, self.start_leaf,
                          self.goal_leaf, self.sx, self.sy, self.gx, self.gy, a, self.mode, self.invk,
                          self.fmax, restrict is not None, mask, max_rounds, self.g, self.lg, self.key,
@@ -106,15 +145,15 @@ class SearchState:
     def unpark(self) -> int:
         return int(K.unpark(self.cmap.n, self.state, self.key, self.tie, self.fwd, self.lvl, self.rng))
 
-    def run_until(self, stop: Callable[[], bool] | None, *, budget: int = 256) -> int:
+    def run_until(self, stop: Callable[[], bool] | None, *, budget: int = 256) -> SearchResult:
         """Run to the goal or exhaustion, asking ``stop`` before every ``budget`` rounds."""
         if stop is None:
             return self.run()
         while True:
             if stop():
-                return K.BUDGET
+                return SearchResult.STOPPED
             code = self.run(max_rounds=budget)
-            if code != K.BUDGET:
+            if code != SearchResult.STOPPED:
                 return code
 
     @property
@@ -132,7 +171,8 @@ class SearchState:
         return out[:k].copy()
 
 
-def _check_endpoints(grid: CSpaceGrid, start_uv, goal_uv) -> None:
+def check_endpoints(grid: CSpaceGrid, start_uv, goal_uv) -> None:
+    """Raise InvalidEndpointError naming start or goal when it is outside the grid or in a blocked cell."""
     ny, nx = grid.shape
     for which, (u, v) in (("start", start_uv), ("goal", goal_uv)):
         if not (math.isfinite(u) and math.isfinite(v) and 0.0 <= u <= nx and 0.0 <= v <= ny):
@@ -149,15 +189,15 @@ def mnhs(cmap: CellMap, start_uv, goal_uv, *, alpha: int = 5, mode: str = "dista
 
     Raises NoPathError when the open list runs empty, SearchStopped when ``stop`` fires first.
     """
-    _check_endpoints(cmap.grid, start_uv, goal_uv)
+    check_endpoints(cmap.grid, start_uv, goal_uv)
     st = SearchState(cmap, start_uv, goal_uv, alpha=alpha, mode=mode, fitness_scale=fitness_scale,
-                     fmax=_fmax(cmap.grid))
+                     fmax=fitness_bound(cmap.grid))
     st.seed_start()
     code = st.run_until(stop)
-    if code == K.EXHAUSTED:
+    if code == SearchResult.EXHAUSTED:
         raise NoPathError(f"no path from {tuple(start_uv)} to {tuple(goal_uv)} "
                           f"({st.expanded} cells expanded)")
-    if code == K.BUDGET:
+    if code == SearchResult.STOPPED:
         raise SearchStopped(f"stopped after {st.expanded} expansions")
     cells = st.path_to(st.goal_leaf)
     length = float(st.g[st.goal_leaf])
@@ -189,7 +229,7 @@ def mnhs_grid(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]
     return GridPath(cells=cells, length=res.length, expanded=res.expanded, order=order)
 
 
-def _fmax(grid: CSpaceGrid) -> float:
+def fitness_bound(grid: CSpaceGrid) -> float:
     """Upper bound on a simple path's cost on this grid, used by the literal normalisation of f.
 
     A simple path visits each free unit cell at most once with steps of at most sqrt(2), and a leaf path
