@@ -7,7 +7,8 @@ import math
 import pytest
 
 from mnhs_ompl.errors import MnhsError
-from mnhs_ompl.ompl_bridge import FclChecker, make_planner, make_space_information, solve_world
+from mnhs_ompl.collision import FclChecker
+from mnhs_ompl.ompl_bridge import make_planner, make_space_information, solve_world
 from mnhs_ompl.ompl_bridge.baselines import RANGE_FRACTION, workspace_diagonal
 from mnhs_ompl.ompl_bridge.spaces import se2_state
 from mnhs_ompl.worlds import Pose, load_world

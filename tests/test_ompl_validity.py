@@ -9,7 +9,7 @@ import pytest
 import shapely
 
 from mnhs_ompl.ompl_bridge.spaces import make_space_information, se2_state
-from mnhs_ompl.ompl_bridge.validity import FclChecker, triangulate
+from mnhs_ompl.collision import FclChecker, triangulate
 from mnhs_ompl.worlds import Obstacle, Pose, Robot, World, load_world, parse_world
 
 BAND = 1e-3  # states within 1 mm of the free/blocked boundary are not compared

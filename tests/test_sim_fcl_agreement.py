@@ -1,6 +1,6 @@
 """Issue 5, tests: "The world built in pybullet agrees with the fcl checker: sample states, compare".
 
-The planner's python-fcl checker (``mnhs_ompl.ompl_bridge.validity.FclChecker``) and the pybullet scene
+The planner's python-fcl checker (``mnhs_ompl.collision.FclChecker``) and the pybullet scene
 (``mnhs_sim.world.build_world``) are built independently from one ``World``. At sampled states the
 planning footprint (a disc of radius + clearance = ``robot.inflation``) is probed in both:
 
@@ -27,7 +27,7 @@ import pytest
 import shapely
 from PIL import Image, ImageDraw
 
-from mnhs_ompl.ompl_bridge.validity import FclChecker
+from mnhs_ompl.collision import FclChecker
 from mnhs_ompl.worlds import load_world
 from mnhs_ompl.worlds.image_world import load_image_world
 from mnhs_ompl.worlds.model import Robot, World

@@ -29,7 +29,7 @@ import ompl.tools as ot
 from mnhs_ompl.bench.stats import PlannerSummary, logs_to_database, read_summaries
 from mnhs_ompl.ompl_bridge.baselines import GRID, check_planner_name, make_planner, require_available
 from mnhs_ompl.ompl_bridge.spaces import make_problem
-from mnhs_ompl.ompl_bridge.validity import FclChecker
+from mnhs_ompl.collision import FclChecker
 
 
 @dataclass

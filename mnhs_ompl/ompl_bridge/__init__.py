@@ -1,6 +1,6 @@
 """The OMPL side of mnhs-ompl (issue 4): the only package, with ``mnhs_ompl.bench``, that imports ``ompl``.
 
-- ``FclChecker``: python-fcl state/motion validity and clearance of a ``World`` (``validity``)
+- ``state_validity_checker``: an ``mnhs_ompl.collision.FclChecker`` as an OMPL validity checker (``validity``)
 - ``make_space_information``, ``make_problem``: SE2 space, motion resolution tied to the grid (``spaces``)
 - ``GridPlanner``, ``HMNHS``, ``MNHS``, ``GridAStar``: grid searches as ``ob.Planner`` (``planner``)
 - ``LazyValidityGrid``: a C-space grid read from any OMPL validity checker (``lazygrid``)
@@ -12,11 +12,10 @@ from mnhs_ompl.ompl_bridge.lazygrid import LazyValidityGrid
 from mnhs_ompl.ompl_bridge.planner import HMNHS, MNHS, GridAStar, GridPlanner, SearchStopped
 from mnhs_ompl.ompl_bridge.run import set_ompl_log_level, solve_world
 from mnhs_ompl.ompl_bridge.spaces import make_problem, make_space_information
-from mnhs_ompl.ompl_bridge.validity import FclChecker
+from mnhs_ompl.ompl_bridge.validity import state_validity_checker
 
 __all__ = [
     "DEFAULT_PLANNERS",
-    "FclChecker",
     "GridAStar",
     "GridPlanner",
     "HMNHS",
@@ -30,4 +29,5 @@ __all__ = [
     "require_available",
     "set_ompl_log_level",
     "solve_world",
+    "state_validity_checker",
 ]

@@ -35,7 +35,7 @@ from mnhs_ompl.ompl_bridge.baselines import (
 )
 from mnhs_ompl.ompl_bridge.baselines import simplify as simplify_path
 from mnhs_ompl.ompl_bridge.spaces import make_problem
-from mnhs_ompl.ompl_bridge.validity import FclChecker
+from mnhs_ompl.collision import FclChecker
 from mnhs_ompl.outcome import PlanOutcome
 
 _STATUS = {

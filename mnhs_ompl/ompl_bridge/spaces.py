@@ -32,7 +32,8 @@ from typing import TYPE_CHECKING, Any
 import ompl.base as ob
 import ompl.geometric as og
 
-from mnhs_ompl.ompl_bridge.validity import FclChecker, motion_steps
+from mnhs_ompl.collision import FclChecker, motion_steps
+from mnhs_ompl.ompl_bridge.validity import state_validity_checker
 
 if TYPE_CHECKING:
     from mnhs_ompl.worlds.model import World
@@ -88,7 +89,7 @@ def set_motion_resolution(si: ob.SpaceInformation, resolution: float, footprint_
     for a compound space such as SE2, each component uses its *own* extent and the component needing
     most checks decides (measured on this install: a 1 m move in a 50 m x 50 m SE2 space at fraction f
     is checked at ceil(1 / (f * 70.71)) states, 70.71 being the R2 diagonal, not the SE2 extent). So
-    f = translation step / R2 extent, with the steps of ``validity.motion_steps`` (resolution / 2 for a
+    f = translation step / R2 extent, with the steps of ``collision.motion_steps`` (resolution / 2 for a
     disc); the SO2 component then gets its own fraction = rotation step / pi.
     """
     space = si.getStateSpace()
@@ -108,7 +109,7 @@ def make_space_information(world: World, checker: FclChecker | None = None) -> o
     """SpaceInformation over the world's SE2 space with the fcl checker and grid-tied motion checking."""
     checker = checker if checker is not None else FclChecker(world)
     si = ob.SpaceInformation(make_space(world))
-    si.setStateValidityChecker(checker)
+    si.setStateValidityChecker(state_validity_checker(checker))
     set_motion_resolution(si, world.resolution, checker.footprint_radius, checker.yaw_matters)
     si.setup()
     return si
