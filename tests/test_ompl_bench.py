@@ -11,7 +11,6 @@ import pytest
 
 from mnhs_ompl.bench import read_summaries, run_benchmark, stats_script
 from mnhs_ompl.bench.stats import runs_per_planner
-from mnhs_ompl.ompl_bridge.planner import HMNHS
 from mnhs_ompl.worlds import load_world
 
 MNHS = [str(Path(sys.executable).with_name("mnhs"))]
@@ -66,16 +65,11 @@ def test_mnhs_bench_command_prints_tables_and_no_nanobind_noise(tmp_path):
         assert (tmp_path / "out" / name).is_file()
 
 
-def test_mnhs_bench_grid_planner_without_core_is_one_line(tmp_path):
+def test_mnhs_bench_runs_a_grid_planner(tmp_path):
     proc = _mnhs("bench", "small", "--planners", "hmnhs", "--runs", "1", "--time-limit", "1",
                  "-o", str(tmp_path / "out"), cwd=tmp_path)
-    if HMNHS.core_available():
-        assert proc.returncode == 0, proc.stderr[-2000:]
-        assert "HMNHS" in proc.stdout
-    else:
-        assert proc.returncode == 2
-        lines = proc.stderr.strip().splitlines()
-        assert len(lines) == 1 and "hmnhs" in lines[0] and "Traceback" not in proc.stderr
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "HMNHS" in proc.stdout
 
 
 @pytest.mark.parametrize("args, needle", [(["--planners", "rrtstr"], "unknown planner"),

@@ -2,7 +2,7 @@
 bundled world, and in one ompl.tools.Benchmark with RRT* and PRM.
 
 They use the real search core (``mnhs_ompl.hierarchy.hmnhs``, ``mnhs_ompl.search.mnhs.mnhs_grid``,
-``mnhs_ompl.search.astar.grid_astar``); a missing core is a failure, not a skip.
+``mnhs_ompl.search.astar.grid_astar``).
 """
 from __future__ import annotations
 
@@ -15,13 +15,8 @@ from mnhs_ompl.ompl_bridge import HMNHS, MNHS, GridAStar, make_problem
 from mnhs_ompl.worlds import bundled_worlds, load_world
 
 
-def _need(cls):
-    assert cls.core_available(), f"search core {cls.core} is missing"
-
-
 @pytest.mark.parametrize("name", bundled_worlds())
 def test_hmnhs_exact_on_every_bundled_world(name):
-    _need(HMNHS)
     world = load_world(name)
     ss = make_problem(world)
     si = ss.getSpaceInformation()
@@ -35,7 +30,6 @@ def test_hmnhs_exact_on_every_bundled_world(name):
 
 @pytest.mark.parametrize("cls", [MNHS, GridAStar])
 def test_flat_grid_planners_exact_on_small(cls):
-    _need(cls)
     world = load_world("small")
     ss = make_problem(world)
     ss.setPlanner(cls(ss.getSpaceInformation(), world=world))
@@ -43,7 +37,6 @@ def test_flat_grid_planners_exact_on_small(cls):
 
 
 def test_benchmark_hmnhs_rrtstar_prm(tmp_path):
-    _need(HMNHS)
     res = run_benchmark([load_world("small")], ["hmnhs", "rrtstar", "prm"], runs=2, time_limit=0.5,
                         out_dir=tmp_path, plots=False)
     counts = runs_per_planner(res.database)

@@ -17,9 +17,8 @@ import ompl.geometric as og
 import pytest
 from ompl_helpers import bfs_search, broken_search, spin_until_stopped, straight_line
 
-from mnhs_ompl.errors import MnhsError
 from mnhs_ompl.ompl_bridge import GridPlanner, LazyValidityGrid, make_problem
-from mnhs_ompl.ompl_bridge.planner import HMNHS, MNHS, GridAStar, _CorePlanner, core_function
+from mnhs_ompl.ompl_bridge.planner import HMNHS, MNHS, GridAStar
 from mnhs_ompl.ompl_bridge.spaces import se2_state
 from mnhs_ompl.worlds import load_world, parse_world
 
@@ -152,20 +151,6 @@ def test_a_search_that_raises_gives_crash_not_an_exception(small):
     assert "a bug in the search" in planner.last_info["message"]
 
 
-def test_missing_core_function_is_a_clear_crash(small):
-    class Missing(_CorePlanner):
-        core = "mnhs_ompl.no_such_module:search"
-
-    with pytest.raises(MnhsError, match="no_such_module.search is not available"):
-        core_function(Missing.core)
-    assert not Missing.core_available()
-    ss = make_problem(small)
-    p = Missing(ss.getSpaceInformation(), name="Missing", world=small)
-    ss.setPlanner(p)
-    assert ss.solve(1.0).getStatus() == S.CRASH
-    assert "not available" in p.last_info["message"]
-
-
 def test_all_starts_and_goal_states_are_read(small):
     ss, planner = _setup(small, bfs_search)
     si = ss.getSpaceInformation()
@@ -239,7 +224,7 @@ def test_grid_astar_adapter_speaks_the_cell_api_of_the_core(small, monkeypatch):
 
     import mnhs_ompl.ompl_bridge.planner as planner_mod
 
-    monkeypatch.setattr(planner_mod, "core_function", lambda spec: ompl_helpers.bfs_cells)
+    monkeypatch.setattr(planner_mod, "grid_astar", ompl_helpers.bfs_cells)
     ss = make_problem(small)
     ss.setPlanner(GridAStar(ss.getSpaceInformation(), world=small))
     assert ss.solve(5.0).getStatus() == S.EXACT_SOLUTION

@@ -336,7 +336,7 @@ def allow_test_planners() -> bool:
 def _planners(rd: _Reader, items: Any) -> list[PlannerEntry]:
     from mnhs_ompl.bench import _test_planners
     from mnhs_ompl.bench.runner import build_planner
-    from mnhs_ompl.ompl_bridge.baselines import check_planner_name, require_available
+    from mnhs_ompl.ompl_bridge.baselines import check_planner_name
 
     if not isinstance(items, list) or not items:
         raise rd.err("planners", items, "must be a non-empty list of planners")
@@ -364,8 +364,6 @@ def _planners(rd: _Reader, items: Any) -> list[PlannerEntry]:
             raise rd.err(f"{fld}.planner", raw, f"test-only planner (set {TEST_PLANNERS_ENV}=1 to use it)")
         try:
             key = raw.strip().lower() if test_only else check_planner_name(raw)
-            if not test_only:
-                require_available(key)
         except MnhsError as e:
             raise rd.err(f"{fld}.planner", raw, str(e)) from None
         try:

@@ -27,7 +27,7 @@ from typing import Any
 import ompl.tools as ot
 
 from mnhs_ompl.bench.stats import PlannerSummary, logs_to_database, read_summaries
-from mnhs_ompl.ompl_bridge.baselines import GRID, check_planner_name, make_planner, require_available
+from mnhs_ompl.ompl_bridge.baselines import GRID, check_planner_name, make_planner
 from mnhs_ompl.ompl_bridge.spaces import make_problem
 from mnhs_ompl.collision import FclChecker
 
@@ -128,8 +128,6 @@ def run_benchmark(worlds: Sequence[Any], planners: Sequence[str], *, runs: int =
                   plots: bool = True) -> BenchResult:
     """Benchmark every planner on every world in this process; see the module docstring for the files."""
     keys = [check_planner_name(p) for p in planners]
-    for k in keys:
-        require_available(k)
     if runs < 1:
         raise ValueError(f"runs must be >= 1, got {runs}")
     if not time_limit > 0:

@@ -7,7 +7,7 @@
 - ``make_planner``: every planner by name, OMPL baselines configured (``baselines``)
 - ``solve_world``: one plan -> ``PlanOutcome`` (``run``)
 """
-from mnhs_ompl.ompl_bridge.baselines import DEFAULT_PLANNERS, make_planner, planner_names, require_available
+from mnhs_ompl.ompl_bridge.baselines import DEFAULT_PLANNERS, make_planner, planner_names
 from mnhs_ompl.ompl_bridge.lazygrid import LazyValidityGrid
 from mnhs_ompl.ompl_bridge.planner import HMNHS, MNHS, GridAStar, GridPlanner, SearchStopped
 from mnhs_ompl.ompl_bridge.run import set_ompl_log_level, solve_world
@@ -26,7 +26,6 @@ __all__ = [
     "make_problem",
     "make_space_information",
     "planner_names",
-    "require_available",
     "set_ompl_log_level",
     "solve_world",
     "state_validity_checker",

@@ -77,15 +77,6 @@ def check_planner_name(name: str) -> str:
     return key
 
 
-def require_available(name: str) -> None:
-    """Raise a one-line ``MnhsError`` when a grid planner's core function is not installed."""
-    key = check_planner_name(name)
-    cls = GRID.get(key)
-    if cls is not None and not cls.core_available():  # type: ignore[attr-defined]
-        mod, _, fn = cls.core.partition(":")  # type: ignore[attr-defined]
-        raise MnhsError(f"planner {key!r} needs {mod}.{fn}, which this installation does not provide yet")
-
-
 def make_planner(name: str, si: ob.SpaceInformation, world: Any = None, **settings: Any) -> ob.Planner:
     """A planner by command-line name over ``si`` (see the module docstring)."""
     key = check_planner_name(name)

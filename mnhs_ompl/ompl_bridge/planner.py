@@ -22,7 +22,7 @@ APPROXIMATE_SOLUTION (with an OMPL warning in the log) for a path that did not p
 INVALID_START / INVALID_GOAL when no start / goal is valid (OMPL checker, bounds, or the core's
 verdict on the grid); TIMEOUT when the condition fired before any path; INFEASIBLE only when the search
 proved that no path exists for every start/goal pair; CRASH (with an OMPL error) when the search raised
-anything else, e.g. because the core function is not installed.
+anything else (a bug).
 
 Cell map source: (a) ``world=`` -> ``world.cspace``; (b) ``grid=`` -> that grid; (c) otherwise a
 ``LazyValidityGrid`` read from the space information's own validity checker. The grid is made in
@@ -40,7 +40,6 @@ path. OMPL's ``getPlannerData`` cannot be overridden from Python with these bind
 """
 from __future__ import annotations
 
-import importlib
 import math
 import time
 from collections.abc import Callable
@@ -51,8 +50,11 @@ import ompl.base as ob
 import ompl.util as ou
 
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, SearchStopped
+from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
 from mnhs_ompl.ompl_bridge.lazygrid import DEFAULT_SAMPLES, LazyValidityGrid
 from mnhs_ompl.ompl_bridge.spaces import pin, se2_state, start_states
+from mnhs_ompl.search.astar import grid_astar
+from mnhs_ompl.search.mnhs import mnhs_grid
 
 SearchFn = Callable[..., Any]
 Pose3 = tuple[float, float, float]
@@ -63,16 +65,6 @@ _S = ob.PlannerStatus
 def _status(kind: Any) -> ob.PlannerStatus:
     # a bare enum raises std::bad_cast in SimpleSetup.solve (STACK-NOTES)
     return ob.PlannerStatus(kind)
-
-
-def core_function(spec: str) -> SearchFn:
-    """Import ``"package.module:function"``; a clear ``MnhsError`` when it is not installed."""
-    mod, _, fn = spec.partition(":")
-    try:
-        return getattr(importlib.import_module(mod), fn)
-    except (ImportError, AttributeError):
-        raise MnhsError(f"{mod}.{fn} is not available in this installation (the search core is missing)") \
-            from None
 
 
 def drop_collinear(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -378,39 +370,15 @@ def _pose(state: Any) -> Pose3:
     return (float(state.getX()), float(state.getY()), float(state.getYaw()))
 
 
-class _CorePlanner(GridPlanner):
-    """A GridPlanner whose search is a core function named ``core`` ("module:function")."""
-
-    core = ""
-
-    def run_search(self, grid, start_uv, goal_uv, stop):
-        return self.call_core(core_function(self.core), grid, start_uv, goal_uv, stop)
-
-    def call_core(self, fn: SearchFn, grid, start_uv, goal_uv, stop):
-        return fn(grid, start_uv, goal_uv, stop=stop)
-
-    @classmethod
-    def core_available(cls) -> bool:
-        try:
-            core_function(cls.core)
-        except MnhsError:
-            return False
-        return True
-
-
 def _res_tag(resolution: float | None) -> str:
     return "" if resolution is None else f",r{resolution:g}"
 
 
-class HMNHS(_CorePlanner):
+class HMNHS(GridPlanner):
     """Hierarchical MNHS (paper 3.4-5): generations refine the path cells, beta points carry over."""
-
-    core = "mnhs_ompl.hierarchy:hmnhs"
 
     def __init__(self, si, alpha: int = 5, beta: int = 10, chunk: int = 50, resolution: float | None = None,
                  world: Any = None, params: Any = None, **kw: Any):
-        from mnhs_ompl.hierarchy import HMNHSParams
-
         # every setting of the core is reachable: pass an HMNHSParams, or alpha/beta/chunk
         self.params = params if params is not None else HMNHSParams(alpha=int(alpha), beta=int(beta),
                                                                     chunk=int(chunk))
@@ -418,44 +386,40 @@ class HMNHS(_CorePlanner):
         kw.setdefault("name", f"HMNHS[{self.params.tag()}{_res_tag(resolution)}]")
         super().__init__(si, resolution=resolution, world=world, **kw)
 
-    def call_core(self, fn, grid, start_uv, goal_uv, stop):
-        return fn(grid, start_uv, goal_uv, self.params, stop=stop)
+    def run_search(self, grid, start_uv, goal_uv, stop):
+        return hmnhs(grid, start_uv, goal_uv, self.params, stop=stop)
 
 
-class MNHS(_CorePlanner):
+class MNHS(GridPlanner):
     """Flat multi-neuron heuristic search (paper 2) on the unit grid."""
-
-    core = "mnhs_ompl.search.mnhs:mnhs_grid"
 
     def __init__(self, si, alpha: int = 5, resolution: float | None = None, world: Any = None, **kw: Any):
         self.alpha = int(alpha)
         kw.setdefault("name", f"MNHS[a{alpha}{_res_tag(resolution)}]")
         super().__init__(si, resolution=resolution, world=world, **kw)
 
-    def call_core(self, fn, grid, start_uv, goal_uv, stop):
-        res = fn(grid.blocked, _cell(grid, start_uv), _cell(grid, goal_uv), alpha=self.alpha, stop=stop)
+    def run_search(self, grid, start_uv, goal_uv, stop):
+        res = mnhs_grid(grid.blocked, _cell(grid, start_uv), _cell(grid, goal_uv), alpha=self.alpha, stop=stop)
         return _CellPath(path_uv_of(res), True)
 
 
-class GridAStar(_CorePlanner):
+class GridAStar(GridPlanner):
     """8-connected A* on the unit C-space grid (the baseline of the paper's comparisons).
 
-    The core's ``grid_astar(blocked, start_cell, goal_cell)`` works on cells and returns ``cells``
+    ``grid_astar(blocked, start_cell, goal_cell)`` works on cells and returns ``cells``
     (k x 2 int, (ix, iy)); it runs to completion (A* on a unit grid is not anytime), so ``stop`` is only
     checked before it starts. Its path of 8-connected cell centres without corner cutting stays in free
     cells: certain on the grid.
     """
 
-    core = "mnhs_ompl.search.astar:grid_astar"
-
     def __init__(self, si, resolution: float | None = None, world: Any = None, **kw: Any):
         kw.setdefault("name", f"GridAStar{'[' + _res_tag(resolution)[1:] + ']' if resolution else ''}")
         super().__init__(si, resolution=resolution, world=world, **kw)
 
-    def call_core(self, fn, grid, start_uv, goal_uv, stop):
+    def run_search(self, grid, start_uv, goal_uv, stop):
         if stop():
             raise SearchStopped("stopped before A* started")
-        res = fn(grid.blocked, _cell(grid, start_uv), _cell(grid, goal_uv))
+        res = grid_astar(grid.blocked, _cell(grid, start_uv), _cell(grid, goal_uv))
         return _CellPath(path_uv_of(res), True)
 
 

@@ -31,7 +31,6 @@ from mnhs_ompl.ompl_bridge.baselines import (
     SAMPLING,
     check_planner_name,
     make_planner,
-    require_available,
 )
 from mnhs_ompl.ompl_bridge.baselines import simplify as simplify_path
 from mnhs_ompl.ompl_bridge.spaces import make_problem
@@ -110,7 +109,6 @@ def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = 
                 **settings: Any) -> PlanOutcome:
     """Plan ``world`` with the named planner for at most ``time_limit`` seconds (see the module docstring)."""
     key = check_planner_name(planner)
-    require_available(key)
     if not time_limit > 0:
         raise MnhsError(f"time limit must be positive, got {time_limit}")
     if seed is not None:
