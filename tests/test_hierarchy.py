@@ -36,7 +36,9 @@ def test_resolution_complete_on_random_maps(kind, chunk):
         g = (free[j][1] + rng.uniform(0.05, 0.95), free[j][0] + rng.uniform(0.05, 0.95))
         ref = dijkstra(b, (int(s[0]), int(s[1])), (int(g[0]), int(g[1])))
         grid = CSpaceGrid(b)
-        for params in (HMNHSParams(chunk=chunk), HMNHSParams(chunk=chunk, alpha=1, beta=0),
+        for params in (HMNHSParams(component_chunk=chunk), HMNHSParams(component_chunk=chunk, alpha=1, beta=0),
+                       HMNHSParams(component_chunk=chunk, corridor_ring=0, corridor_weight=1.0, route_weight=1.0),
+                       HMNHSParams.leaves(chunk=chunk), HMNHSParams.leaves(chunk=chunk, alpha=1, beta=0),
                        HMNHSParams.paper_literal(chunk=chunk)):
             if ref is None:
                 with pytest.raises(NoPathError):
@@ -58,7 +60,7 @@ def test_chunk_one_is_flat_mnhs():
     if dijkstra(b, (0, 0), (29, 29)) is None:
         b[:, :] = False
         grid = CSpaceGrid(b)
-    p = HMNHSParams(chunk=1, alpha=3)
+    p = HMNHSParams.leaves(chunk=1, alpha=3)
     res = hmnhs(grid, (0.5, 0.5), (29.5, 29.5), p)
     flat = mnhs(CellMap(grid, 1), (0.5, 0.5), (29.5, 29.5), alpha=3, mode="log", fitness_scale=p.scale)
     assert len(res.generations) == 1
@@ -89,8 +91,9 @@ def test_degenerate_maps_and_endpoints():
     with pytest.raises(InvalidEndpointError, match="outside"):
         hmnhs(grid, (1, 1), (25, 5))
     # start and goal in one coarse cell that is not free: it is refined until the path is certain
-    r = hmnhs(grid, (4.5, 4.5), (6.5, 6.5), HMNHSParams(chunk=20))
-    assert r.certain and polyline_free(b, r.path_uv)
+    for p in (HMNHSParams(component_chunk=20), HMNHSParams.leaves(chunk=20)):
+        r = hmnhs(grid, (4.5, 4.5), (6.5, 6.5), p)
+        assert r.certain and polyline_free(b, r.path_uv)
 
 
 def test_traces_record_each_generation():
@@ -101,7 +104,7 @@ def test_traces_record_each_generation():
     grid = CSpaceGrid(b)
     s, g = (1.5, 1.5), (118.5, 118.5)
     assert dijkstra(b, (1, 1), (118, 118)) is not None  # the seed gives a connected map
-    res = hmnhs(grid, s, g, HMNHSParams(chunk=30, record_leaves=True))
+    res = hmnhs(grid, s, g, HMNHSParams.leaves(chunk=30, record_leaves=True))
     gens = res.generations
     assert len(gens) >= 2
     assert [t.index for t in gens] == list(range(1, len(gens) + 1))
@@ -128,16 +131,19 @@ def test_stop_returns_best_so_far_or_raises():
         return len(seen) >= 1
 
     seen = []
-    res = hmnhs(grid, (1, 1), (399, 399), HMNHSParams(chunk=50), stop=after_first_generation,
-                on_generation=seen.append)
-    assert res.stopped and not res.certain
-    assert len(res.generations) == 1
-    assert res.path_uv.shape[0] >= 2
-    full = hmnhs(grid, (1, 1), (399, 399), HMNHSParams(chunk=50))
-    assert full.certain and len(full.generations) > 1
+    for p in (HMNHSParams(), HMNHSParams.leaves(chunk=50)):
+        seen = []
+        res = hmnhs(grid, (1, 1), (399, 399), p, stop=after_first_generation, on_generation=seen.append)
+        assert res.stopped and not res.certain
+        assert len(res.generations) == 1
+        assert res.path_uv.shape[0] >= 2
+        full = hmnhs(grid, (1, 1), (399, 399), p)
+        assert full.certain and len(full.generations) > 1
 
 
 def test_params_are_validated():
-    for bad in ({"alpha": 0}, {"beta": -1}, {"chunk": 0}, {"fitness": "x"}, {"fitness_scale": 0}):
+    for bad in ({"alpha": 0}, {"beta": -1}, {"chunk": 0}, {"fitness": "x"}, {"fitness_scale": 0},
+                {"engine": "x"}, {"component_chunk": 0}, {"corridor_ring": -1}, {"corridor_weight": 0.5},
+                {"route_weight": 0.9}):
         with pytest.raises(ValueError):
             HMNHSParams(**bad)

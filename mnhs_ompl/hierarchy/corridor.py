@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from mnhs_ompl.cells.components import ComponentMap, component_map
-from mnhs_ompl.errors import NoPathError
+from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.grid import CSpaceGrid
 from mnhs_ompl.hierarchy import _anyangle as A
 from mnhs_ompl.hierarchy.trace import GenerationTrace
@@ -133,7 +133,7 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     """The component engine behind ``hmnhs`` (endpoints already validated)."""
     from mnhs_ompl.hierarchy.planner import PlanResult
 
-    cm = component_map(grid, p.chunk, cache=p.keep_map)
+    cm = component_map(grid, p.component_chunk, cache=p.keep_map)
     nx = grid.nx
     ncells = grid.nx * grid.ny
     sx, sy = _cell_of(grid, start)
@@ -155,8 +155,6 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         budget = 1 << 62 if stop is None else max(p.budget, 1)
         while True:
             if stop is not None and stop():
-                from mnhs_ompl.search.mnhs import SearchStopped
-
                 raise SearchStopped(f"stopped before the first path ({int(rs.ctr[1])} expansions)")
             code = K.route_search(cm.indptr, cm.nbr, cm.pid, cm.pmx, cm.pmy, cm.cx, cm.cy, cm.gray, sc, tc, start[0],
                                   start[1], goal[0], goal[1], p.alpha, mode, invk, fmax, p.route_weight, budget, rs.g, rs.lg,

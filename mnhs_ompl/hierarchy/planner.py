@@ -1,5 +1,13 @@
 """Hierarchical MNHS (paper sections 3-5): generations of MNHS on a refining probabilistic cell map.
 
+Two engines run the scheme (``HMNHSParams.engine``):
+- ``"components"`` (the default, issue 11; ``hierarchy.corridor``): generation 1 is MNHS over
+  connectivity-aware cells (a vertex per free component of a chunk, adjacent only through real crossings,
+  grayness per component), generation 2 decomposes the path's and the beta paths' components to unit
+  cells at once and runs the local A* over that reduced graph set; then any-angle string pulling.
+- ``"leaves"`` (the previous default, and the paper-literal mode): the quadtree leaf graph of
+  ``CellMap``, refined generation by generation as described below.
+
 Generation 1 searches the initial chunk map with MNHS and the probability-based fitness (eq. 4-5).
 After each generation every decomposable cell of the found path is split into 4 and its grayness
 recomputed (3.3); beta open-list points are carried to the next generation through a local A* over the
@@ -48,7 +56,7 @@ class HMNHSParams:
     beta: int = 10
     chunk: int = 50
     fitness: str = "log"  # "log" | "literal" | "distance"
-    fitness_scale: float | None = None  # K in grid units; None: 4 x chunk
+    fitness_scale: float | None = None  # K in grid units; None: 4 x the engine's chunk
     refine_free: bool = False
     free_split_above: int | None = None
     max_generations: int = 100_000
@@ -58,6 +66,22 @@ class HMNHSParams:
     #: levels of decomposition applied to a gray path cell per generation (paper: 1). None: split its
     #: mixed descendants until every piece is fully free, fully blocked or a unit cell.
     refine_depth: int | None = None
+    #: "components" (connectivity-aware cells, corridor A*; issue 11) or "leaves" (the quadtree leaf
+    #: graph refined generation by generation; the paper-literal mode uses it)
+    engine: str = "components"
+    #: chunk size of the components engine (``chunk`` is the leaf engine's initial cell size)
+    component_chunk: int = 32
+    #: components engine: widen the reduced graph set by the neighbours of its components this many
+    #: steps out in the component graph (0: the path's and the beta paths' components only)
+    corridor_ring: int = 1
+    #: components engine: weight of the octile heuristic in the unit-resolution local A* (1: optimal
+    #: inside the corridor; w: at most w times that, before the any-angle shortening)
+    corridor_weight: float = 1.3
+    #: components engine: weight of the heuristic in the generation-1 MNHS over components (1: the paper)
+    route_weight: float = 1.5
+    #: components engine: keep the labelled component map of a grid for later queries (bounded cache,
+    #: ``cells.components.CACHE_BYTES``): it is knowledge about the map, not about the query
+    keep_map: bool = True
 
     def __post_init__(self) -> None:
         if self.alpha < 1:
@@ -74,10 +98,20 @@ class HMNHSParams:
             raise ValueError(f"refine_depth must be >= 1 or None, got {self.refine_depth}")
         if self.max_generations < 1:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations}")
+        if self.engine not in ("components", "leaves"):
+            raise ValueError(f"engine must be components or leaves, got {self.engine!r}")
+        if self.component_chunk < 1:
+            raise ValueError(f"component_chunk must be >= 1, got {self.component_chunk}")
+        if self.corridor_ring < 0:
+            raise ValueError(f"corridor_ring must be >= 0, got {self.corridor_ring}")
+        if not (self.corridor_weight >= 1.0 and self.route_weight >= 1.0):
+            raise ValueError(f"corridor_weight and route_weight must be >= 1, got {self.corridor_weight}, "
+                             f"{self.route_weight}")
 
     @classmethod
     def paper_literal(cls, **kw) -> HMNHSParams:
         """The algorithm as the paper words it: refine every path cell to unit size, f_n = f / f_max."""
+        kw.setdefault("engine", "leaves")
         kw.setdefault("fitness", "literal")
         kw.setdefault("refine_free", True)
         kw.setdefault("refine_depth", 1)
@@ -85,9 +119,21 @@ class HMNHSParams:
 
     @property
     def scale(self) -> float:
-        return float(self.fitness_scale) if self.fitness_scale is not None else 4.0 * self.chunk
+        if self.fitness_scale is not None:
+            return float(self.fitness_scale)
+        return 4.0 * (self.component_chunk if self.engine == "components" else self.chunk)
+
+    @classmethod
+    def leaves(cls, **kw) -> HMNHSParams:
+        """The leaf-graph engine with its own defaults (the default before issue 11)."""
+        kw.setdefault("engine", "leaves")
+        return cls(**kw)
 
     def tag(self) -> str:
+        if self.engine == "components":
+            t = (f"a{self.alpha},b{self.beta},components{self.component_chunk},ring{self.corridor_ring},"
+                 f"w{self.corridor_weight:g}/{self.route_weight:g}")
+            return t + (f",{self.fitness}" if self.fitness != "log" else "")
         t = f"a{self.alpha},b{self.beta},c{self.chunk}"
         if self.fitness != "log":
             t += f",{self.fitness}"
@@ -236,6 +282,10 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
     start = (float(start_uv[0]), float(start_uv[1]))
     goal = (float(goal_uv[0]), float(goal_uv[1]))
     check_endpoints(grid, start, goal)
+    if p.engine == "components":
+        from mnhs_ompl.hierarchy.corridor import plan_components
+
+        return plan_components(grid, start, goal, p, stop, on_generation, t0, fitness_bound(grid))
     run = _Run(start, goal, p, CellMap(grid, p.chunk), fitness_bound(grid), t0)
     while True:
         tg = time.perf_counter()
@@ -276,7 +326,8 @@ def warm_up() -> None:
     b = np.zeros((24, 24), bool)
     b[4:20, 11:13] = True
     grid = CSpaceGrid(b)
-    for p in (HMNHSParams(chunk=6, alpha=2, beta=3), HMNHSParams.paper_literal(chunk=6, alpha=2, beta=3)):
+    for p in (HMNHSParams(component_chunk=6, alpha=2, beta=3), HMNHSParams.leaves(chunk=6, alpha=2, beta=3),
+              HMNHSParams.paper_literal(chunk=6, alpha=2, beta=3)):
         hmnhs(grid, (1.5, 1.5), (22.5, 22.5), p)
     _warm["done"] = True
 

@@ -1,0 +1,179 @@
+"""Connectivity-aware cells and the components engine of HMNHS (issue 11)."""
+from collections import deque
+
+import numpy as np
+import pytest
+
+from mnhs_ompl.cells.components import ComponentMap, clear_cache, component_map
+from mnhs_ompl.errors import NoPathError, SearchStopped
+from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+from mnhs_ompl.hierarchy import _anyangle as A
+from mnhs_ompl.paths import polyline_free, polyline_length
+from mnhs_ompl.search import grid_astar
+from reference import dijkstra, polyline_free_sampled, random_map
+
+
+def _reference_components(b: np.ndarray, c: int) -> np.ndarray:
+    """Per-chunk 4-connected labels by BFS (ids only need to agree up to renaming)."""
+    ny, nx = b.shape
+    lab = np.full(b.shape, -1)
+    k = 0
+    for y0 in range(0, ny, c):
+        for x0 in range(0, nx, c):
+            for y in range(y0, min(y0 + c, ny)):
+                for x in range(x0, min(x0 + c, nx)):
+                    if b[y, x] or lab[y, x] >= 0:
+                        continue
+                    lab[y, x] = k
+                    q = deque([(x, y)])
+                    while q:
+                        u, v = q.popleft()
+                        for du, dv in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                            U, V = u + du, v + dv
+                            if (x0 <= U < min(x0 + c, nx) and y0 <= V < min(y0 + c, ny) and not b[V, U]
+                                    and lab[V, U] < 0):
+                                lab[V, U] = k
+                                q.append((U, V))
+                    k += 1
+    return lab
+
+
+@pytest.mark.parametrize("kind", ["random", "blocks", "maze"])
+@pytest.mark.parametrize("chunk", [1, 3, 8])
+def test_components_and_portals_match_a_reference(kind, chunk):
+    rng = np.random.default_rng(7 + chunk)
+    for _ in range(4):
+        ny, nx = int(rng.integers(5, 40)), int(rng.integers(5, 40))
+        b = random_map(rng, ny, nx, kind)
+        ny, nx = b.shape
+        cm = ComponentMap(CSpaceGrid(b), chunk)
+        lab = cm.label.reshape(ny, nx)
+        ref = _reference_components(b, chunk)
+        assert cm.n == ref.max() + 1
+        assert np.array_equal(lab < 0, b)
+        # the same partition: a bijection between our ids and the reference's
+        pairs = set(zip(lab[~b].tolist(), ref[~b].tolist()))
+        assert len(pairs) == cm.n
+        assert np.array_equal(np.bincount(lab[~b], minlength=cm.n), cm.size)
+        # every crossing between 4-adjacent free cells of different chunks is in exactly one portal
+        crossings = set()
+        for y in range(ny):
+            for x in range(nx):
+                if b[y, x]:
+                    continue
+                if x + 1 < nx and (x + 1) % chunk == 0 and not b[y, x + 1]:
+                    crossings.add(("v", x + 1, y))
+                if y + 1 < ny and (y + 1) % chunk == 0 and not b[y + 1, x]:
+                    crossings.add(("h", x, y + 1))
+        covered = set()
+        for a, c, x0, y0, x1, y1 in cm.portals.tolist():
+            if x0 == x1:  # vertical border at x0, rows y0..y1-1
+                for y in range(y0, y1):
+                    assert lab[y, x0 - 1] == a and lab[y, x0] == c
+                    covered.add(("v", x0, y))
+            else:
+                for x in range(x0, x1):
+                    assert lab[y0 - 1, x] == a and lab[y0, x] == c
+                    covered.add(("h", x, y0))
+        assert covered == crossings
+        assert len(covered) == sum(max(r[4] - r[2], r[5] - r[3]) for r in cm.portals.tolist())
+        for k in range(cm.n):
+            assert set(cm.neighbors(k).tolist()) <= set(range(cm.n))
+        assert np.all((cm.gray > 0) & (cm.gray <= 1))
+
+
+def test_component_map_is_cached_per_grid():
+    clear_cache()
+    g1 = CSpaceGrid(np.zeros((40, 40), bool))
+    g2 = CSpaceGrid(np.zeros((40, 40), bool))
+    a = component_map(g1, 8)
+    assert component_map(g1, 8) is a
+    assert component_map(g2, 8) is not a
+    assert component_map(g1, 8, cache=False) is not a
+    assert component_map(g1, 4) is not a
+
+
+@pytest.mark.parametrize("kind", ["random", "blocks", "wall", "maze"])
+def test_engine_is_resolution_complete_and_never_shorter_than_possible(kind):
+    """Path exactly when the 8-connected unit grid has one; the unit path is never below its optimum."""
+    rng = np.random.default_rng(31)
+    n_path = 0
+    for _ in range(12):
+        ny, nx = int(rng.integers(6, 60)), int(rng.integers(6, 60))
+        b = random_map(rng, ny, nx, kind)
+        ny, nx = b.shape
+        free = np.argwhere(~b)
+        if len(free) < 2:
+            continue
+        i, j = rng.choice(len(free), 2, replace=False)
+        s = (free[i][1] + 0.5, free[i][0] + 0.5)
+        g = (free[j][1] + 0.5, free[j][0] + 0.5)
+        ref = dijkstra(b, (int(s[0]), int(s[1])), (int(g[0]), int(g[1])))
+        grid = CSpaceGrid(b)
+        for p in (HMNHSParams(component_chunk=5), HMNHSParams(component_chunk=16, alpha=1, beta=0,
+                                                                 corridor_ring=0, corridor_weight=1.0)):
+            if ref is None:
+                with pytest.raises(NoPathError):
+                    hmnhs(grid, s, g, p)
+                continue
+            r = hmnhs(grid, s, g, p)
+            assert r.certain and not r.stopped
+            assert polyline_free(b, r.path_uv) and polyline_free_sampled(b, r.path_uv)
+            assert np.allclose(r.path_uv[0], s) and np.allclose(r.path_uv[-1], g)
+            unit = r.generations[-1].cost  # the 8-connected cell path of generation 2
+            assert unit >= ref - 1e-9
+            assert r.length <= unit + 1e-9
+            n_path += 1
+    assert n_path > 0
+
+
+def test_corridor_optimum_on_a_maze_equals_astar():
+    """With weight 1 and the corridor of the whole route, a maze's unique corridor gives A*'s length."""
+    b = np.ones((41, 41), bool)
+    b[1:40:2, 1:40] = False  # horizontal corridors
+    for k, y in enumerate(range(2, 40, 2)):  # one opening per wall, alternating sides
+        b[y, 1 if k % 2 else 39] = False
+    grid = CSpaceGrid(b)
+    a = grid_astar(b, (1, 1), (39, 39))
+    r = hmnhs(grid, (1.5, 1.5), (39.5, 39.5), HMNHSParams(component_chunk=8, corridor_weight=1.0))
+    assert r.generations[-1].cost == pytest.approx(a.length)
+    assert r.certain and r.length < a.length
+
+
+def test_stop_between_generations():
+    b = np.zeros((200, 200), bool)
+    b[20:180, 100] = True
+    grid = CSpaceGrid(b)
+    with pytest.raises(SearchStopped):
+        hmnhs(grid, (1, 1), (199, 199), HMNHSParams(), stop=lambda: True)
+    seen = []
+    r = hmnhs(grid, (1, 1), (199, 199), HMNHSParams(), stop=lambda: len(seen) >= 1, on_generation=seen.append)
+    assert r.stopped and not r.certain and len(r.generations) == 1
+
+
+def test_funnel_through_a_cell_chain_is_free_and_not_longer():
+    rng = np.random.default_rng(5)
+    done = 0
+    for _ in range(60):
+        b = rng.random((14, 14)) < 0.3
+        fr = np.argwhere(~b)
+        i, j = rng.choice(len(fr), 2, replace=False)
+        s, g = (int(fr[i][1]), int(fr[i][0])), (int(fr[j][1]), int(fr[j][0]))
+        try:
+            p = grid_astar(b, s, g)
+        except NoPathError:
+            continue
+        flat = (p.cells[:, 1] * 14 + p.cells[:, 0]).astype(np.int32)
+        if flat.size < 2:
+            continue
+        left = np.empty((2 * flat.size, 2))
+        right = np.empty((2 * flat.size, 2))
+        k = A.chain_portals(flat, 14, b, left, right)
+        out = np.empty((k + 2, 2))
+        m = A.funnel(s[0] + 0.5, s[1] + 0.5, g[0] + 0.5, g[1] + 0.5, left, right, k, out)
+        taut = out[:m]
+        assert polyline_free_sampled(b, taut)
+        assert polyline_length(taut) <= p.length + 1e-9
+        done += 1
+    assert done > 20
