@@ -111,7 +111,7 @@ def test_engine_is_resolution_complete_and_never_shorter_than_possible(kind):
         g = (free[j][1] + 0.5, free[j][0] + 0.5)
         ref = dijkstra(b, (int(s[0]), int(s[1])), (int(g[0]), int(g[1])))
         grid = CSpaceGrid(b)
-        for p in (HMNHSParams(component_chunk=5), HMNHSParams(component_chunk=16, alpha=1, beta=0,
+        for p in (HMNHSParams(chunk=5), HMNHSParams(chunk=16, alpha=1, beta=0,
                                                                  corridor_ring=0, corridor_weight=1.0)):
             if ref is None:
                 with pytest.raises(NoPathError):
@@ -121,9 +121,13 @@ def test_engine_is_resolution_complete_and_never_shorter_than_possible(kind):
             assert r.certain and not r.stopped
             assert polyline_free(b, r.path_uv) and polyline_free_sampled(b, r.path_uv)
             assert np.allclose(r.path_uv[0], s) and np.allclose(r.path_uv[-1], g)
-            unit = r.generations[-1].cost  # the 8-connected cell path of generation 2
-            assert unit >= ref - 1e-9
-            assert r.length <= unit + 1e-9
+            assert r.length <= ref + 1e-9 or len(r.generations) == 2
+            if len(r.generations) == 1:  # the straight segment was free
+                assert r.path_uv.shape == (2, 2) and r.length <= ref + 1e-9
+            else:
+                unit = r.generations[-1].cost  # the 8-connected cell path of generation 2
+                assert unit >= ref - 1e-9
+                assert r.length <= unit + 1e-9
             n_path += 1
     assert n_path > 0
 
@@ -136,7 +140,7 @@ def test_corridor_optimum_on_a_maze_equals_astar():
         b[y, 1 if k % 2 else 39] = False
     grid = CSpaceGrid(b)
     a = grid_astar(b, (1, 1), (39, 39))
-    r = hmnhs(grid, (1.5, 1.5), (39.5, 39.5), HMNHSParams(component_chunk=8, corridor_weight=1.0))
+    r = hmnhs(grid, (1.5, 1.5), (39.5, 39.5), HMNHSParams(chunk=8, corridor_weight=1.0))
     assert r.generations[-1].cost == pytest.approx(a.length)
     assert r.certain and r.length < a.length
 
@@ -150,6 +154,18 @@ def test_stop_between_generations():
     seen = []
     r = hmnhs(grid, (1, 1), (199, 199), HMNHSParams(), stop=lambda: len(seen) >= 1, on_generation=seen.append)
     assert r.stopped and not r.certain and len(r.generations) == 1
+
+
+def test_direct_segment_when_free():
+    b = np.zeros((50, 80), bool)
+    b[30:, 40] = True
+    grid = CSpaceGrid(b)
+    r = hmnhs(grid, (1.5, 1.5), (78.5, 20.5))
+    assert r.certain and r.path_uv.shape == (2, 2) and len(r.generations) == 1
+    r = hmnhs(grid, (1.5, 48.5), (78.5, 48.5))
+    assert r.certain and len(r.generations) == 2 and r.path_uv.shape[0] > 2
+    r = hmnhs(grid, (1.5, 1.5), (78.5, 20.5), HMNHSParams(direct_check=False))
+    assert r.certain and len(r.generations) == 2
 
 
 def test_funnel_through_a_cell_chain_is_free_and_not_longer():

@@ -20,25 +20,61 @@ from numba import njit
 
 
 @njit(cache=True)
-def label_chunks(blocked, c, label, stack):
-    """Label the free 4-connected components of every ``c x c`` chunk (flood fill); return their count.
+def label_chunks(blocked, sat, c, label, stack):
+    """Label the free 4-connected components of every ``c x c`` chunk; return per-component records.
 
     Components are numbered chunk by chunk (chunks row-major, cells row-major inside a chunk), so the
-    components of one chunk have consecutive ids. ``stack`` needs c * c entries.
+    components of one chunk have consecutive ids. A chunk the summed-area table ``sat`` shows fully free
+    is one component without a flood fill; a fully blocked one has none. ``stack`` needs c * c entries.
+    Returns (ncomp, size, sx, sy, chunk_of, area): cell count, sums of cell-centre coordinates, chunk
+    index and chunk area (unit cells) per component.
     """
     ny, nx = blocked.shape
+    mx = (nx + c - 1) // c
+    cap = 1024
+    size = np.empty(cap, np.int64)
+    sx = np.empty(cap)
+    sy = np.empty(cap)
+    chunk_of = np.empty(cap, np.int32)
+    area = np.empty(cap, np.int64)
     ncomp = 0
     for cy0 in range(0, ny, c):
         cy1 = min(cy0 + c, ny)
         for cx0 in range(0, nx, c):
             cx1 = min(cx0 + c, nx)
+            ck = (cy0 // c) * mx + cx0 // c
+            nb = sat[cy1, cx1] - sat[cy0, cx1] - sat[cy1, cx0] + sat[cy0, cx0]
+            ar = (cx1 - cx0) * (cy1 - cy0)
+            if nb == ar:
+                for y in range(cy0, cy1):
+                    label[y * nx + cx0:y * nx + cx1] = -1
+                continue
+            if ncomp + c * c >= cap:
+                cap = max(2 * cap, ncomp + c * c + 1)
+                size2 = np.empty(cap, np.int64)
+                sx2 = np.empty(cap)
+                sy2 = np.empty(cap)
+                ch2 = np.empty(cap, np.int32)
+                ar2 = np.empty(cap, np.int64)
+                size2[:ncomp] = size[:ncomp]
+                sx2[:ncomp] = sx[:ncomp]
+                sy2[:ncomp] = sy[:ncomp]
+                ch2[:ncomp] = chunk_of[:ncomp]
+                ar2[:ncomp] = area[:ncomp]
+                size, sx, sy, chunk_of, area = size2, sx2, sy2, ch2, ar2
+            if nb == 0:
+                for y in range(cy0, cy1):
+                    label[y * nx + cx0:y * nx + cx1] = ncomp
+                size[ncomp] = ar
+                sx[ncomp] = ar * 0.5 * (cx0 + cx1)
+                sy[ncomp] = ar * 0.5 * (cy0 + cy1)
+                chunk_of[ncomp] = ck
+                area[ncomp] = ar
+                ncomp += 1
+                continue
             for y in range(cy0, cy1):
                 for x in range(cx0, cx1):
-                    i = y * nx + x
-                    if blocked[y, x]:
-                        label[i] = -1
-                        continue
-                    label[i] = -2  # free, not yet labelled
+                    label[y * nx + x] = -1 if blocked[y, x] else -2  # -2: free, not yet labelled
             for y in range(cy0, cy1):
                 for x in range(cx0, cx1):
                     i = y * nx + x
@@ -48,11 +84,17 @@ def label_chunks(blocked, c, label, stack):
                     top = 0
                     stack[top] = i
                     top += 1
+                    cnt = 0
+                    ax = 0.0
+                    ay = 0.0
                     while top > 0:
                         top -= 1
                         j = stack[top]
                         jy = j // nx
                         jx = j - jy * nx
+                        cnt += 1
+                        ax += jx + 0.5
+                        ay += jy + 0.5
                         if jx > cx0 and label[j - 1] == -2:
                             label[j - 1] = ncomp
                             stack[top] = j - 1
@@ -69,24 +111,14 @@ def label_chunks(blocked, c, label, stack):
                             label[j + nx] = ncomp
                             stack[top] = j + nx
                             top += 1
+                    size[ncomp] = cnt
+                    sx[ncomp] = ax
+                    sy[ncomp] = ay
+                    chunk_of[ncomp] = ck
+                    area[ncomp] = ar
                     ncomp += 1
-    return ncomp
-
-
-@njit(cache=True)
-def component_stats(label, nx, ncomp, size, sx, sy):
-    """Cell count and sums of cell centres (for centroids) of every component."""
-    for k in range(ncomp):
-        size[k] = 0
-        sx[k] = 0.0
-        sy[k] = 0.0
-    for i in range(label.shape[0]):
-        k = label[i]
-        if k >= 0:
-            size[k] += 1
-            y = i // nx
-            sx[k] += i - y * nx + 0.5
-            sy[k] += y + 0.5
+    return ncomp, size[:ncomp].copy(), sx[:ncomp].copy(), sy[:ncomp].copy(), chunk_of[:ncomp].copy(), \
+        area[:ncomp].copy()
 
 
 @njit(cache=True)

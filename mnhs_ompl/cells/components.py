@@ -41,28 +41,13 @@ class ComponentMap:
         self.nx, self.ny = nx, ny
         self.label = np.empty(nx * ny, np.int32)
         stack = np.empty(chunk * chunk, np.int64)
-        self.n = int(K.label_chunks(blocked, chunk, self.label, stack))
-        n = self.n
-        self.size = np.empty(n, np.int64)
-        sx = np.empty(n)
-        sy = np.empty(n)
-        K.component_stats(self.label, nx, n, self.size, sx, sy)
-        sz = np.maximum(self.size, 1)
-        self.cx = sx / sz
-        self.cy = sy / sz
-        # chunk of each component and grayness per component (eq. 3 over the component's cells)
-        first = np.flatnonzero(self.label >= 0)
-        fl = self.label[first]
-        _, idx = np.unique(fl, return_index=True)
-        cell0 = first[idx]
-        ix = cell0 % nx
-        iy = cell0 // nx
-        mx = -(-nx // chunk)
-        self.mx = mx
-        self.comp_chunk = ((iy // chunk) * mx + ix // chunk).astype(np.int32)
-        cw = np.minimum(chunk, nx - (ix // chunk) * chunk)
-        ch = np.minimum(chunk, ny - (iy // chunk) * chunk)
-        self.gray = self.size / (cw * ch).astype(np.float64)
+        n, self.size, sx, sy, self.comp_chunk, area = K.label_chunks(blocked, grid.sat, chunk, self.label, stack)
+        self.n = n = int(n)
+        self.mx = -(-nx // chunk)
+        self.cx = sx / self.size
+        self.cy = sy / self.size
+        # grayness per component (eq. 3 over the component): its unit cells over the chunk's
+        self.gray = self.size / area.astype(np.float64)
         nb = ((nx - 1) // chunk) * ny + ((ny - 1) // chunk) * nx
         out = np.empty((max(nb, 1), 6), np.int32)
         npor = int(K.border_portals(self.label, nx, ny, chunk, out))

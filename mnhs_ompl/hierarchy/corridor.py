@@ -35,7 +35,7 @@ from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.grid import CSpaceGrid
 from mnhs_ompl.hierarchy import _anyangle as A
 from mnhs_ompl.hierarchy.trace import GenerationTrace
-from mnhs_ompl.paths import polyline_free, polyline_length
+from mnhs_ompl.paths import polyline_free, polyline_length, segment_free
 from mnhs_ompl.search import _corridor as K
 from mnhs_ompl.search._openlist import LEVELS, sl_to_array
 
@@ -66,6 +66,11 @@ class _RouteSpace:
         self.cstamp = 0
         self.touched = np.empty(n, np.int32)
         self.buf = np.empty(n, np.int32)
+        self.hc = np.empty(n)
+        self.exit_box = np.empty((n, 4))
+        self.hrest = np.empty(n)
+        self.dkey = np.empty(0)
+        self.dnode = np.empty(0, np.int32)
 
     def reset(self) -> None:
         # only the list head and the states are read before being written (see route_search)
@@ -133,7 +138,20 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     """The component engine behind ``hmnhs`` (endpoints already validated)."""
     from mnhs_ompl.hierarchy.planner import PlanResult
 
-    cm = component_map(grid, p.component_chunk, cache=p.keep_map)
+    if p.direct_check and segment_free(grid.blocked, start, goal):
+        # the straight segment is free: it is the shortest path, no generation can improve on it
+        seg = np.array([start, goal], float)
+        now = time.perf_counter()
+        tr = GenerationTrace(index=1, cells=np.empty(0, np.int32), cell_rects=np.empty((0, 4), np.int64),
+                             path_uv=seg, length=polyline_length(seg), cost=polyline_length(seg), grayness=1.0,
+                             fitness=_fitness(polyline_length(seg), 1.0, p, fmax), leaves=0, time_s=now - t0,
+                             elapsed_s=now - t0)
+        if on_generation is not None:
+            on_generation(tr)
+        return PlanResult(path_uv=seg, raw_uv=seg, length=tr.length, raw_length=tr.length, certain=True,
+                          stopped=False, cells=np.empty((0, 2), np.int64), generations=[tr], expanded=0,
+                          time_s=now - t0, time_to_first_s=now - t0, cellmap=None)
+    cm = component_map(grid, p.chunk, cache=p.keep_map)
     nx = grid.nx
     ncells = grid.nx * grid.ny
     sx, sy = _cell_of(grid, start)
@@ -208,10 +226,18 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
                               time_s=time.perf_counter() - t0, time_to_first_s=t_first_coarse, cellmap=None)
         # -- generation 2: the local A* over the reduced graph set at unit resolution -------------------
         tg = time.perf_counter()
+        guided = p.corridor_heuristic != "octile"
+        if guided:
+            if rs.dkey.shape[0] < 2 * cm.npor + 2:
+                rs.dkey = np.empty(2 * cm.npor + 2)
+                rs.dnode = np.empty(2 * cm.npor + 2, np.int32)
+            K.route_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, cm.pmx, cm.pmy, cm.cx, cm.cy, rs.cmark,
+                              rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.dkey, rs.dnode)
         stamp = cs.next_stamp()
         cs.ctr[0] = 0
-        found = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell, p.corridor_weight,
-                                 cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr)
+        found = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
+                                 p.corridor_weight, guided, p.route_guide, rs.exit_box, rs.hrest, cs.seen, stamp, cs.closed,
+                                 cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr)
         if not found:  # cannot happen (the route's components are connected); keep the promise anyway
             raise RuntimeError(f"local A* found no path inside a connected corridor ({start} -> {goal})")
         exp2 = int(cs.ctr[0])

@@ -69,19 +69,29 @@ class HMNHSParams:
     #: "components" (connectivity-aware cells, corridor A*; issue 11) or "leaves" (the quadtree leaf
     #: graph refined generation by generation; the paper-literal mode uses it)
     engine: str = "components"
-    #: chunk size of the components engine (``chunk`` is the leaf engine's initial cell size)
-    component_chunk: int = 32
+    #: ``chunk`` is the initial cell size of both engines (components engine: the chunk split into
+    #: components).
     #: components engine: widen the reduced graph set by the neighbours of its components this many
     #: steps out in the component graph (0: the path's and the beta paths' components only)
     corridor_ring: int = 1
     #: components engine: weight of the octile heuristic in the unit-resolution local A* (1: optimal
     #: inside the corridor; w: at most w times that, before the any-angle shortening)
     corridor_weight: float = 1.3
+    #: components engine: estimate of the cost-to-goal in the unit-resolution local A*: "octile"
+    #: (corridor_weight x the octile distance to the goal) or "route" (the larger of that and route_guide
+    #: x the cost along the generation-1 route from the exit of the cell's component: it steers the
+    #: search where the route winds)
+    corridor_heuristic: str = "octile"
+    #: components engine: factor on the route estimate of ``corridor_heuristic="route"``
+    route_guide: float = 1.0
     #: components engine: weight of the heuristic in the generation-1 MNHS over components (1: the paper)
     route_weight: float = 1.5
     #: components engine: keep the labelled component map of a grid for later queries (bounded cache,
     #: ``cells.components.CACHE_BYTES``): it is knowledge about the map, not about the query
     keep_map: bool = True
+    #: components engine: first test the straight segment start-goal with the exact segment test; when
+    #: it is free it is the shortest path and the answer (no generation runs)
+    direct_check: bool = True
 
     def __post_init__(self) -> None:
         if self.alpha < 1:
@@ -100,10 +110,10 @@ class HMNHSParams:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations}")
         if self.engine not in ("components", "leaves"):
             raise ValueError(f"engine must be components or leaves, got {self.engine!r}")
-        if self.component_chunk < 1:
-            raise ValueError(f"component_chunk must be >= 1, got {self.component_chunk}")
         if self.corridor_ring < 0:
             raise ValueError(f"corridor_ring must be >= 0, got {self.corridor_ring}")
+        if self.corridor_heuristic not in ("octile", "route"):
+            raise ValueError(f"corridor_heuristic must be octile or route, got {self.corridor_heuristic!r}")
         if not (self.corridor_weight >= 1.0 and self.route_weight >= 1.0):
             raise ValueError(f"corridor_weight and route_weight must be >= 1, got {self.corridor_weight}, "
                              f"{self.route_weight}")
@@ -121,7 +131,7 @@ class HMNHSParams:
     def scale(self) -> float:
         if self.fitness_scale is not None:
             return float(self.fitness_scale)
-        return 4.0 * (self.component_chunk if self.engine == "components" else self.chunk)
+        return 4.0 * self.chunk
 
     @classmethod
     def leaves(cls, **kw) -> HMNHSParams:
@@ -130,11 +140,16 @@ class HMNHSParams:
         return cls(**kw)
 
     def tag(self) -> str:
-        if self.engine == "components":
-            t = (f"a{self.alpha},b{self.beta},components{self.component_chunk},ring{self.corridor_ring},"
-                 f"w{self.corridor_weight:g}/{self.route_weight:g}")
-            return t + (f",{self.fitness}" if self.fitness != "log" else "")
         t = f"a{self.alpha},b{self.beta},c{self.chunk}"
+        if self.engine != "components":
+            t += f",{self.engine}"
+        else:
+            d = HMNHSParams()
+            for name, short in (("corridor_ring", "ring"), ("corridor_weight", "cw"), ("corridor_heuristic", "ch"),
+                                ("route_weight", "rw"), ("keep_map", "keep"),
+                                ("direct_check", "direct"), ("route_guide", "guide")):
+                if getattr(self, name) != getattr(d, name):
+                    t += f",{short}={getattr(self, name)}"
         if self.fitness != "log":
             t += f",{self.fitness}"
         if self.refine_free:
@@ -326,7 +341,7 @@ def warm_up() -> None:
     b = np.zeros((24, 24), bool)
     b[4:20, 11:13] = True
     grid = CSpaceGrid(b)
-    for p in (HMNHSParams(component_chunk=6, alpha=2, beta=3), HMNHSParams.leaves(chunk=6, alpha=2, beta=3),
+    for p in (HMNHSParams(chunk=6, alpha=2, beta=3), HMNHSParams.leaves(chunk=6, alpha=2, beta=3),
               HMNHSParams.paper_literal(chunk=6, alpha=2, beta=3)):
         hmnhs(grid, (1.5, 1.5), (22.5, 22.5), p)
     _warm["done"] = True

@@ -195,13 +195,107 @@ def mark_corridor(route, nroute, indptr, nbr, ring, cmark, stamp, touched):
 
 
 @njit(cache=True)
-def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, seen, sstamp, closed, g, parent, pos,
-                   hkey, hcell, ctr):
+def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, t, gx, gy, hc, exit_box, hrest,
+                    hkey, hnode):
+    """Cost-to-goal of every marked component over the marked components (Dijkstra from the goal's).
+
+    ``hc[c]``: from c's centroid (the goal for the goal's component) to the goal along the coarse graph;
+    ``exit_box[c]`` = (x0, y0, x1, y1): the portal through which that route leaves c (the goal point for
+    the goal's component), ``hrest[c]``: the cost from its midpoint on. The unit search then estimates a
+    cell's cost-to-goal as octile(cell, nearest point of the exit portal) + hrest:
+    the generation-1 route guides the generation-2 search (section 4: the reduced graph set and the
+    information of the previous generation tell the next search where to go).
+    ``hc`` entries of unmarked components are not touched; marked unreachable ones keep ``inf``.
+    """
+    for i in range(hc.shape[0]):
+        if cmark[i] == cstamp:
+            hc[i] = np.inf
+    hc[t] = 0.0
+    exit_box[t, 0] = gx
+    exit_box[t, 1] = gy
+    exit_box[t, 2] = gx
+    exit_box[t, 3] = gy
+    hrest[t] = 0.0
+    size = 0
+    hkey[0] = 0.0
+    hnode[0] = t
+    size = 1
+    while size > 0:
+        # pop min (lazy deletion: stale entries skipped)
+        kk = hkey[0]
+        c = hnode[0]
+        size -= 1
+        if size > 0:
+            lk = hkey[size]
+            ln = hnode[size]
+            i = 0
+            while True:
+                ch = 2 * i + 1
+                if ch >= size:
+                    break
+                if ch + 1 < size and hkey[ch + 1] < hkey[ch]:
+                    ch += 1
+                if hkey[ch] < lk:
+                    hkey[i] = hkey[ch]
+                    hnode[i] = hnode[ch]
+                    i = ch
+                else:
+                    break
+            hkey[i] = lk
+            hnode[i] = ln
+        if kk > hc[c]:
+            continue
+        if c == t:
+            qx = gx
+            qy = gy
+        else:
+            qx = cx[c]
+            qy = cy[c]
+        for e in range(indptr[c], indptr[c + 1]):
+            m = nbr[e]
+            if cmark[m] != cstamp or m == t:
+                continue
+            p = pid[e]
+            mpx = pmx[p]
+            mpy = pmy[p]
+            rest = math.hypot(qx - mpx, qy - mpy) + hc[c]
+            hm = math.hypot(cx[m] - mpx, cy[m] - mpy) + rest
+            if hm < hc[m]:
+                hc[m] = hm
+                exit_box[m, 0] = portals[p, 2]
+                exit_box[m, 1] = portals[p, 3]
+                exit_box[m, 2] = portals[p, 4]
+                exit_box[m, 3] = portals[p, 5]
+                hrest[m] = rest
+                if size >= hkey.shape[0]:
+                    continue  # cannot happen: one entry per portal side
+                i = size
+                size += 1
+                while i > 0:
+                    pp = (i - 1) >> 1
+                    if hm < hkey[pp]:
+                        hkey[i] = hkey[pp]
+                        hnode[i] = hnode[pp]
+                        i = pp
+                    else:
+                        break
+                hkey[i] = hm
+                hnode[i] = m
+
+
+@njit(cache=True)
+def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, exit_box, hrest, seen, sstamp,
+                   closed, g, parent, pos, hkey, hcell, ctr):
     """A* from flat cell s to t over the free cells whose component has ``cmark == cstamp``.
 
     8-connected, straight steps 1, diagonal sqrt 2, no corner cutting (judged on the grid itself, so a
     diagonal step may pass a free cell outside the corridor), octile heuristic times ``weight``
     (1: optimal inside the corridor; > 1: weighted A*, at most ``weight`` times the corridor optimum).
+    With ``guided`` the estimate is the larger of that and ``guide`` x (octile(cell, exit portal of its
+    component) + ``hrest`` of the component, see ``route_heuristic``): where the route of generation 1
+    winds (mazes, rooms, a big obstacle) it guides the search, where it runs straight (clutter) the
+    octile term does. Neither estimate is admissible with weights above 1, so closed cells are never
+    re-opened and the path is near, not at, the corridor optimum.
     The open list is an indexed binary heap holding each open cell once (decrease-key), keys stored
     in the heap itself; among equal keys the deeper cell (larger g) comes first.
     ``seen[i] == sstamp`` says the other per-cell arrays hold this query's values. Returns found;
@@ -220,6 +314,11 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, seen, sstamp, cl
     parent[s] = -1
     # key = f - tiny * g: ties broken towards larger g without a second key
     hkey[0] = weight * (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay))
+    if guided:
+        ls = label[s]
+        ddx = max(exit_box[ls, 0] - (sxc + 0.5), 0.0, (sxc + 0.5) - exit_box[ls, 2])
+        ddy = max(exit_box[ls, 1] - (syc + 0.5), 0.0, (syc + 0.5) - exit_box[ls, 3])
+        hkey[0] = max(hkey[0], guide * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + hrest[ls]))
     hcell[0] = s
     pos[s] = 0
     size = 1
@@ -287,14 +386,9 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, seen, sstamp, cl
             else:
                 gm = gn + 1.0
             if seen[m] == sstamp:
-                if gm >= g[m] - 1e-12:
-                    continue
-                if closed[m]:
-                    closed[m] = 0  # weighted A* may improve a closed cell: re-open it
-                    i = size
-                    size += 1
-                else:
-                    i = pos[m]
+                if closed[m] or gm >= g[m] - 1e-12:
+                    continue  # no re-opening: weighted / guided A* keeps its bound without it
+                i = pos[m]
             else:
                 seen[m] = sstamp
                 closed[m] = 0
@@ -302,7 +396,12 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, seen, sstamp, cl
                 size += 1
             ax = abs(mx - gxc)
             ay = abs(my - gyc)
-            fm = gm + weight * (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay)) - 1e-9 * gm
+            hm = weight * (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay))
+            if guided:
+                ddx = max(exit_box[lm, 0] - (mx + 0.5), 0.0, (mx + 0.5) - exit_box[lm, 2])
+                ddy = max(exit_box[lm, 1] - (my + 0.5), 0.0, (my + 0.5) - exit_box[lm, 3])
+                hm = max(hm, guide * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + hrest[lm]))
+            fm = gm + hm - 1e-9 * gm
             g[m] = gm
             parent[m] = n
             while i > 0:
