@@ -70,6 +70,8 @@ class _RouteSpace:
         self.exit_box = np.empty((n, 4))
         self.hrest = np.empty(n)
         self.dkey = np.empty(0)
+        self.hp = np.empty(0)
+        self.toward = np.empty(0, np.int32)
         self.dnode = np.empty(0, np.int32)
 
     def reset(self) -> None:
@@ -226,17 +228,24 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
                               time_s=time.perf_counter() - t0, time_to_first_s=t_first_coarse, cellmap=None)
         # -- generation 2: the local A* over the reduced graph set at unit resolution -------------------
         tg = time.perf_counter()
-        guided = p.corridor_heuristic != "octile"
-        if guided:
-            if rs.dkey.shape[0] < 2 * cm.npor + 2:
-                rs.dkey = np.empty(2 * cm.npor + 2)
-                rs.dnode = np.empty(2 * cm.npor + 2, np.int32)
+        guided = {"octile": 0, "route": 1, "portals": 2}[p.corridor_heuristic]
+        if guided and rs.dkey.shape[0] < 2 * cm.npor + 2:
+            rs.dkey = np.empty(2 * cm.npor + 2)
+            rs.dnode = np.empty(2 * cm.npor + 2, np.int32)
+        if guided == 2:
+            if rs.hp.shape[0] < cm.npor:
+                rs.hp = np.empty(cm.npor)
+                rs.toward = np.empty(cm.npor, np.int32)
+            K.portal_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, rs.cmark, rs.cstamp, tc, goal[0], goal[1],
+                               rs.hp, rs.toward, rs.dkey, rs.dnode)
+        elif guided == 1:
             K.route_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, cm.pmx, cm.pmy, cm.cx, cm.cy, rs.cmark,
                               rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.dkey, rs.dnode)
         stamp = cs.next_stamp()
         cs.ctr[0] = 0
         found = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
-                                 p.corridor_weight, guided, p.route_guide, rs.exit_box, rs.hrest, cs.seen, stamp, cs.closed,
+                                 p.corridor_weight, guided, p.route_guide, rs.exit_box, rs.hrest, tc, goal[0],
+                                 goal[1], cm.indptr, cm.pid, cm.portals, rs.hp, rs.toward, cs.seen, stamp, cs.closed,
                                  cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr)
         if not found:  # cannot happen (the route's components are connected); keep the promise anyway
             raise RuntimeError(f"local A* found no path inside a connected corridor ({start} -> {goal})")

@@ -112,8 +112,8 @@ class HMNHSParams:
             raise ValueError(f"engine must be components or leaves, got {self.engine!r}")
         if self.corridor_ring < 0:
             raise ValueError(f"corridor_ring must be >= 0, got {self.corridor_ring}")
-        if self.corridor_heuristic not in ("octile", "route"):
-            raise ValueError(f"corridor_heuristic must be octile or route, got {self.corridor_heuristic!r}")
+        if self.corridor_heuristic not in ("octile", "route", "portals"):
+            raise ValueError(f"corridor_heuristic must be octile, route or portals, got {self.corridor_heuristic!r}")
         if not (self.corridor_weight >= 1.0 and self.route_weight >= 1.0):
             raise ValueError(f"corridor_weight and route_weight must be >= 1, got {self.corridor_weight}, "
                              f"{self.route_weight}")

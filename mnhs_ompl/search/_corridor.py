@@ -284,8 +284,123 @@ def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, 
 
 
 @njit(cache=True)
-def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, exit_box, hrest, seen, sstamp,
-                   closed, g, parent, pos, hkey, hcell, ctr):
+def portal_heuristic(indptr, nbr, pid, portals, cmark, cstamp, t, gx, gy, hp, toward, hkey, hnode):
+    """Cost-to-goal of every portal between two marked components (Dijkstra from the goal's component).
+
+    ``hp[p]``: estimated cost from portal p (a segment) to the goal, crossing p into component
+    ``toward[p]``; a crossing of a component from portal q to portal r costs the distance between their
+    midpoints, the goal's component is crossed straight from the midpoint to the goal.
+    ``hp`` of portals not reached is inf. The unit search estimates a cell's cost-to-goal as the least
+    octile(cell, r) + hp[r] over the portals r leaving the cell's component: the reduced graph set of
+    generation 1 tells generation 2 which way the goal lies (section 4).
+    """
+    npor = portals.shape[0]
+    for p in range(npor):
+        hp[p] = np.inf
+        toward[p] = -1
+    size = 0
+    for e in range(indptr[t], indptr[t + 1]):
+        m = nbr[e]
+        if cmark[m] != cstamp:
+            continue
+        p = pid[e]
+        d = math.hypot(0.5 * (portals[p, 2] + portals[p, 4]) - gx, 0.5 * (portals[p, 3] + portals[p, 5]) - gy)
+        if d < hp[p]:
+            hp[p] = d
+            toward[p] = t
+            i = size
+            size += 1
+            while i > 0:
+                pp = (i - 1) >> 1
+                if d < hkey[pp]:
+                    hkey[i] = hkey[pp]
+                    hnode[i] = hnode[pp]
+                    i = pp
+                else:
+                    break
+            hkey[i] = d
+            hnode[i] = p
+    while size > 0:
+        kk = hkey[0]
+        q = hnode[0]
+        size -= 1
+        if size > 0:
+            lk = hkey[size]
+            ln = hnode[size]
+            i = 0
+            while True:
+                ch = 2 * i + 1
+                if ch >= size:
+                    break
+                if ch + 1 < size and hkey[ch + 1] < hkey[ch]:
+                    ch += 1
+                if hkey[ch] < lk:
+                    hkey[i] = hkey[ch]
+                    hnode[i] = hnode[ch]
+                    i = ch
+                else:
+                    break
+            hkey[i] = lk
+            hnode[i] = ln
+        if kk > hp[q]:
+            continue
+        # the component on the far side of q (away from the goal) is crossed to q
+        c = portals[q, 0] if toward[q] == portals[q, 1] else portals[q, 1]
+        if c == t:
+            continue
+        qx0 = portals[q, 2]
+        qy0 = portals[q, 3]
+        qx1 = portals[q, 4]
+        qy1 = portals[q, 5]
+        for e in range(indptr[c], indptr[c + 1]):
+            r = pid[e]
+            if r == q or cmark[nbr[e]] != cstamp:
+                continue
+            dx = 0.5 * (portals[r, 2] + portals[r, 4] - qx0 - qx1)
+            dy = 0.5 * (portals[r, 3] + portals[r, 5] - qy0 - qy1)
+            d = kk + math.hypot(dx, dy)
+            if d < hp[r]:
+                hp[r] = d
+                toward[r] = c
+                if size >= hkey.shape[0]:
+                    continue
+                i = size
+                size += 1
+                while i > 0:
+                    pp = (i - 1) >> 1
+                    if d < hkey[pp]:
+                        hkey[i] = hkey[pp]
+                        hnode[i] = hnode[pp]
+                        i = pp
+                    else:
+                        break
+                hkey[i] = d
+                hnode[i] = r
+
+
+@njit(cache=True, inline="always")
+def _portal_estimate(x, y, lm, t, gx, gy, indptr, pid, portals, hp, toward):
+    best = np.inf
+    if lm == t:
+        ddx = abs(x - gx)
+        ddy = abs(y - gy)
+        best = max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy)
+    for e in range(indptr[lm], indptr[lm + 1]):
+        r = pid[e]
+        hr = hp[r]
+        if hr == np.inf or toward[r] == lm:
+            continue
+        ddx = max(portals[r, 2] - x, 0.0, x - portals[r, 4])
+        ddy = max(portals[r, 3] - y, 0.0, y - portals[r, 5])
+        v = max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + hr
+        if v < best:
+            best = v
+    return best
+
+
+@njit(cache=True)
+def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, exit_box, hrest, tcomp, gxf, gyf,
+                   indptr, pid, portals, hp, toward, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr):
     """A* from flat cell s to t over the free cells whose component has ``cmark == cstamp``.
 
     8-connected, straight steps 1, diagonal sqrt 2, no corner cutting (judged on the grid itself, so a
@@ -314,7 +429,10 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
     parent[s] = -1
     # key = f - tiny * g: ties broken towards larger g without a second key
     hkey[0] = weight * (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay))
-    if guided:
+    if guided == 2:
+        hkey[0] = max(hkey[0], guide * _portal_estimate(sxc + 0.5, syc + 0.5, label[s], tcomp, gxf, gyf, indptr,
+                                                         pid, portals, hp, toward))
+    elif guided == 1:
         ls = label[s]
         ddx = max(exit_box[ls, 0] - (sxc + 0.5), 0.0, (sxc + 0.5) - exit_box[ls, 2])
         ddy = max(exit_box[ls, 1] - (syc + 0.5), 0.0, (syc + 0.5) - exit_box[ls, 3])
@@ -397,7 +515,10 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
             ax = abs(mx - gxc)
             ay = abs(my - gyc)
             hm = weight * (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay))
-            if guided:
+            if guided == 2:
+                hm = max(hm, guide * _portal_estimate(mx + 0.5, my + 0.5, lm, tcomp, gxf, gyf, indptr, pid, portals,
+                                                      hp, toward))
+            elif guided == 1:
                 ddx = max(exit_box[lm, 0] - (mx + 0.5), 0.0, (mx + 0.5) - exit_box[lm, 2])
                 ddy = max(exit_box[lm, 1] - (my + 0.5), 0.0, (my + 0.5) - exit_box[lm, 3])
                 hm = max(hm, guide * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + hrest[lm]))
