@@ -1,24 +1,26 @@
 """plan_world: one call from a World to a PlanOutcome, for every planner the project offers.
 
-The grid planners (``hmnhs``, ``mnhs``, ``astar``) run the search core directly on the world's C-space
-grid; the OMPL planners (``rrtstar``, ``prm``, ``rrtconnect``, ``bitstar``, ...) go through
+Planner names are ``mnhs_ompl.registry``'s. The grid planners (``hmnhs``, ``mnhs``, ``astar``) run the
+search core directly on the world's C-space grid; the OMPL planners (``rrtstar``, ``prm``, ...) go through
 ``mnhs_ompl.ompl_bridge`` with the python-fcl validity checker. The time limit becomes a stop callback
 for the core (checked between expansion budgets), and OMPL's termination condition for OMPL planners.
 """
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError
+from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, SearchStopped
+from mnhs_ompl.hierarchy import HMNHSParams, hmnhs, warm_up
 from mnhs_ompl.outcome import PlanOutcome
 from mnhs_ompl.paths import polyline_free, polyline_length, shorten, yaw_along
+from mnhs_ompl.registry import GRID_PLANNERS, planner_key
+from mnhs_ompl.search.astar import grid_astar
+from mnhs_ompl.search.mnhs import check_endpoints, mnhs_grid
 from mnhs_ompl.worlds.model import World
-
-GRID_PLANNERS = ("hmnhs", "mnhs", "astar")
-OMPL_PLANNERS = ("rrtstar", "prm", "prmstar", "rrtconnect", "bitstar", "informedrrtstar", "fmt", "kpiece")
 
 
 def _deadline(time_limit: float | None):
@@ -34,101 +36,93 @@ def _waypoints(grid, path_uv: np.ndarray) -> list[tuple[float, float, float]]:
     return [(float(x), float(y), float(a)) for x, y, a in zip(xs, ys, yaw)]
 
 
-def generations_json(r: float, traces) -> list[dict[str, Any]]:
-    """Per-generation summaries for JSON (``mnhs plan --json``): lengths in world units."""
-    return [{"index": t.index, "length": t.length * r, "fitness": t.fitness, "grayness": t.grayness,
-             "leaves": t.leaves, "passed": t.passed, "time_s": t.time_s} for t in traces]
+def grid_params(params: HMNHSParams | None = None, **settings: Any) -> HMNHSParams:
+    """``params`` (default ``HMNHSParams()``) with ``settings`` (its field names) replaced; an unknown
+    setting is a one-line ``MnhsError``, a bad value HMNHSParams' own ``ValueError``."""
+    base = params if params is not None else HMNHSParams()
+    try:
+        return replace(base, **settings) if settings else base
+    except TypeError:
+        known = ", ".join(HMNHSParams.__dataclass_fields__)
+        raise MnhsError(f"unknown grid planner setting in {sorted(settings)} (known: {known})") from None
 
 
-def plan_world(world: World, planner: str = "hmnhs", *, time_limit: float | None = 10.0, alpha: int = 5,
-               beta: int = 10, chunk: int = 50, seed: int | None = None, record_leaves: bool = False,
-               params=None, quiet_ompl: bool = True, **settings: Any) -> PlanOutcome:
-    """Plan on ``world`` with ``planner``; never raises for planning failures, only for bad arguments."""
-    planner = planner.lower()
+def plan_world(world: World, planner: str = "hmnhs", *, time_limit: float | None = 10.0,
+               params: HMNHSParams | None = None, seed: int | None = None, quiet_ompl: bool = True,
+               **settings: Any) -> PlanOutcome:
+    """Plan on ``world`` with ``planner`` (a ``mnhs_ompl.registry`` name); never raises for planning
+    failures, only for bad arguments. Grid planners take ``params`` and HMNHSParams fields as
+    ``settings`` (``alpha``, ``beta``, ``chunk``, ...; ``mnhs`` uses ``alpha``); OMPL planners take their
+    own settings (``goal_bias=0.1``) and ``seed``."""
+    key = planner_key(planner)
     if time_limit is not None and not time_limit > 0:
         raise MnhsError(f"time limit must be positive, got {time_limit}")
-    if planner in OMPL_PLANNERS:
+    if key not in GRID_PLANNERS:
         from mnhs_ompl.ompl_bridge.run import set_ompl_log_level, solve_world
 
         if quiet_ompl:
             set_ompl_log_level("warn")  # OMPL's Info lines go to stdout and would mix into JSON output
-        return solve_world(world, planner, time_limit=time_limit or 10.0, seed=seed, **settings)
+        return solve_world(world, key, time_limit=time_limit or 10.0, seed=seed, **settings)
     grid = world.cspace
-    out = plan_grid(grid, grid.to_units(*world.start.xy), grid.to_units(*world.goal.xy), planner,
-                    time_limit=time_limit, alpha=alpha, beta=beta, chunk=chunk, record_leaves=record_leaves,
-                    params=params, **settings)
-    return out
+    return plan_grid(grid, grid.to_units(*world.start.xy), grid.to_units(*world.goal.xy), key,
+                     time_limit=time_limit, params=params, **settings)
 
 
 def plan_grid(grid, start_uv, goal_uv, planner: str = "hmnhs", *, time_limit: float | None = 10.0,
-              alpha: int = 5, beta: int = 10, chunk: int = 50, record_leaves: bool = False, params=None,
-              **settings: Any) -> PlanOutcome:
+              params: HMNHSParams | None = None, **settings: Any) -> PlanOutcome:
     """Grid planners on a C-space grid; start/goal in grid units; waypoints in world units."""
-    planner = planner.lower()
-    if planner not in GRID_PLANNERS:
-        raise MnhsError(f"unknown planner {planner!r}; expected one of {', '.join(GRID_PLANNERS + OMPL_PLANNERS)}")
+    key = planner_key(planner)
+    if key not in GRID_PLANNERS:
+        raise MnhsError(f"{planner!r} is not a grid planner (grid planners: {', '.join(GRID_PLANNERS)})")
+    p = grid_params(params, **settings)
     start = (float(start_uv[0]), float(start_uv[1]))
     goal = (float(goal_uv[0]), float(goal_uv[1]))
-    from mnhs_ompl.hierarchy import warm_up
-
     warm_up()  # kernel loading/compiling happens before the time limit starts
     stop = _deadline(time_limit)
     t0 = time.perf_counter()
-    name = planner
-    res_m = grid.resolution
+    name = {"hmnhs": f"hmnhs[{p.tag()}]", "mnhs": f"mnhs[a{p.alpha}]"}.get(key, key)
     try:
-        if planner == "hmnhs":
-            from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
-
-            p = params or HMNHSParams(alpha=alpha, beta=beta, chunk=chunk, record_leaves=record_leaves, **settings)
-            name = f"hmnhs[{p.tag()}]"
-            res = hmnhs(grid, start, goal, p, stop=stop)
-            status = "exact" if res.certain else "approximate"
-            return PlanOutcome(status=status, planner=name, waypoints=_waypoints(grid, res.path_uv),
-                               length=res.length * res_m, raw_length=res.raw_length * res_m,
-                               time_s=time.perf_counter() - t0, generations=generations_json(res_m, res.generations),
-                               message="" if res.certain else "stopped before the path was final; not verified",
-                               extra={"result": res, "time_to_first_s": res.time_to_first_s,
-                                      "expanded": res.expanded})
-        name = f"mnhs[a{alpha}]" if planner == "mnhs" else "astar"
-        cells_path, expanded = _unit_search(grid, start, goal, planner, alpha, stop)
-        raw = np.vstack([[start], cells_path[1:-1] + 0.5, [goal]]) if len(cells_path) > 1 else np.array([start, goal])
-        final = shorten(grid.blocked, raw)
-        ok = polyline_free(grid.blocked, final)
-        if not ok:
-            final = raw
-            ok = polyline_free(grid.blocked, raw)
-        return PlanOutcome(status="exact" if ok else "approximate", planner=name,
-                           waypoints=_waypoints(grid, final), length=polyline_length(final) * res_m,
-                           raw_length=polyline_length(raw) * res_m, time_s=time.perf_counter() - t0,
-                           extra={"expanded": expanded})
+        if key == "hmnhs":
+            return _hmnhs_outcome(grid, start, goal, p, stop, name, t0)
+        return _unit_outcome(grid, start, goal, key, p.alpha, stop, name, t0)
     except InvalidEndpointError as e:
         return PlanOutcome(status=f"invalid_{e.which}", planner=name, time_s=time.perf_counter() - t0, message=str(e))
     except NoPathError as e:
         return PlanOutcome(status="infeasible", planner=name, time_s=time.perf_counter() - t0, message=str(e))
-    except _stopped_types() as e:
+    except SearchStopped as e:
         return PlanOutcome(status="timeout", planner=name, time_s=time.perf_counter() - t0, message=str(e))
 
 
-def _stopped_types():
-    from mnhs_ompl.search.mnhs import SearchStopped
+def _hmnhs_outcome(grid, start, goal, p: HMNHSParams, stop, name: str, t0: float) -> PlanOutcome:
+    res = hmnhs(grid, start, goal, p, stop=stop)
+    r = grid.resolution
+    return PlanOutcome(status="exact" if res.certain else "approximate", planner=name,
+                       waypoints=_waypoints(grid, res.path_uv), length=res.length * r,
+                       raw_length=res.raw_length * r, time_s=time.perf_counter() - t0,
+                       generations=[t.to_json(r) for t in res.generations],
+                       message="" if res.certain else "stopped before the path was final; not verified",
+                       extra={"result": res, "time_to_first_s": res.time_to_first_s, "expanded": res.expanded})
 
-    return (SearchStopped,)
 
-
-def _unit_search(grid, start, goal, planner, alpha, stop):
+def _unit_outcome(grid, start, goal, key: str, alpha: int, stop, name: str, t0: float) -> PlanOutcome:
+    """A* or flat MNHS on the unit grid, then the line-of-sight shortening when it stays free."""
+    check_endpoints(grid, start, goal)
     ny, nx = grid.shape
     sc = (min(int(start[0]), nx - 1), min(int(start[1]), ny - 1))
     gc = (min(int(goal[0]), nx - 1), min(int(goal[1]), ny - 1))
-    for which, c, uv in (("start", sc, start), ("goal", gc, goal)):
-        if grid.blocked[c[1], c[0]]:
-            raise InvalidEndpointError(which, f"({uv[0]:g}, {uv[1]:g}) is in collision")
-    if planner == "astar":
-        from mnhs_ompl.search.astar import grid_astar
-
+    if key == "astar":
         r = grid_astar(grid.blocked, sc, gc)
     else:
-        from mnhs_ompl.search.mnhs import mnhs_grid
-
         r = mnhs_grid(grid.blocked, sc, gc, alpha=alpha, stop=stop)
-    return np.asarray(r.cells, dtype=float), int(r.expanded)
+    cells_path = np.asarray(r.cells, dtype=float)
+    raw = np.vstack([[start], cells_path[1:-1] + 0.5, [goal]]) if len(cells_path) > 1 else np.array([start, goal])
+    final = shorten(grid.blocked, raw)
+    ok = polyline_free(grid.blocked, final)
+    if not ok:
+        final = raw
+        ok = polyline_free(grid.blocked, raw)
+    res_m = grid.resolution
+    return PlanOutcome(status="exact" if ok else "approximate", planner=name,
+                       waypoints=_waypoints(grid, final), length=polyline_length(final) * res_m,
+                       raw_length=polyline_length(raw) * res_m, time_s=time.perf_counter() - t0,
+                       extra={"expanded": int(r.expanded)})

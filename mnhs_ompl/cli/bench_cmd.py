@@ -19,7 +19,9 @@ import argparse
 import sys
 from pathlib import Path
 
-DEFAULT = "hmnhs,mnhs,astar,rrtstar,prm,rrtconnect,bitstar"
+from mnhs_ompl.registry import DEFAULT_BENCH_PLANNERS, planner_names
+
+DEFAULT = ",".join(DEFAULT_BENCH_PLANNERS)
 
 
 def add_parser(sub) -> None:
@@ -27,7 +29,8 @@ def add_parser(sub) -> None:
     p.add_argument("worlds", nargs="*", metavar="WORLD", help="bundled world names or world files")
     p.add_argument("--campaign", metavar="FILE", help="a campaign file (YAML) or a bundled campaign name "
                    "(chunk_sweep, five_worlds) instead of WORLD... and --planners")
-    p.add_argument("--planners", help=f"comma-separated planner names (default {DEFAULT})")
+    p.add_argument("--planners", help=f"comma-separated planner names (default {DEFAULT}; known: "
+                   f"{', '.join(planner_names())})")
     p.add_argument("--runs", type=int, help="runs per planner and world (default 10; overrides the campaign)")
     p.add_argument("--time-limit", type=float, help="seconds per run (default 5; overrides the campaign)")
     p.add_argument("-o", "--output", default="bench", help="output directory (default ./bench)")

@@ -10,15 +10,18 @@ import argparse
 import json
 import statistics
 
+from mnhs_ompl.cli.options import add_hmnhs_arguments, add_planner_argument, hmnhs_params
+
+#: 512-cell Moving AI maps: a smaller first chunk than HMNHSParams' default suits their corridors
+MOVINGAI_CHUNK = 32
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("movingai", help="run the queries of a Moving AI .map.scen file")
     p.add_argument("scen", help="a Moving AI scenario file (.map.scen); its map must lie beside it")
-    p.add_argument("--planner", default="hmnhs", help="hmnhs (default), mnhs, astar, or an OMPL planner")
+    add_planner_argument(p)
     p.add_argument("--limit", type=int, default=None, help="run only the first N queries")
-    p.add_argument("--alpha", type=int, default=5)
-    p.add_argument("--beta", type=int, default=10)
-    p.add_argument("--chunk", type=int, default=32, help="initial chunk size (default 32 for 512-cell maps)")
+    add_hmnhs_arguments(p, chunk=MOVINGAI_CHUNK)
     p.add_argument("--time-limit", type=float, default=10.0, help="seconds per query (default 10)")
     p.add_argument("--json", action="store_true", help="one JSON object per query, then a summary object")
     p.set_defaults(func=run)
@@ -28,10 +31,13 @@ def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from mnhs_ompl.errors import MnhsError
-    from mnhs_ompl.planning import GRID_PLANNERS, plan_grid, plan_world
+    from mnhs_ompl.planning import plan_grid, plan_world
+    from mnhs_ompl.registry import is_grid_planner
     from mnhs_ompl.worlds.model import Pose
     from mnhs_ompl.worlds.movingai import load_movingai_scenario_world, read_scenario
 
+    params = hmnhs_params(args)
+    grid_planner = is_grid_planner(args.planner)
     if args.limit is not None and args.limit < 1:
         raise MnhsError(f"--limit must be >= 1, got {args.limit}")
     if not args.time_limit > 0:
@@ -47,9 +53,8 @@ def run(args: argparse.Namespace) -> int:
     for i, q in enumerate(queries):
         s = (q.start[0] + 0.5, q.start[1] + 0.5)
         g = (q.goal[0] + 0.5, q.goal[1] + 0.5)
-        if args.planner.lower() in GRID_PLANNERS:
-            out = plan_grid(grid, s, g, args.planner, time_limit=args.time_limit, alpha=args.alpha,
-                            beta=args.beta, chunk=args.chunk)
+        if grid_planner:
+            out = plan_grid(grid, s, g, args.planner, time_limit=args.time_limit, params=params)
         else:
             w = replace(world, start=Pose(*s), goal=Pose(*g))
             out = plan_world(w, args.planner, time_limit=args.time_limit)

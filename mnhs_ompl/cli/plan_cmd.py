@@ -5,14 +5,14 @@ import argparse
 import json
 import math
 
+from mnhs_ompl.cli.options import add_hmnhs_arguments, add_planner_argument, hmnhs_params
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("plan", help="plan a path on a world (hmnhs, mnhs, astar, or an OMPL planner)")
     p.add_argument("world", help="bundled world name or world file")
-    p.add_argument("--planner", default="hmnhs", help="hmnhs (default), mnhs, astar, rrtstar, prm, rrtconnect, bitstar")
-    p.add_argument("--alpha", type=int, default=5, help="MNHS neurons (default 5; 1 = A*)")
-    p.add_argument("--beta", type=int, default=10, help="points carried between generations (default 10)")
-    p.add_argument("--chunk", type=int, default=50, help="initial chunk size in cells (default 50)")
+    add_planner_argument(p)
+    add_hmnhs_arguments(p)
     p.add_argument("--time-limit", type=float, default=10.0, help="seconds (default 10)")
     p.add_argument("--literal", action="store_true", help="the paper-literal variant (refine to unit cells, f/f_max)")
     p.add_argument("--query", type=int, default=0, help="Moving AI scenario query for start/goal")
@@ -31,26 +31,18 @@ def outcome_json(out) -> dict:
 def run(args: argparse.Namespace) -> int:
     from mnhs_ompl.errors import MnhsError
     from mnhs_ompl.planning import plan_world
+    from mnhs_ompl.registry import is_grid_planner
     from mnhs_ompl.worlds import load_world
 
-    for name, v in (("--alpha", args.alpha), ("--chunk", args.chunk)):
-        if v < 1:
-            raise MnhsError(f"{name} must be >= 1, got {v}")
-    if args.beta < 0:
-        raise MnhsError(f"--beta must be >= 0, got {args.beta}")
+    params = hmnhs_params(args, literal=args.literal, record_leaves=bool(args.output))
+    grid = is_grid_planner(args.planner)
     if not (args.time_limit > 0 and math.isfinite(args.time_limit)):
         raise MnhsError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
     if args.output and not args.output.lower().endswith(".png"):
         raise MnhsError(f"-o/--output must name a .png file, got {args.output!r}")
     world = load_world(args.world, query=args.query)
-    params = None
-    if args.literal:
-        from mnhs_ompl.hierarchy import HMNHSParams
-
-        params = HMNHSParams.paper_literal(alpha=args.alpha, beta=args.beta, chunk=args.chunk,
-                                           record_leaves=bool(args.output))
-    out = plan_world(world, args.planner, time_limit=args.time_limit, alpha=args.alpha, beta=args.beta,
-                     chunk=args.chunk, seed=args.seed, record_leaves=bool(args.output), params=params)
+    out = plan_world(world, args.planner, time_limit=args.time_limit, seed=args.seed,
+                     params=params if grid else None)
     if args.json:
         print(json.dumps(outcome_json(out)))
     else:

@@ -14,11 +14,13 @@ import argparse
 import json
 from pathlib import Path
 
+from mnhs_ompl.cli.options import add_planner_argument
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("sim", help="plan, then drive the path with a differential-drive robot in pybullet")
     p.add_argument("world", help="bundled world name or world file")
-    p.add_argument("--planner", default="hmnhs", help="planner to take the path from (default: hmnhs)")
+    add_planner_argument(p)
     p.add_argument("--time-limit", type=float, default=5.0, metavar="S",
                    help="planning time limit in seconds (default: 5)")
     p.add_argument("--path", metavar="FILE.json", help="drive the waypoints in this file instead of planning")
@@ -68,6 +70,10 @@ def run(args: argparse.Namespace) -> int:
     from mnhs_ompl.errors import MnhsError
     from mnhs_ompl.worlds import load_world
 
+    from mnhs_ompl.registry import planner_key
+
+    if not args.path:
+        planner_key(args.planner)
     if args.time_limit is not None and not args.time_limit > 0:
         raise MnhsError(f"--time-limit must be positive, got {args.time_limit}")
     if args.max_time is not None and not args.max_time > 0:
@@ -83,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
         label = "path"
         plan = {"source": str(args.path)}
     else:
-        from mnhs_ompl.planning import plan_world  # written on the planning branch; imported lazily
+        from mnhs_ompl.planning import plan_world
 
         outcome = plan_world(world, planner=args.planner, time_limit=args.time_limit)
         label = args.planner

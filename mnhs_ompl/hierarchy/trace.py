@@ -26,7 +26,10 @@ class GenerationTrace:
     time_s: float = 0.0  # time spent in this generation
     elapsed_s: float = 0.0  # time since the planner started, at the end of this generation
 
-    def summary(self) -> dict:
-        return {"index": self.index, "length": self.length, "cost": self.cost, "fitness": self.fitness,
-                "grayness": self.grayness, "leaves": self.leaves, "passed": self.passed,
-                "expanded": self.expanded, "time_s": self.time_s}
+    def to_json(self, resolution: float = 1.0) -> dict:
+        """The scalars of this generation as plain JSON; ``length`` and ``cost`` times ``resolution`` (world
+        units per grid unit: 1 keeps grid units)."""
+        return {"index": self.index, "length": self.length * resolution, "cost": self.cost * resolution,
+                "fitness": self.fitness, "grayness": self.grayness, "leaves": self.leaves,
+                "passed": self.passed, "expanded": self.expanded, "local_expanded": self.local_expanded,
+                "time_s": self.time_s}

@@ -1,4 +1,5 @@
-"""Planners by name: OMPL's sampling-based baselines, configured for our worlds, and the grid planners.
+"""Planners by name (the names are ``mnhs_ompl.registry``'s): OMPL's sampling-based baselines, configured
+for our worlds, and the grid planners.
 
 ``make_planner(name, si, world=None, **settings)`` is the one factory the CLI, ``solve_world`` and the
 benchmark use, so every front end compares the same configurations:
@@ -26,33 +27,19 @@ import ompl.geometric as og
 
 from mnhs_ompl.errors import MnhsError
 from mnhs_ompl.ompl_bridge.planner import HMNHS, MNHS, GridAStar, GridPlanner
+from mnhs_ompl.registry import DEFAULT_BENCH_PLANNERS, OMPL_PLANNERS, planner_key
+from mnhs_ompl.registry import planner_names as all_planner_names
 
 RANGE_FRACTION = 0.1
 
-#: command-line name -> OMPL class name
-SAMPLING = {
-    "rrtstar": "RRTstar",
-    "rrtconnect": "RRTConnect",
-    "prm": "PRM",
-    "prmstar": "PRMstar",
-    "bitstar": "BITstar",
-    "rrt": "RRT",
-    "informedrrtstar": "InformedRRTstar",
-    "sorrtstar": "SORRTstar",
-    "aorrtc": "AORRTC",
-    "fmt": "FMT",
-    "bfmt": "BFMT",
-    "kpiece1": "KPIECE1",
-    "bkpiece1": "BKPIECE1",
-    "lbkpiece1": "LBKPIECE1",
-}
+SAMPLING = OMPL_PLANNERS
 GRID: dict[str, type[GridPlanner]] = {"hmnhs": HMNHS, "mnhs": MNHS, "astar": GridAStar}
-#: the default line-up of ``mnhs bench``
-DEFAULT_PLANNERS = ("hmnhs", "mnhs", "astar", "rrtstar", "prm", "rrtconnect", "bitstar")
+DEFAULT_PLANNERS = DEFAULT_BENCH_PLANNERS
 
 
 def planner_names() -> list[str]:
-    return [*GRID, *(n for n in SAMPLING if hasattr(og, SAMPLING[n]))]
+    """The registry's names that this OMPL build provides."""
+    return [n for n in all_planner_names() if n in GRID or hasattr(og, SAMPLING[n])]
 
 
 def _camel(key: str) -> str:
@@ -69,9 +56,7 @@ def workspace_diagonal(si: ob.SpaceInformation) -> float:
 
 def check_planner_name(name: str) -> str:
     """Normalised planner name, or a clear ``MnhsError`` listing the known ones."""
-    key = name.strip().lower()
-    if key not in GRID and key not in SAMPLING:
-        raise MnhsError(f"unknown planner {name!r} (known: {', '.join(planner_names())})")
+    key = planner_key(name)
     if key in SAMPLING and not hasattr(og, SAMPLING[key]):
         raise MnhsError(f"planner {name!r} is not in this OMPL build")
     return key

@@ -141,9 +141,7 @@ def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = 
     res = getattr(p, "last_result", None)
     gens = getattr(res, "generations", None)
     if gens:
-        from mnhs_ompl.planning import generations_json
-
-        outcome.generations = generations_json(world.resolution, gens)
+        outcome.generations = [t.to_json(world.resolution) for t in gens]
         extra["result"] = res
     if not ss.haveSolutionPath() or status not in ("exact", "approximate"):
         if status == "timeout" and not outcome.message:

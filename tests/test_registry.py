@@ -1,0 +1,76 @@
+"""One planner registry (``mnhs_ompl.registry``): every name it lists plans, everywhere, and the docs agree."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from mnhs_ompl.errors import MnhsError
+from mnhs_ompl.hierarchy import HMNHSParams
+from mnhs_ompl.outcome import STATUSES
+from mnhs_ompl.planning import plan_world
+from mnhs_ompl.registry import DEFAULT_BENCH_PLANNERS, GRID_PLANNERS, OMPL_PLANNERS, planner_key, planner_names
+from mnhs_ompl.worlds import load_world
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def small():
+    return load_world("small")
+
+
+@pytest.mark.parametrize("name", planner_names())
+def test_every_listed_planner_plans_on_the_small_world(small, name):
+    out = plan_world(small, name, time_limit=1.0, seed=1)
+    assert out.status in STATUSES
+    assert out.solved, (name, out.status, out.message)
+    assert len(out.waypoints) >= 2 and out.length > 0
+    assert out.waypoints[0][:2] == pytest.approx(small.start.xy, abs=1e-6)
+
+
+def test_names_are_case_blind_and_unknown_ones_list_the_table():
+    assert planner_key(" RRTStar ") == "rrtstar"
+    with pytest.raises(MnhsError, match="kpiece1"):
+        planner_key("kpiece")
+
+
+def test_the_ompl_adapter_knows_exactly_the_registry():
+    from mnhs_ompl.ompl_bridge.baselines import GRID, SAMPLING
+    from mnhs_ompl.ompl_bridge.baselines import planner_names as built
+
+    assert list(GRID) == list(GRID_PLANNERS) and SAMPLING == OMPL_PLANNERS
+    assert built() == planner_names()  # this OMPL build has them all
+    assert set(DEFAULT_BENCH_PLANNERS) <= set(planner_names())
+
+
+def test_readme_lists_the_registry():
+    readme = (ROOT / "README.md").read_text()
+    para = readme.split("`PLANNER` names are one table", 1)[1].split("\n\n", 1)[0]
+    assert re.findall(r"`([a-z0-9]+)`", para.split("alike:")[1].split("The defaults")[0]) == planner_names()
+    d = HMNHSParams()
+    assert f"({d.alpha}, {d.beta}, {d.chunk})" in para
+
+
+def test_cli_defaults_are_hmnhs_params():
+    from mnhs_ompl.cli import build_parser
+
+    args = build_parser().parse_args(["plan", "small"])
+    d = HMNHSParams()
+    assert (args.alpha, args.beta, args.chunk) == (d.alpha, d.beta, d.chunk)
+
+
+@pytest.mark.parametrize("argv, option", [
+    (["movingai", "no.map.scen", "--alpha", "0"], "--alpha"),
+    (["plan", "small", "--beta", "-1"], "--beta"),
+    (["plan", "small", "--planner", "mnhs", "--chunk", "0"], "--chunk"),
+    (["plan", "small", "--planner", "kpiece"], "unknown planner"),
+    (["sim", "small", "--planner", "nope"], "unknown planner"),
+])
+def test_bad_settings_are_one_line_exit_2(capsys, argv, option):
+    from mnhs_ompl.cli import main
+
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and option in err[0], err
