@@ -7,7 +7,7 @@ Waypoints are ``(x, y, yaw)`` in world units (metres; cells for Moving AI maps),
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Any
 
 STATUSES = ("exact", "approximate", "infeasible", "invalid_start", "invalid_goal", "timeout")
@@ -34,6 +34,9 @@ class PlanOutcome:
         return self.status in ("exact", "approximate")
 
     def to_json(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["waypoints"] = [[float(a) for a in w] for w in self.waypoints]
-        return d
+        """The JSON object of ``mnhs plan --json``. ``extra`` is left out: it holds Python objects (the
+        search's ``PlanResult``, OMPL strings) for callers in the same process."""
+        return {"status": self.status, "planner": self.planner, "length": self.length,
+                "raw_length": self.raw_length, "time_s": self.time_s,
+                "waypoints": [[float(a) for a in w] for w in self.waypoints],
+                "generations": self.generations, "message": self.message}

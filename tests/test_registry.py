@@ -74,3 +74,13 @@ def test_bad_settings_are_one_line_exit_2(capsys, argv, option):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and option in err[0], err
+
+
+def test_plan_outcome_json_is_plain_json(small):
+    import json
+
+    out = plan_world(small, "hmnhs", time_limit=5.0)
+    assert "result" in out.extra  # the PlanResult stays in extra, for Python callers
+    back = json.loads(json.dumps(out.to_json()))
+    assert back["status"] == out.status and len(back["waypoints"]) == len(out.waypoints)
+    assert [g["index"] for g in back["generations"]] == list(range(1, len(out.generations) + 1))

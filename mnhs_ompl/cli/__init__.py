@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import os
 import sys
 
@@ -19,9 +18,7 @@ COMMANDS = ["worlds", "show", "plan", "movingai", "bench", "sim", "demo"]
 
 def _modules():
     for name in COMMANDS:
-        modname = f"mnhs_ompl.cli.{name}_cmd"
-        if importlib.util.find_spec(modname) is not None:
-            yield importlib.import_module(modname)
+        yield importlib.import_module(f"mnhs_ompl.cli.{name}_cmd")
 
 
 def build_parser() -> argparse.ArgumentParser:

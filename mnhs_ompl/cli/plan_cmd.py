@@ -22,12 +22,6 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
-def outcome_json(out) -> dict:
-    return {"status": out.status, "planner": out.planner, "length": out.length, "raw_length": out.raw_length,
-            "time_s": out.time_s, "waypoints": [[float(a) for a in w] for w in out.waypoints],
-            "generations": out.generations, "message": out.message}
-
-
 def run(args: argparse.Namespace) -> int:
     from mnhs_ompl.errors import MnhsError
     from mnhs_ompl.planning import plan_world
@@ -44,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     out = plan_world(world, args.planner, time_limit=args.time_limit, seed=args.seed,
                      params=params if grid else None)
     if args.json:
-        print(json.dumps(outcome_json(out)))
+        print(json.dumps(out.to_json()))
     else:
         unit = "cells" if world.kind == "movingai" else "m"
         ln = f"{out.length:.3f} {unit}" if out.length is not None else "-"
