@@ -199,40 +199,94 @@ def execute_path(world: World, waypoints: Sequence[Sequence[float]], *, max_time
                     frame_every, on_frame, t_wall)
 
 
+@dataclass
+class _Touches:
+    """The robot's touches of obstacle bodies, step by step (the ground is not an obstacle)."""
+
+    contacts: int = 0  # steps with a touch
+    events: int = 0  # distinct touches: runs of touching steps, per obstacle
+    first: Contact | None = None
+    prev: set[int] = field(default_factory=set)
+
+    def update(self, sim: SimWorld, robot: DiffDriveRobot, t: float, x: float, y: float) -> set[int]:
+        touching: set[int] = set()
+        for c in p.getContactPoints(bodyA=robot.body, physicsClientId=sim.client) or ():
+            body = c[2]
+            if body in sim.obstacle_of and c[8] <= TOUCH_DISTANCE:
+                idx = sim.obstacle_of[body]
+                if not touching:
+                    self.contacts += 1
+                if self.first is None:
+                    self.first = Contact(float(c[5][0]), float(c[5][1]), t, idx, x, y)
+                touching.add(idx)
+        self.events += len(touching - self.prev)
+        self.prev = touching
+        return touching
+
+
+def _clearance(sim: SimWorld, robot: DiffDriveRobot, query: float) -> float:
+    """Least exact distance to the obstacle bodies the broadphase finds within ``query`` of the robot's box
+    (inf when there are none)."""
+    cid = sim.client
+    aabb_min, aabb_max = p.getAABB(robot.body, -1, physicsClientId=cid)
+    lo = [aabb_min[0] - query, aabb_min[1] - query, aabb_min[2]]
+    hi = [aabb_max[0] + query, aabb_max[1] + query, aabb_max[2]]
+    best = math.inf
+    for body in sim.bodies_near(lo, hi):
+        for q in p.getClosestPoints(robot.body, body, query, physicsClientId=cid) or ():
+            best = min(best, q[8])
+    return best
+
+
+class _EndRule:
+    """When a run ends before its time limit: at rest after the last waypoint, or stalled."""
+
+    def __init__(self, follower: PathFollower):
+        self.follower = follower
+        self.stall_steps = int(STALL_S / TIME_STEP)
+        self.last_progress, self.last_step = follower.progress, 0
+        self.rest_steps = 0
+
+    def reason(self, step: int) -> str | None:
+        """None to go on; otherwise the report's message ("" when the robot came to rest)."""
+        f = self.follower
+        if f.done:
+            self.rest_steps = self.rest_steps + 1 if abs(f.v) < 1e-9 and abs(f.w) < 1e-9 else 0
+            if self.rest_steps >= 24:  # commands at zero for 0.1 s: the robot is at rest
+                return ""
+        prog = f.progress
+        if prog[1] != self.last_progress[1] or prog[0] > self.last_progress[0] + 0.02:
+            self.last_progress, self.last_step = prog, step
+        elif step - self.last_step > self.stall_steps:
+            return f"no progress along the path for {STALL_S:g} s (stalled)"
+        return None
+
+
 def _run(sim: SimWorld, robot: DiffDriveRobot, wps, max_time: float, record_every: int, limits: Limits,
          params: FollowerParams, stop_on_contact: bool, frame_every, on_frame,
          t_wall: float) -> ExecutionReport:
-    cid = sim.client
-    world = sim.world
+    """The control loop: drive, step the physics, watch touches and clearance, stop by the end rules."""
     follower = PathFollower(wps, limits, params)
-    path: Polyline = follower.path
-    obstacle_of = sim.obstacle_of
     query = 4.0 * robot.spec.radius
     n_steps = int(math.ceil(max_time / TIME_STEP))
-    stall_steps = int(STALL_S / TIME_STEP)
     frame_steps = max(1, int(round(frame_every / TIME_STEP))) if (on_frame and frame_every) else 0
-
     xy = np.empty((n_steps + 1, 2))
     yaws = np.empty(n_steps + 1)
-    rows: list[tuple[float, float, float, float]] = []
-    contacts = events = 0
-    touching_prev: set[int] = set()
-    first: Contact | None = None
+    touches = _Touches()
+    end = _EndRule(follower)
     min_clear = math.inf
-    last_progress, last_progress_step = follower.progress, 0
     message = ""
-    rest_steps = 0
     step = 0
     x, y, yaw = robot.pose()
     xy[0] = (x, y)
     yaws[0] = yaw
-    rows.append((x, y, yaw, 0.0))
+    rows: list[tuple[float, float, float, float]] = [(x, y, yaw, 0.0)]
     if frame_steps:
         on_frame(sim, robot, 0.0)
     while step < n_steps:
         v, w = follower.step(x, y, yaw, TIME_STEP)
         robot.drive(v, w)
-        p.stepSimulation(physicsClientId=cid)
+        p.stepSimulation(physicsClientId=sim.client)
         step += 1
         if sim.gui:  # a person is watching: real time
             time.sleep(TIME_STEP)
@@ -240,30 +294,8 @@ def _run(sim: SimWorld, robot: DiffDriveRobot, wps, max_time: float, record_ever
         x, y, yaw = robot.pose()
         xy[step] = (x, y)
         yaws[step] = yaw
-
-        # contacts: the robot's contact points with obstacle bodies (the ground is not an obstacle)
-        touching: set[int] = set()
-        for c in p.getContactPoints(bodyA=robot.body, physicsClientId=cid) or ():
-            body = c[2]
-            if body in obstacle_of and c[8] <= TOUCH_DISTANCE:
-                idx = obstacle_of[body]
-                if not touching:
-                    contacts += 1
-                if first is None:
-                    first = Contact(float(c[5][0]), float(c[5][1]), t, idx, x, y)
-                touching.add(idx)
-        events += len(touching - touching_prev)
-        touching_prev = touching
-
-        # clearance: exact distances to the obstacle bodies the broadphase finds within the query box
-        aabb_min, aabb_max = p.getAABB(robot.body, -1, physicsClientId=cid)
-        lo = [aabb_min[0] - query, aabb_min[1] - query, aabb_min[2]]
-        hi = [aabb_max[0] + query, aabb_max[1] + query, aabb_max[2]]
-        for body in sim.bodies_near(lo, hi):
-            for q in p.getClosestPoints(robot.body, body, query, physicsClientId=cid) or ():
-                if q[8] < min_clear:
-                    min_clear = q[8]
-
+        touching = touches.update(sim, robot, t, x, y)
+        min_clear = min(min_clear, _clearance(sim, robot, query))
         if step % record_every == 0:
             rows.append((x, y, yaw, t))
         if frame_steps and step % frame_steps == 0:
@@ -271,35 +303,38 @@ def _run(sim: SimWorld, robot: DiffDriveRobot, wps, max_time: float, record_ever
         if stop_on_contact and touching:
             message = "stopped at the first contact"
             break
-        if follower.done:
-            rest_steps = rest_steps + 1 if abs(follower.v) < 1e-9 and abs(follower.w) < 1e-9 else 0
-            if rest_steps >= 24:  # commands at zero for 0.1 s: the robot is at rest
-                break
-        prog = follower.progress
-        if prog[1] != last_progress[1] or prog[0] > last_progress[0] + 0.02:
-            last_progress, last_progress_step = prog, step
-        elif step - last_progress_step > stall_steps:
-            message = f"no progress along the path for {STALL_S:g} s (stalled)"
+        reason = end.reason(step)
+        if reason is not None:
+            message = reason
             break
     else:
         message = f"time limit of {max_time:.1f} s reached"
-
     t_end = step * TIME_STEP
-    if not rows or rows[-1][3] != t_end:
+    if rows[-1][3] != t_end:
         rows.append((x, y, yaw, t_end))
+    return _report(sim, follower, touches, xy[: step + 1], yaws[: step + 1], rows, t_end, min_clear, query,
+                   limits, params, message, t_wall, wps)
+
+
+def _report(sim: SimWorld, follower: PathFollower, touches: _Touches, xy: np.ndarray, yaws: np.ndarray,
+            rows, t_end: float, min_clear: float, query: float, limits: Limits, params: FollowerParams,
+            message: str, t_wall: float, wps) -> ExecutionReport:
+    """The report of a finished run (the fields are defined in the module docstring)."""
+    path: Polyline = follower.path
+    x, y = xy[-1]
     goal = path.pts[-1]
     goal_error = float(math.hypot(x - goal[0], y - goal[1]))
     reached = bool(follower.done and goal_error <= params.goal_tolerance)
-    status = "collision" if contacts else ("reached" if reached else "timeout")
+    status = "collision" if touches.contacts else ("reached" if reached else "timeout")
     if status == "collision" and not message:
         message = "touched an obstacle" + (" (and reached the goal)" if reached else "")
-    dev = path.distance(xy[: step + 1])
-    seg = np.diff(xy[: step + 1], axis=0)
-    max_speed, max_yaw_rate = _window_rates(xy[: step + 1], yaws[: step + 1])
+    seg = np.diff(xy, axis=0)
+    max_speed, max_yaw_rate = _window_rates(xy, yaws)
     return ExecutionReport(
-        world=world.name, status=status, reached=reached, contacts=contacts, contact_events=events,
-        first_contact=first, min_clearance=None if math.isinf(min_clear) else float(min_clear),
-        max_deviation=float(dev.max()), sim_time_s=round(t_end, 6), path_length=path.length,
+        world=sim.world.name, status=status, reached=reached, contacts=touches.contacts,
+        contact_events=touches.events, first_contact=touches.first,
+        min_clearance=None if math.isinf(min_clear) else float(min_clear),
+        max_deviation=float(path.distance(xy).max()), sim_time_s=round(t_end, 6), path_length=path.length,
         driven_length=float(np.hypot(seg[:, 0], seg[:, 1]).sum()), goal_error=goal_error,
         max_speed=max_speed, max_yaw_rate=max_yaw_rate, limits=limits, goal_tolerance=params.goal_tolerance,
         clearance_query=query, wall_time_s=time.perf_counter() - t_wall, message=message,

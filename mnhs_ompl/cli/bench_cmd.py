@@ -99,12 +99,7 @@ def _pool(args: argparse.Namespace):
     return RayPool(args.ray or None, args.workers)
 
 
-def run(args: argparse.Namespace) -> int:
-    from rich.console import Console
-    from rich.markup import escape
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-    from rich.table import Table
-
+def _check_pool_args(args: argparse.Namespace) -> None:
     from mnhs_ompl.errors import MnhsError
 
     if args.workers is not None and args.workers < 1:
@@ -118,17 +113,16 @@ def run(args: argparse.Namespace) -> int:
                             "optional value: put --ray after the worlds, or write --ray=ADDRESS)")
         if args.ray == "local":
             args.ray = ""
-    campaign = _campaign(args)
+
+
+def _run_with_progress(campaign, tasks, pool, args: argparse.Namespace, console):
+    """Run the campaign under one progress bar; failed and retried tasks are reported as they end."""
+    from rich.markup import escape
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
     from mnhs_ompl.bench.campaign_run import run_campaign
 
-    # a pipe or file gets a width that fits the tables instead of rich's default 80 columns
-    console = Console(width=None if sys.stdout.isatty() else 150)
-    err = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
-    pool = _pool(args)
-    tasks = campaign.tasks()
     state = {"failed": 0, "retried": 0}
-    console.print(escape(f"campaign {campaign.name}: {len(tasks)} tasks ({len(campaign.worlds)} worlds x "
-                         f"{len(campaign.planners)} planner configurations) on {pool.describe()}"))
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TextColumn("{task.fields[status]}"), TimeElapsedColumn(), console=console,
                   transient=False) as progress:
@@ -147,12 +141,19 @@ def run(args: argparse.Namespace) -> int:
                 progress.advance(bar)
             progress.update(bar, status=f"{state['failed']} failed, {state['retried']} retried")
 
-        result = run_campaign(campaign, args.output, pool, on_attempt=on_attempt, plots=not args.no_plots)
-    limits = {}
-    for t in tasks:
-        limits.setdefault(t.world.name, {})[t.planner.log_name] = (t.runs, t.time_limit)
+        return run_campaign(campaign, args.output, pool, on_attempt=on_attempt, plots=not args.no_plots)
+
+
+def _print_tables(console, result, tasks) -> None:
+    """One table per world: success rate and median [q1-q3] of the times and lengths of successful runs."""
+    from rich.markup import escape
+    from rich.table import Table
+
     from mnhs_ompl.bench.stats import planner_label
 
+    limits: dict[str, dict[str, tuple[int, float]]] = {}
+    for t in tasks:
+        limits.setdefault(t.world.name, {})[t.planner.log_name] = (t.runs, t.time_limit)
     for world, rows in result.summaries.items():
         st = result.setup.get(world, {})
         title = (f"{world}: median [q1-q3] over successful runs; C-space grid of {int(st.get('cells', 0))} "
@@ -171,6 +172,12 @@ def run(args: argparse.Namespace) -> int:
                      ", ".join(f"{k}: {v}" for k, v in other.items())]
             table.add_row(*(escape(c) for c in cells))
         console.print(table)
+
+
+def _print_files_and_failures(console, err, result, tasks) -> int:
+    """The files written and the tasks recovered or failed; exit status 1 when a task failed."""
+    from rich.markup import escape
+
     out = result.out_dir
     console.print(escape(f"logs: {out / 'logs'} ({len(result.logs)} files); campaign as run: "
                          f"{out / 'campaign.yaml'}"))
@@ -183,11 +190,29 @@ def run(args: argparse.Namespace) -> int:
                          f"{len(result.recovered)} recovered on retry, {len(result.failed)} failed"))
     for rep in result.recovered:
         console.print(escape(f"  recovered: {rep.task.name} (first attempt: {rep.attempts[0].reason})"))
-    if result.failed:
-        err.print(escape(f"failed tasks ({len(result.failed)}; their other results are in the database, "
-                         f"details in {out / 'failures'}):"))
-        for rep in result.failed:
-            reasons = "; ".join(f"attempt {i + 1}: {a.reason}" for i, a in enumerate(rep.attempts))
-            err.print(escape(f"  {rep.task.name}: {reasons}"))
-        return 1
-    return 0
+    if not result.failed:
+        return 0
+    err.print(escape(f"failed tasks ({len(result.failed)}; their other results are in the database, "
+                     f"details in {out / 'failures'}):"))
+    for rep in result.failed:
+        reasons = "; ".join(f"attempt {i + 1}: {a.reason}" for i, a in enumerate(rep.attempts))
+        err.print(escape(f"  {rep.task.name}: {reasons}"))
+    return 1
+
+
+def run(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.markup import escape
+
+    _check_pool_args(args)
+    campaign = _campaign(args)
+    # a pipe or file gets a width that fits the tables instead of rich's default 80 columns
+    console = Console(width=None if sys.stdout.isatty() else 150)
+    err = Console(stderr=True, width=None if sys.stderr.isatty() else 150)
+    pool = _pool(args)
+    tasks = campaign.tasks()
+    console.print(escape(f"campaign {campaign.name}: {len(tasks)} tasks ({len(campaign.worlds)} worlds x "
+                         f"{len(campaign.planners)} planner configurations) on {pool.describe()}"))
+    result = _run_with_progress(campaign, tasks, pool, args, console)
+    _print_tables(console, result, tasks)
+    return _print_files_and_failures(console, err, result, tasks)
