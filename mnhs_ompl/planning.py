@@ -14,7 +14,7 @@ import numpy as np
 
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError
 from mnhs_ompl.outcome import PlanOutcome
-from mnhs_ompl.paths import polyline_free, polyline_length, shorten, yaw_along
+from mnhs_ompl.pathgeom import polyline_free, polyline_length, shorten, yaw_along
 from mnhs_ompl.worlds.model import World
 
 GRID_PLANNERS = ("hmnhs", "mnhs", "astar")

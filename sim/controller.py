@@ -21,6 +21,8 @@ from typing import Sequence
 
 import numpy as np
 
+from mnhs_ompl.pathgeom import segment_lengths, yaw_along
+
 
 @dataclass(frozen=True)
 class Limits:
@@ -57,10 +59,9 @@ class Polyline:
             if np.hypot(*(pts[i] - pts[keep[-1]])) > 1e-9:
                 keep.append(i)
         self.pts = pts[keep]
-        seg = np.diff(self.pts, axis=0)
-        self.seg_len = np.hypot(seg[:, 0], seg[:, 1]) if len(seg) else np.zeros(0)
+        self.seg_len = segment_lengths(self.pts)
         self.s = np.concatenate([[0.0], np.cumsum(self.seg_len)])
-        self.heading = np.arctan2(seg[:, 1], seg[:, 0]) if len(seg) else np.zeros(0)
+        self.heading = yaw_along(self.pts)[:-1]
 
     @property
     def length(self) -> float:

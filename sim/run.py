@@ -32,6 +32,7 @@ import numpy as np
 from mnhs_sim._pb import p
 
 from mnhs_ompl.errors import MnhsError
+from mnhs_ompl.pathgeom import polyline_length, yaw_along
 from mnhs_sim.controller import FollowerParams, Limits, PathFollower, Polyline
 from mnhs_sim.robot import DiffDriveRobot, RobotSpec
 from mnhs_sim.world import TIME_STEP, SimWorld, build_world
@@ -160,11 +161,10 @@ def _check_waypoints(waypoints: Sequence[Sequence[float]]) -> list[tuple[float, 
         out.append((vals[0], vals[1], vals[2]))
     if len(out) < 2:
         raise MnhsError(f"a path needs at least 2 waypoints, got {len(out)}")
+    along = yaw_along([(x, y) for x, y, _ in out])
     for i in range(len(out)):  # a missing yaw points along travel
         if math.isnan(out[i][2]):
-            j = min(i + 1, len(out) - 1)
-            a, b = (out[i], out[j]) if j != i else (out[i - 1], out[i])
-            out[i] = (out[i][0], out[i][1], math.atan2(b[1] - a[1], b[0] - a[0]))
+            out[i] = (out[i][0], out[i][1], float(along[i]))
     return out
 
 
@@ -294,13 +294,12 @@ def _run(sim: SimWorld, robot: DiffDriveRobot, wps, max_time: float, record_ever
     if status == "collision" and not message:
         message = "touched an obstacle" + (" (and reached the goal)" if reached else "")
     dev = path.distance(xy[: step + 1])
-    seg = np.diff(xy[: step + 1], axis=0)
     max_speed, max_yaw_rate = _window_rates(xy[: step + 1], yaws[: step + 1])
     return ExecutionReport(
         world=world.name, status=status, reached=reached, contacts=contacts, contact_events=events,
         first_contact=first, min_clearance=None if math.isinf(min_clear) else float(min_clear),
         max_deviation=float(dev.max()), sim_time_s=round(t_end, 6), path_length=path.length,
-        driven_length=float(np.hypot(seg[:, 0], seg[:, 1]).sum()), goal_error=goal_error,
+        driven_length=polyline_length(xy[: step + 1]), goal_error=goal_error,
         max_speed=max_speed, max_yaw_rate=max_yaw_rate, limits=limits, goal_tolerance=params.goal_tolerance,
         clearance_query=query, wall_time_s=time.perf_counter() - t_wall, message=message,
         trajectory=np.asarray(rows, dtype=float), waypoints=list(wps))

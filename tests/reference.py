@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from fractions import Fraction
 
 import numpy as np
 
@@ -82,3 +83,57 @@ def random_map(rng, ny: int, nx: int, kind: str) -> np.ndarray:
 
         return grid_maze(max((ny - 1) // 2, 1), max((nx - 1) // 2, 1), seed=int(rng.integers(1 << 30)))
     raise ValueError(kind)
+
+
+# --- exact segment reference (issue 11) ------------------------------------------------------------------
+# The free set is F = (union of the closed free cells) minus the pinch vertices (a vertex whose two
+# diagonally opposite cells are blocked and the other two free); outside the grid is blocked. A polyline
+# is free iff it lies in F. Plain Python with exact fractions (a float is a dyadic rational, so
+# Fraction(x) is x exactly): independent of the package's integer cell walk.
+
+def _cell_blocked(blocked: np.ndarray, ix: int, iy: int) -> bool:
+    ny, nx = blocked.shape
+    return not (0 <= ix < nx and 0 <= iy < ny) or bool(blocked[iy, ix])
+
+
+def is_pinch(blocked: np.ndarray, vx: int, vy: int) -> bool:
+    sw, se = _cell_blocked(blocked, vx - 1, vy - 1), _cell_blocked(blocked, vx, vy - 1)
+    nw, ne = _cell_blocked(blocked, vx - 1, vy), _cell_blocked(blocked, vx, vy)
+    return (sw and ne and not se and not nw) or (se and nw and not sw and not ne)
+
+
+def point_in_free_set(blocked: np.ndarray, x: Fraction, y: Fraction) -> bool:
+    ny, nx = blocked.shape
+    if not (0 <= x <= nx and 0 <= y <= ny):
+        return False
+    xi, yi = x.denominator == 1, y.denominator == 1
+    if xi and yi and is_pinch(blocked, int(x), int(y)):
+        return False
+    xs = (int(x) - 1, int(x)) if xi else (math.floor(x),)
+    ys = (int(y) - 1, int(y)) if yi else (math.floor(y),)
+    return any(not _cell_blocked(blocked, ix, iy) for ix in xs for iy in ys)
+
+
+def segment_free_exact(blocked: np.ndarray, p, q) -> bool:
+    """Exact reference: every breakpoint (a crossing of an integer line, or an end) and the midpoint of
+    every piece between two breakpoints lie in F. A piece crosses no grid line, so it lies in one open
+    cell or on one open edge, where membership in F is constant."""
+    px, py, qx, qy = (Fraction(float(v)) for v in (p[0], p[1], q[0], q[1]))
+    dx, dy = qx - px, qy - py
+    ts = {Fraction(0), Fraction(1)}
+    for a, d in ((px, dx), (py, dy)):
+        if d != 0:
+            lo, hi = min(a, a + d), max(a, a + d)
+            for k in range(math.ceil(lo), math.floor(hi) + 1):
+                ts.add((k - a) / d)
+    ts = sorted(ts)
+    pts = [(px + t * dx, py + t * dy) for t in ts]
+    pts += [(px + (a + b) / 2 * dx, py + (a + b) / 2 * dy) for a, b in zip(ts[:-1], ts[1:])]
+    return all(point_in_free_set(blocked, x, y) for x, y in pts)
+
+
+def polyline_free_exact(blocked: np.ndarray, pts) -> bool:
+    pts = np.asarray(pts, float)
+    if len(pts) == 1:
+        return point_in_free_set(blocked, Fraction(float(pts[0, 0])), Fraction(float(pts[0, 1])))
+    return all(segment_free_exact(blocked, a, b) for a, b in zip(pts[:-1], pts[1:]))

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from mnhs_ompl.paths import polyline_free
+from mnhs_ompl.pathgeom import polyline_free
 from mnhs_ompl.worlds import load_world
 from reference import dijkstra
 

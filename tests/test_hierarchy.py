@@ -6,7 +6,7 @@ from mnhs_ompl.cells import CellMap
 from mnhs_ompl.errors import InvalidEndpointError, NoPathError
 from mnhs_ompl.grid import CSpaceGrid
 from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
-from mnhs_ompl.paths import polyline_free
+from mnhs_ompl.pathgeom import polyline_free
 from mnhs_ompl.search.mnhs import SearchStopped, mnhs
 from reference import dijkstra, polyline_free_sampled, random_map
 

@@ -67,7 +67,7 @@ def test_core_imports_without_ompl_or_pybullet():
     import sys
 
     code = ("import sys, mnhs_ompl, mnhs_ompl.hierarchy, mnhs_ompl.search, mnhs_ompl.cells, "
-            "mnhs_ompl.planning, mnhs_ompl.paths; "
+            "mnhs_ompl.planning, mnhs_ompl.pathgeom; "
             "bad = [m for m in ('ompl', 'pybullet', 'fcl') if m in sys.modules]; print(bad); "
             "sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -36,7 +36,7 @@ from mnhs_ompl.grid import CSpaceGrid
 from mnhs_ompl.hierarchy.fitness import path_fitness
 from mnhs_ompl.hierarchy.trace import GenerationTrace
 from mnhs_ompl.hierarchy.transfer import reduced_graph_set, select_beta, traced_cells
-from mnhs_ompl.paths import geometric_path, polyline_length, raw_path
+from mnhs_ompl.pathgeom import geometric_path, polyline_length, raw_path
 from mnhs_ompl.search import _mnhs as K
 from mnhs_ompl.search.mnhs import SearchState, SearchStopped, _check_endpoints, _fmax
 

@@ -9,34 +9,56 @@ A leaf path (a chain of adjacent cells) becomes geometry in three steps:
    the corridor where the grid allows, then corner cutting (``tighten``) that pulls the polyline taut
    against the grid's blocked cells.
 Every output is verified with ``polyline_free``; a failed check falls back to the previous stage.
+
+The segment test is exact for any float endpoints (exact orientation predicate, no tolerance): a path is
+free iff it stays in the closed free cells, never runs along an edge between two blocked cells and never
+touches a grid vertex between two diagonally blocked cells (the Moving AI rule; the full statement is in
+``_pathgeom``).
+
+This module is also the package's one home of polyline length and heading along a path.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from mnhs_ompl import _paths as K
+from mnhs_ompl import _pathgeom as K
 from mnhs_ompl.cells import CellMap
 
 
-def polyline_length(pts) -> float:
+def segment_lengths(pts) -> np.ndarray:
+    """Length of each segment of a polyline (k points -> k - 1 lengths)."""
     p = np.asarray(pts, dtype=float)
     if p.shape[0] < 2:
-        return 0.0
-    return float(np.hypot(*np.diff(p, axis=0).T).sum())
+        return np.zeros(0)
+    return np.hypot(*np.diff(p[:, :2], axis=0).T)
+
+
+def polyline_length(pts) -> float:
+    return float(segment_lengths(pts).sum())
 
 
 def segment_free(blocked: np.ndarray, p, q) -> bool:
-    """Exact check of segment p-q (grid units) against the C-space grid."""
-    return bool(K.segment_free(blocked, float(p[0]), float(p[1]), float(q[0]), float(q[1])))
+    """Exact test of segment p-q (grid units) against the C-space grid.
+
+    Free iff the segment stays in the closed free cells, never runs along an edge between two blocked
+    cells (or a blocked cell and the outside) and never touches a grid vertex whose two diagonally
+    opposite cells are blocked while the other two are free (no squeezing between diagonal blocks, the
+    Moving AI rule). Running along an edge between a free and a blocked cell, or touching the corner of
+    one blocked cell, is allowed.
+    """
+    b = np.ascontiguousarray(blocked, dtype=np.bool_)
+    return bool(K.segment_free(b, float(p[0]), float(p[1]), float(q[0]), float(q[1])))
 
 
 def polyline_free(blocked: np.ndarray, pts) -> bool:
+    """Every segment passes ``segment_free`` (a single point: it lies in the free set)."""
     p = np.ascontiguousarray(pts, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] == 0:
         raise ValueError(f"expected a (k, 2) array of points, got shape {p.shape}")
+    b = np.ascontiguousarray(blocked, dtype=np.bool_)
     if p.shape[0] == 1:
-        return bool(K.segment_free(blocked, p[0, 0], p[0, 1], p[0, 0], p[0, 1]))
-    return bool(K.polyline_free(blocked, p))
+        return bool(K.segment_free(b, p[0, 0], p[0, 1], p[0, 0], p[0, 1]))
+    return bool(K.polyline_free(b, p))
 
 
 def portals(cmap: CellMap, cells) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -124,16 +146,16 @@ def shorten(blocked: np.ndarray, pts) -> np.ndarray:
     if p.shape[0] <= 2:
         return p.copy()
     keep = np.empty(p.shape[0], np.int64)
-    k = K.shortcut(blocked, p, keep)
+    k = K.shortcut(np.ascontiguousarray(blocked, dtype=np.bool_), p, keep)
     return p[keep[:k]].copy()
 
 
 def tighten(blocked: np.ndarray, pts, *, passes: int = 12, min_gain: float = 1e-3) -> np.ndarray:
-    """Cut corners as deep as the grid allows (see ``_paths.tighten``), then drop needless vertices."""
+    """Cut corners as deep as the grid allows (see ``_pathgeom.tighten``), then drop needless vertices."""
     p = np.ascontiguousarray(pts, dtype=np.float64)
     if p.shape[0] <= 2:
         return p.copy()
-    t = K.tighten(blocked, p, passes, 14, min_gain)
+    t = K.tighten(np.ascontiguousarray(blocked, dtype=np.bool_), p, passes, 14, min_gain)
     return shorten(blocked, t)
 
 
@@ -165,10 +187,10 @@ def yaw_along(pts) -> np.ndarray:
     p = np.asarray(pts, float)
     if p.shape[0] < 2:
         return np.zeros(p.shape[0])
-    d = np.diff(p, axis=0)
+    d = np.diff(p[:, :2], axis=0)
     yaw = np.arctan2(d[:, 1], d[:, 0])
     return np.append(yaw, yaw[-1])
 
 
-__all__ = ["polyline_length", "segment_free", "polyline_free", "portals", "raw_path", "funnel", "shorten",
-           "geometric_path", "tighten", "yaw_along"]
+__all__ = ["segment_lengths", "polyline_length", "segment_free", "polyline_free",
+           "portals", "raw_path", "funnel", "shorten", "geometric_path", "tighten", "yaw_along"]

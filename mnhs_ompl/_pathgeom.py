@@ -1,0 +1,345 @@
+"""numba kernels for path geometry on the unit C-space grid: exact segment test, shortcutting, tightening.
+
+Cell (ix, iy) is the closed square [ix, ix+1] x [iy, iy+1] in grid units; everything outside the grid is
+blocked. The free set is
+
+    F = (union of the closed squares of the free cells) minus the *pinch vertices*,
+
+a pinch vertex being a grid vertex whose four cells are blocked in a diagonal pattern (the two cells of
+one diagonal blocked, the other two free). A segment (or polyline) is free iff it lies in F, that is:
+- it never enters the interior of a blocked cell;
+- it never runs along an edge between two blocked cells (or a blocked cell and the outside);
+- it never touches a pinch vertex, not even with an endpoint, so no path squeezes between two diagonally
+  blocked cells (the Moving AI rule);
+- running along an edge between a free and a blocked cell, or touching the corner of a single blocked
+  cell, is allowed (as in the any-angle planners on Moving AI maps, e.g. Theta*, ANYA). The 8-connected
+  no-corner-cutting moves of Moving AI are all free: a straight move along a free/blocked edge is
+  allowed there too, and a diagonal move, which needs its two side cells free, touches no blocked cell.
+F has the connectivity of 8-connected moves without corner cutting (4-connectivity of free cells), and a
+polyline lies in F iff each of its segments does, so the test composes.
+
+Exactness, for any float endpoints (no tolerance, no rounding): the cell walk compares coordinates with
+integers (exact in floating point) and asks on which side of the segment's line a grid vertex lies. That
+orientation is computed with Shewchuk's filter (the plain floating-point determinant when it exceeds its
+error bound) and otherwise exactly, as a sum of error-free products (Dekker) and sums (Knuth) whose sign is
+that of the largest component of the resulting non-overlapping expansion (Shewchuk 1997, "Adaptive
+Precision Floating-Point Arithmetic and Fast Robust Geometric Predicates"). The only precondition is that
+no product underflows: coordinates closer to 0 than 2**-256 are taken as 0 (``_flush``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_EPS = 2.0 ** -53
+_CCW_A = (3.0 + 16.0 * _EPS) * _EPS  # Shewchuk's ccwerrboundA
+_SPLITTER = 134217729.0  # 2**27 + 1
+_TINY = 2.0 ** -256
+
+
+@njit(cache=True)
+def _blocked(blocked, ix, iy):
+    ny, nx = blocked.shape
+    if ix < 0 or iy < 0 or ix >= nx or iy >= ny:
+        return True
+    return blocked[iy, ix]
+
+
+@njit(cache=True)
+def _pinch(blocked, vx, vy):
+    """Is grid vertex (vx, vy) between two diagonally blocked cells whose other two cells are free?"""
+    sw = _blocked(blocked, vx - 1, vy - 1)
+    se = _blocked(blocked, vx, vy - 1)
+    nw = _blocked(blocked, vx - 1, vy)
+    ne = _blocked(blocked, vx, vy)
+    return (sw and ne and not se and not nw) or (se and nw and not sw and not ne)
+
+
+@njit(cache=True)
+def _two_sum(a, b):
+    x = a + b
+    bv = x - a
+    av = x - bv
+    return x, (a - av) + (b - bv)
+
+
+@njit(cache=True)
+def _split(a):
+    c = _SPLITTER * a
+    hi = c - (c - a)
+    return hi, a - hi
+
+
+@njit(cache=True)
+def _two_prod(a, b):
+    x = a * b
+    ah, al = _split(a)
+    bh, bl = _split(b)
+    return x, al * bl - (((x - ah * bh) - al * bh) - ah * bl)
+
+
+@njit(cache=True)
+def _orient_exact(ax, ay, bx, by, cx, cy):
+    """Exact sign of (a - c) x (b - c) as a 16-term expansion (the slow path of ``orient``)."""
+    terms = np.empty(16)
+    a1, a0 = _two_sum(ax, -cx)
+    b1, b0 = _two_sum(by, -cy)
+    c1, c0 = _two_sum(ay, -cy)
+    d1, d0 = _two_sum(bx, -cx)
+    k = 0
+    for u, v, sg in ((a1, b1, 1.0), (a1, b0, 1.0), (a0, b1, 1.0), (a0, b0, 1.0),
+                     (c1, d1, -1.0), (c1, d0, -1.0), (c0, d1, -1.0), (c0, d0, -1.0)):
+        x, y = _two_prod(u, v)
+        terms[k] = sg * x
+        terms[k + 1] = sg * y
+        k += 2
+    e = np.zeros(16)
+    m = 0
+    for i in range(16):  # Grow-Expansion: e stays non-overlapping, increasing magnitude, exact sum
+        q = terms[i]
+        if q == 0.0:
+            continue
+        for j in range(m):
+            q, h = _two_sum(q, e[j])
+            e[j] = h
+        e[m] = q
+        m += 1
+    for j in range(m - 1, -1, -1):
+        if e[j] > 0.0:
+            return 1
+        if e[j] < 0.0:
+            return -1
+    return 0
+
+
+@njit(cache=True)
+def orient(ax, ay, bx, by, cx, cy):
+    """Exact sign of the cross product (a - c) x (b - c): > 0 when c is left of the directed line a -> b.
+
+    A rounded difference or product keeps the sign of the exact one (no underflow, see ``_flush``), so
+    the cases where the two products' signs decide are exact; otherwise the filter or the expansion."""
+    detleft = (ax - cx) * (by - cy)
+    detright = (ay - cy) * (bx - cx)
+    if detleft > 0.0:
+        if detright <= 0.0:
+            return 1
+        detsum = detleft + detright
+    elif detleft < 0.0:
+        if detright >= 0.0:
+            return -1
+        detsum = -detleft - detright
+    else:
+        return -1 if detright > 0.0 else (1 if detright < 0.0 else 0)
+    det = detleft - detright
+    bound = _CCW_A * detsum
+    if det >= bound:
+        return 1
+    if -det >= bound:
+        return -1
+    return _orient_exact(ax, ay, bx, by, cx, cy)
+
+
+@njit(cache=True)
+def _flush(x):
+    return 0.0 if abs(x) < _TINY else x
+
+
+@njit(cache=True)
+def point_free(blocked, x, y):
+    """Is (x, y) in F (a closed free cell, and not a pinch vertex)?"""
+    ny, nx = blocked.shape
+    if not (x >= 0.0 and y >= 0.0 and x <= nx and y <= ny):  # also False for NaN
+        return False
+    cx = int(math.floor(x))
+    cy = int(math.floor(y))
+    onx = x == cx
+    ony = y == cy
+    if onx and ony:
+        if _pinch(blocked, cx, cy):
+            return False
+        return not (_blocked(blocked, cx - 1, cy - 1) and _blocked(blocked, cx, cy - 1)
+                    and _blocked(blocked, cx - 1, cy) and _blocked(blocked, cx, cy))
+    if onx:
+        return not (_blocked(blocked, cx - 1, cy) and _blocked(blocked, cx, cy))
+    if ony:
+        return not (_blocked(blocked, cx, cy - 1) and _blocked(blocked, cx, cy))
+    return not _blocked(blocked, cx, cy)
+
+
+@njit(cache=True)
+def _vertex_pinch(blocked, x, y):
+    return x == math.floor(x) and y == math.floor(y) and _pinch(blocked, int(x), int(y))
+
+
+@njit(cache=True)
+def _along_line_free(blocked, c, lo, hi, vertical):
+    """Open segment on grid line x = c (vertical) or y = c between lo < hi."""
+    j0 = int(math.floor(lo))
+    j1 = int(math.ceil(hi)) - 1
+    for j in range(j0, j1 + 1):
+        if vertical:
+            if _blocked(blocked, c - 1, j) and _blocked(blocked, c, j):
+                return False
+        elif _blocked(blocked, j, c - 1) and _blocked(blocked, j, c):
+            return False
+        if j > j0:  # the vertex at the start of unit interval j lies strictly inside (lo, hi)
+            if (vertical and _pinch(blocked, c, j)) or (not vertical and _pinch(blocked, j, c)):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _in_strip_free(blocked, c, lo, hi, vertical):
+    """Open segment inside column (vertical) or row c, off the grid lines, between lo < hi."""
+    for j in range(int(math.floor(lo)), int(math.ceil(hi))):
+        if (vertical and _blocked(blocked, c, j)) or (not vertical and _blocked(blocked, j, c)):
+            return False
+    return True
+
+
+@njit(cache=True)
+def segment_free(blocked, x0, y0, x1, y1):
+    """Exact test of the segment (x0, y0)-(x1, y1), grid units (see the module docstring for the rule)."""
+    ny, nx = blocked.shape
+    x0 = _flush(x0)
+    y0 = _flush(y0)
+    x1 = _flush(x1)
+    y1 = _flush(y1)
+    if not (x0 >= 0.0 and y0 >= 0.0 and x1 >= 0.0 and y1 >= 0.0 and x0 <= nx and x1 <= nx and y0 <= ny
+            and y1 <= ny):  # also False for NaN
+        return False
+    if x0 == x1 and y0 == y1:
+        return point_free(blocked, x0, y0)
+    if _vertex_pinch(blocked, x0, y0) or _vertex_pinch(blocked, x1, y1):
+        return False
+    if x0 == x1:
+        c = math.floor(x0)
+        if x0 == c:
+            return _along_line_free(blocked, int(c), min(y0, y1), max(y0, y1), True)
+        return _in_strip_free(blocked, int(c), min(y0, y1), max(y0, y1), True)
+    if y0 == y1:
+        c = math.floor(y0)
+        if y0 == c:
+            return _along_line_free(blocked, int(c), min(x0, x1), max(x0, x1), False)
+        return _in_strip_free(blocked, int(c), min(x0, x1), max(x0, x1), False)
+    sx = 1 if x1 > x0 else -1
+    sy = 1 if y1 > y0 else -1
+    # the cell the segment enters from its start (a start on a grid line belongs to the cell ahead)
+    cx = int(math.floor(x0))
+    if sx < 0 and x0 == cx:
+        cx -= 1
+    cy = int(math.floor(y0))
+    if sy < 0 and y0 == cy:
+        cy -= 1
+    sxy = sx * sy
+    while True:
+        if _blocked(blocked, cx, cy):
+            return False
+        xl = cx + 1 if sx > 0 else cx  # next vertical grid line ahead
+        yl = cy + 1 if sy > 0 else cy
+        endx = x1 <= xl if sx > 0 else x1 >= xl
+        endy = y1 <= yl if sy > 0 else y1 >= yl
+        if endx and endy:
+            return True  # the segment ends in (the closure of) this cell
+        # the line x = xl comes first iff the vertex (xl, yl) is on the side sx * sy of the line
+        o = orient(x0, y0, x1, y1, float(xl), float(yl)) * sxy
+        if o == 0:  # through the vertex (xl, yl) into the diagonal cell
+            if _pinch(blocked, xl, yl):
+                return False
+            cx += sx
+            cy += sy
+        elif o > 0:
+            cx += sx
+        else:
+            cy += sy
+
+
+@njit(cache=True)
+def polyline_free(blocked, pts):
+    for i in range(pts.shape[0] - 1):
+        if not segment_free(blocked, pts[i, 0], pts[i, 1], pts[i + 1, 0], pts[i + 1, 1]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def shortcut(blocked, pts, keep):
+    """Greedy line-of-sight shortening: from each kept point jump to the farthest visible point."""
+    n = pts.shape[0]
+    k = 0
+    i = 0
+    keep[k] = 0
+    k += 1
+    while i < n - 1:
+        j = n - 1
+        while j > i + 1 and not segment_free(blocked, pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1]):
+            j -= 1
+        keep[k] = j
+        k += 1
+        i = j
+    return k
+
+
+@njit(cache=True)
+def tighten(blocked, pts, passes, steps, min_gain):
+    """Pull a free polyline taut: at each interior vertex cut the corner as deep as the grid allows.
+
+    The vertex v between u and w is replaced by a = v + t(u - v) and b = v + t(w - v) (in floating point)
+    for the largest t in [0, 1] found by binary search with a-b free; the rounded a and b may leave the
+    segments u-v and v-w by a rounding error, so u-a and b-w are tested too. t = 1 drops v.
+    Every segment of the result has passed the exact test. Repeated passes converge towards the
+    shortest path of the same homotopy class.
+    """
+    cur = pts.copy()
+    for _ in range(passes):
+        n = cur.shape[0]
+        if n <= 2:
+            break
+        out = np.empty((2 * n, 2))
+        out[0] = cur[0]
+        k = 1
+        gained = 0.0
+        for i in range(1, n - 1):
+            ux = out[k - 1, 0]
+            uy = out[k - 1, 1]
+            vx = cur[i, 0]
+            vy = cur[i, 1]
+            wx = cur[i + 1, 0]
+            wy = cur[i + 1, 1]
+            if segment_free(blocked, ux, uy, wx, wy):
+                gained += math.hypot(vx - ux, vy - uy) + math.hypot(wx - vx, wy - vy) - math.hypot(wx - ux, wy - uy)
+                continue
+            lo = 0.0
+            hi = 1.0
+            for _s in range(steps):
+                mid = 0.5 * (lo + hi)
+                if segment_free(blocked, vx + mid * (ux - vx), vy + mid * (uy - vy), vx + mid * (wx - vx),
+                                vy + mid * (wy - vy)):
+                    lo = mid
+                else:
+                    hi = mid
+            ax = vx + lo * (ux - vx)
+            ay = vy + lo * (uy - vy)
+            bx = vx + lo * (wx - vx)
+            by = vy + lo * (wy - vy)
+            g = math.hypot(vx - ax, vy - ay) + math.hypot(bx - vx, by - vy) - math.hypot(bx - ax, by - ay)
+            if (g > min_gain and segment_free(blocked, ax, ay, bx, by) and segment_free(blocked, ux, uy, ax, ay)
+                    and segment_free(blocked, bx, by, wx, wy)):
+                out[k, 0] = ax
+                out[k, 1] = ay
+                out[k + 1, 0] = bx
+                out[k + 1, 1] = by
+                k += 2
+                gained += g
+            else:
+                out[k, 0] = vx
+                out[k, 1] = vy
+                k += 1
+        out[k] = cur[n - 1]
+        k += 1
+        cur = out[:k].copy()
+        if gained < min_gain:
+            break
+    return cur
