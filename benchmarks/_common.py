@@ -55,6 +55,14 @@ def timed_cpu(fn: Callable[..., Any], *args: Any, **kw: Any) -> tuple[float, flo
     return time.perf_counter() - t0, c1 - c0, out
 
 
+def build_cspace(world: Any) -> Any:
+    """A fresh (uncached) ``CSpaceGrid`` of ``world``, as ``World.cspace`` builds it: for timing the build."""
+    from mnhs_ompl.worlds.raster import cspace_grid
+
+    return cspace_grid(world.shape, world.resolution, world.origin, world.robot.inflation,
+                       obstacles=world.obstacles, occupancy=world.grid_blocked, walled=world.walled)
+
+
 def rotations(items: Sequence[Any], k: int) -> list[Any]:
     """``items`` rotated by k: repeat k runs the planners in a different order, so that load noise and
     cache effects of "who runs first" hit every planner equally over the repeats."""

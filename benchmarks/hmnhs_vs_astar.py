@@ -16,7 +16,7 @@ planners run on the same grid, ``world.cspace.blocked``:
 
 Per-map work is excluded from the per-query times and reported on its own: the C-space grid
 (rasterisation with the robot's inflation, or a copy for the point robot of Moving AI) and its
-summed-area table (``CSpaceGrid.from_world``), and pyastar2d's weight array. HMNHS builds its CellMap
+summed-area table (``worlds.raster.cspace_grid``), and pyastar2d's weight array. HMNHS builds its CellMap
 inside the call (the map is refined per query), so that is in its times; its cost alone is shown too.
 
 Method: numba kernels are warmed up first, and each planner runs once untimed on the first query of
@@ -84,9 +84,9 @@ class Timing:
 
 def _per_map_costs(world, chunk: int) -> tuple[object, float, float, float]:
     from mnhs_ompl.cells import CellMap
-    from mnhs_ompl.grid import CSpaceGrid, summed_area_table
+    from mnhs_ompl.cspace import summed_area_table
 
-    t_cs, grid = C.timed(CSpaceGrid.from_world, world)
+    t_cs, grid = C.timed(C.build_cspace, world)
     t_sat = min(C.timed(summed_area_table, grid.blocked)[0] for _ in range(3))
     t_cm = min(C.timed(CellMap, grid, chunk)[0] for _ in range(5))
     return grid, t_cs, t_sat, t_cm

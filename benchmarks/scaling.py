@@ -134,7 +134,7 @@ def child(npz: str, planner: str, mode: str) -> int:
     import resource
     import tracemalloc
 
-    from mnhs_ompl.grid import CSpaceGrid
+    from mnhs_ompl.cspace import CSpaceGrid
     from mnhs_ompl.hierarchy import hmnhs
     from mnhs_ompl.search import grid_astar
 
@@ -193,13 +193,13 @@ def memory(point: Point, grid, q: dict, tmp: Path) -> None:
 
 
 def measure(family: str, n: int, repeats: int, tmp: Path, with_memory: bool) -> Point:
+    from mnhs_ompl.cspace import summed_area_table
     from mnhs_ompl.errors import MnhsError
-    from mnhs_ompl.grid import CSpaceGrid, summed_area_table
     from mnhs_ompl.hierarchy import hmnhs
     from mnhs_ompl.search import grid_astar
 
     t_gen, world = C.timed(make_family, family, n)
-    t_cs, grid = C.timed(CSpaceGrid.from_world, world)
+    t_cs, grid = C.timed(C.build_cspace, world)
     t_sat = min(C.timed(summed_area_table, grid.blocked)[0] for _ in range(2))
     p = Point(family, n, t_gen, t_cs, t_sat, len(world.obstacles), float(grid.blocked.mean()),
               *((_close_pairs(world, 0.6), _close_pairs(world, 0.0)) if family == "scatter" else (None, None)),

@@ -7,8 +7,8 @@ the map and the search core import without OMPL.
 from __future__ import annotations
 
 from mnhs_ompl.cells import CellMap
+from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, WorldError
-from mnhs_ompl.grid import CSpaceGrid
 from mnhs_ompl.hierarchy import HMNHSParams, PlanResult, hmnhs
 from mnhs_ompl.outcome import PlanOutcome
 from mnhs_ompl.planning import plan_world

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mnhs_ompl.cells import CellMap
-from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.search.mnhs import mnhs
 
 PAPER_MAZE = (

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from mnhs_ompl.cspace import check_endpoint
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError
 from mnhs_ompl.outcome import PlanOutcome
 from mnhs_ompl.paths import polyline_free, polyline_length, shorten, yaw_along
@@ -117,12 +118,8 @@ def _stopped_types():
 
 
 def _unit_search(grid, start, goal, planner, alpha, stop):
-    ny, nx = grid.shape
-    sc = (min(int(start[0]), nx - 1), min(int(start[1]), ny - 1))
-    gc = (min(int(goal[0]), nx - 1), min(int(goal[1]), ny - 1))
-    for which, c, uv in (("start", sc, start), ("goal", gc, goal)):
-        if grid.blocked[c[1], c[0]]:
-            raise InvalidEndpointError(which, f"({uv[0]:g}, {uv[1]:g}) is in collision")
+    sc = check_endpoint(grid.blocked, "start", start)
+    gc = check_endpoint(grid.blocked, "goal", goal)
     if planner == "astar":
         from mnhs_ompl.search.astar import grid_astar
 

@@ -6,13 +6,13 @@ live in ``mnhs_ompl.search`` / ``mnhs_ompl.hierarchy``.
 from __future__ import annotations
 
 import collections
-import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from mnhs_ompl.errors import InvalidEndpointError, NoPathError
+from mnhs_ompl.cspace import check_endpoint
+from mnhs_ompl.errors import NoPathError
 from mnhs_ompl.ompl_bridge.planner import SearchStopped
 
 
@@ -26,11 +26,8 @@ def bfs_search(grid, start_uv, goal_uv, stop):
     """8-connected breadth-first search over free unit cells (no corner cutting); exact endpoints."""
     blocked = grid.blocked
     ny, nx = blocked.shape
-    s = (int(math.floor(start_uv[0])), int(math.floor(start_uv[1])))
-    g = (int(math.floor(goal_uv[0])), int(math.floor(goal_uv[1])))
-    for which, c in (("start", s), ("goal", g)):
-        if not (0 <= c[0] < nx and 0 <= c[1] < ny) or blocked[c[1], c[0]]:
-            raise InvalidEndpointError(which, "is in a blocked cell")
+    s = check_endpoint(blocked, "start", start_uv)
+    g = check_endpoint(blocked, "goal", goal_uv)
     prev = {s: None}
     queue = collections.deque([s])
     while queue:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from mnhs_ompl.cells import CellMap
-from mnhs_ompl.grid import CSpaceGrid, summed_area_table
+from mnhs_ompl.cspace import CSpaceGrid, summed_area_table
 
 
 def _grid(rng, ny, nx, p=None):

@@ -4,7 +4,7 @@ import pytest
 
 from mnhs_ompl.cells import CellMap
 from mnhs_ompl.errors import InvalidEndpointError, NoPathError
-from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.search.mnhs import SearchStopped, mnhs
 from reference import dijkstra, random_map
 

@@ -217,7 +217,7 @@ def test_start_in_a_conservatively_blocked_cell_is_snapped(small):
     grid = small.cspace
     space_ok = None
     for ix in range(grid.nx):  # along the row of the start, find a blocked cell whose centre fcl accepts
-        x, y = small.cell_to_world(ix, 20)
+        x, y = small.cspace.cell_center(ix, 20)
         from mnhs_ompl.collision import FclChecker
 
         if grid.blocked[20, ix] and FclChecker(small).is_valid(x, y):

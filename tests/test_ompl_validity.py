@@ -150,7 +150,7 @@ def test_known_colliding_and_free_motion_for_grid_cells():
     grid = world.cspace
     for iy in range(0, 30, 3):
         for ix in range(0, 40, 3):
-            x, y = world.cell_to_world(ix, iy)
+            x, y = grid.cell_center(ix, iy)
             if grid.is_free_point(x, y):
                 assert checker.is_valid(x, y)
 

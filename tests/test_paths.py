@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from mnhs_ompl.cells import CellMap
-from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.paths import funnel, polyline_free, polyline_length, portals, segment_free, shorten
 from reference import point_free, polyline_free_sampled
 

@@ -13,6 +13,10 @@ from mnhs_ompl.worlds.model import Obstacle, Pose, Robot, World
 from mnhs_ompl.worlds.raster import border_band, dilate_cells, rasterize_obstacles
 
 
+def _raster(w, inflation):
+    return rasterize_obstacles(w.obstacles, w.shape, w.resolution, w.origin, inflation)
+
+
 def _cell_boxes(world):
     ny, nx = world.shape
     res = world.resolution
@@ -87,7 +91,7 @@ def test_rasterize_matches_brute_force(seed):
         w = World("t", nx * res, ny * res, res, Pose(*origin), Pose(*origin), Robot(0.0), obs, origin=origin)
         for r_cells in (0.0, 0.3, 1.0, 1.7, 5.2):
             r = r_cells * res
-            fast = rasterize_obstacles(w, r)
+            fast = _raster(w, r)
             slow = brute_raster(w, r)
             if not np.array_equal(fast, slow):
                 mismatches.append((trial, r_cells, int((fast & ~slow).sum()), int((slow & ~fast).sum())))
@@ -109,9 +113,9 @@ def test_rasterize_touching_box_does_not_block_at_zero_inflation():
     )
     expect = np.zeros((4, 5), bool)
     expect[1, 1:3] = True
-    assert np.array_equal(rasterize_obstacles(w, 0.0), expect)
+    assert np.array_equal(_raster(w, 0.0), expect)
     # with any inflation the 8 surrounding rings touch the box's closed boundary -> distance 0 < r
-    grown = rasterize_obstacles(w, 0.01)
+    grown = _raster(w, 0.01)
     assert np.array_equal(grown, dilate_cells(expect, 0.01))
     assert grown.sum() == 4 * 3
 
@@ -156,7 +160,7 @@ def test_dilate_cells_agrees_with_rasterising_the_squares():
     )
     w = World("t", 17, 15, 1.0, Pose(0, 0), Pose(0, 0), Robot(0.0), obs)
     for r in (0.0, 0.7, 1.0, 2.5):
-        assert np.array_equal(rasterize_obstacles(w, r), dilate_cells(b, r)), r
+        assert np.array_equal(_raster(w, r), dilate_cells(b, r)), r
 
 
 def test_border_band_matches_brute_force():
@@ -185,8 +189,8 @@ def test_geometry_on_cell_edges_does_not_depend_on_rounding(origin):
             )
         )
     w = World("t", 5.0, 5.0, res, Pose(ox, oy), Pose(ox, oy), Robot(0.0), tuple(walls), origin=origin)
-    occ = rasterize_obstacles(w, 0.0)
+    occ = _raster(w, 0.0)
     assert set(occ.sum(axis=1)[10:90].tolist()) == {9 * 8}
     assert set(occ.sum(axis=0)[occ.sum(axis=0) > 0].tolist()) == {88}
     # a clearance of exactly 2 cells from edge-aligned walls equals the integer dilation
-    assert np.array_equal(rasterize_obstacles(w, 2 * res), dilate_cells(occ, 2.0))
+    assert np.array_equal(_raster(w, 2 * res), dilate_cells(occ, 2.0))

@@ -86,7 +86,7 @@ def brute_default_endpoints(world):
             if free[iy, ix]
         ]
         _, iy, ix = min(cand)
-        best.append(world.cell_to_world(ix, iy))
+        best.append(world.cspace.cell_center(ix, iy))
     return best
 
 

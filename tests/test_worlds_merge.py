@@ -11,6 +11,10 @@ from mnhs_ompl.worlds.model import Robot
 from mnhs_ompl.worlds.raster import border_band, dilate_cells, rasterize_obstacles
 
 
+def _raster(w, inflation):
+    return rasterize_obstacles(w.obstacles, w.shape, w.resolution, w.origin, inflation)
+
+
 def _paint(rects, shape):
     count = np.zeros(shape, np.int32)
     for ix, iy, w, h in rects.tolist():
@@ -75,7 +79,7 @@ def test_merged_obstacles_are_boxes_in_metres_and_rasterise_back_to_the_grid():
     world = make_grid_world(b, name="t", source="<test>", resolution=res, origin=origin, robot=Robot(0.1))
     assert [(o.center, o.size) for o in world.obstacles] == [(o.center, o.size) for o in obs]
     # the boxes describe the same occupancy as the grid, and their C-space is the dilated grid (+ wall band)
-    assert np.array_equal(rasterize_obstacles(world, 0.0), b)
-    assert np.array_equal(rasterize_obstacles(world, 0.1), dilate_cells(b, 2.0))
+    assert np.array_equal(_raster(world, 0.0), b)
+    assert np.array_equal(_raster(world, 0.1), dilate_cells(b, 2.0))
     assert np.array_equal(world.cspace.blocked, dilate_cells(b, 2.0) | border_band(b.shape, 2.0))
     assert shapely.union_all([o.geometry for o in obs]).area == pytest.approx(b.sum() * res * res)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from mnhs_ompl.cells import _kernels as K
-from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.cspace import CSpaceGrid
 
 
 class CellMap:

@@ -31,14 +31,14 @@ from typing import Callable
 import numpy as np
 
 from mnhs_ompl.cells import CellMap
+from mnhs_ompl.cspace import CSpaceGrid, check_endpoint
 from mnhs_ompl.errors import NoPathError
-from mnhs_ompl.grid import CSpaceGrid
 from mnhs_ompl.hierarchy.fitness import path_fitness
 from mnhs_ompl.hierarchy.trace import GenerationTrace
 from mnhs_ompl.hierarchy.transfer import reduced_graph_set, select_beta, traced_cells
 from mnhs_ompl.paths import geometric_path, polyline_length, raw_path
 from mnhs_ompl.search import _mnhs as K
-from mnhs_ompl.search.mnhs import SearchState, SearchStopped, _check_endpoints, _fmax
+from mnhs_ompl.search.mnhs import SearchState, SearchStopped, _fmax
 
 
 @dataclass(frozen=True)
@@ -142,7 +142,8 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
     t0 = time.perf_counter()
     start = (float(start_uv[0]), float(start_uv[1]))
     goal = (float(goal_uv[0]), float(goal_uv[1]))
-    _check_endpoints(grid, start, goal)
+    check_endpoint(grid.blocked, "start", start)
+    check_endpoint(grid.blocked, "goal", goal)
     cmap = CellMap(grid, p.chunk)
     fmax = _fmax(grid)
     traces: list[GenerationTrace] = []

@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from mnhs_ompl.grid import CSpaceGrid, summed_area_table
+from mnhs_ompl.cspace import CSpaceGrid, summed_area_table
 
 DEFAULT_SAMPLES = 36
 

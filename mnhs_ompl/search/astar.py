@@ -28,7 +28,8 @@ from typing import Literal
 
 import numpy as np
 
-from mnhs_ompl.errors import InvalidEndpointError, NoPathError
+from mnhs_ompl.cspace import check_endpoint
+from mnhs_ompl.errors import NoPathError
 from mnhs_ompl.search import _astar
 
 __all__ = ["HEURISTICS", "GridPath", "grid_astar"]
@@ -100,21 +101,6 @@ def _give_workspace(ws: _Workspace) -> None:
     _POOL[ws.n] = ws
 
 
-def _check_endpoint(which: str, cell, blocked: np.ndarray) -> tuple[int, int]:
-    try:
-        ix, iy = (int(v) for v in cell)
-        if (ix, iy) != tuple(cell):
-            raise ValueError
-    except (TypeError, ValueError):
-        raise InvalidEndpointError(which, f"must be a cell (ix, iy) of two integers, got {cell!r}") from None
-    ny, nx = blocked.shape
-    if not (0 <= ix < nx and 0 <= iy < ny):
-        raise InvalidEndpointError(which, f"cell {(ix, iy)} is outside the {nx} x {ny} grid")
-    if blocked[iy, ix]:
-        raise InvalidEndpointError(which, f"cell {(ix, iy)} is blocked")
-    return ix, iy
-
-
 def grid_astar(
     blocked: np.ndarray,
     start: tuple[int, int],
@@ -153,8 +139,8 @@ def grid_astar(
         raise ValueError(f"tie_break must be 'fifo' or 'lifo', got {tie_break!r}")
     if arr.size > _MAX_CELLS:
         raise ValueError(f"grid of {arr.size} cells is too large (at most {_MAX_CELLS})")
-    sx, sy = _check_endpoint("start", start, arr)
-    gx, gy = _check_endpoint("goal", goal, arr)
+    sx, sy = check_endpoint(arr, "start", start, cell=True)
+    gx, gy = check_endpoint(arr, "goal", goal, cell=True)
 
     return _search(arr, (sx, sy), (gx, gy), connectivity, HEURISTICS[heuristic], tie_break == "lifo",
                    record_order)

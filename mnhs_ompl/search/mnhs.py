@@ -23,8 +23,8 @@ from typing import Callable
 import numpy as np
 
 from mnhs_ompl.cells import CellMap
-from mnhs_ompl.errors import InvalidEndpointError, NoPathError
-from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.cspace import CSpaceGrid, check_endpoint
+from mnhs_ompl.errors import NoPathError
 from mnhs_ompl.search import _mnhs as K
 from mnhs_ompl.search._openlist import new_skiplist, sl_to_array
 
@@ -132,16 +132,6 @@ class SearchState:
         return out[:k].copy()
 
 
-def _check_endpoints(grid: CSpaceGrid, start_uv, goal_uv) -> None:
-    ny, nx = grid.shape
-    for which, (u, v) in (("start", start_uv), ("goal", goal_uv)):
-        if not (math.isfinite(u) and math.isfinite(v) and 0.0 <= u <= nx and 0.0 <= v <= ny):
-            raise InvalidEndpointError(which, f"({u:g}, {v:g}) is outside the grid [0, {nx}] x [0, {ny}]")
-        ix, iy = min(int(u), nx - 1), min(int(v), ny - 1)
-        if grid.blocked[iy, ix]:
-            raise InvalidEndpointError(which, f"({u:g}, {v:g}) is in collision (C-space cell {ix}, {iy})")
-
-
 def mnhs(cmap: CellMap, start_uv, goal_uv, *, alpha: int = 5, mode: str = "distance",
          fitness_scale: float = 1.0, record_order: bool = False,
          stop: Callable[[], bool] | None = None) -> LeafPath:
@@ -149,7 +139,8 @@ def mnhs(cmap: CellMap, start_uv, goal_uv, *, alpha: int = 5, mode: str = "dista
 
     Raises NoPathError when the open list runs empty, SearchStopped when ``stop`` fires first.
     """
-    _check_endpoints(cmap.grid, start_uv, goal_uv)
+    check_endpoint(cmap.grid.blocked, "start", start_uv)
+    check_endpoint(cmap.grid.blocked, "goal", goal_uv)
     st = SearchState(cmap, start_uv, goal_uv, alpha=alpha, mode=mode, fitness_scale=fitness_scale,
                      fmax=_fmax(cmap.grid))
     st.seed_start()
@@ -174,9 +165,8 @@ def mnhs_grid(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]
     from mnhs_ompl.search.astar import GridPath
 
     grid = CSpaceGrid(np.asarray(blocked, dtype=bool))
-    for which, (ix, iy) in (("start", start), ("goal", goal)):
-        if not (0 <= ix < grid.nx and 0 <= iy < grid.ny):
-            raise InvalidEndpointError(which, f"cell ({ix}, {iy}) is outside the {grid.nx} x {grid.ny} grid")
+    check_endpoint(grid.blocked, "start", start, cell=True)
+    check_endpoint(grid.blocked, "goal", goal, cell=True)
     cmap = CellMap(grid, 1)
     res = mnhs(cmap, (start[0] + 0.5, start[1] + 0.5), (goal[0] + 0.5, goal[1] + 0.5), alpha=alpha,
                mode="distance", record_order=record_order, stop=stop)

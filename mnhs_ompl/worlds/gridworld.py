@@ -19,11 +19,9 @@ from typing import Any, Literal
 import numpy as np
 
 from mnhs_ompl.errors import WorldError
-from mnhs_ompl.grid import CSpaceGrid
 from mnhs_ompl.worlds.merge import merge_cells
 from mnhs_ompl.worlds.model import Pose, Robot, World
-
-DEFAULT_OBSTACLE_HEIGHT = 1.0
+from mnhs_ompl.worlds.obstacle import DEFAULT_OBSTACLE_HEIGHT
 
 
 def _nearest_free(free: np.ndarray, cu: float, cv: float) -> tuple[int, int] | None:
@@ -118,13 +116,11 @@ def make_grid_world(
     )
     if start is not None and goal is not None:
         return world
-    cs = CSpaceGrid.from_world(world)
+    cs = world.cspace  # does not depend on the endpoints: cached for the planners
     (sx, sy), (gx, gy) = default_endpoint_cells(cs.blocked, blocked)
-    sxy = world.cell_to_world(sx, sy)
-    gxy = world.cell_to_world(gx, gy)
+    sxy = cs.cell_center(sx, sy)
+    gxy = cs.cell_center(gx, gy)
     yaw = math.atan2(gxy[1] - sxy[1], gxy[0] - sxy[0]) if (sx, sy) != (gx, gy) else 0.0
     world.start = start or Pose(sxy[0], sxy[1], yaw)
     world.goal = goal or Pose(gxy[0], gxy[1], yaw)
-    # the C-space does not depend on the endpoints: keep the one just built (cached_property slot)
-    world.__dict__["cspace"] = cs
     return world

@@ -14,16 +14,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
 
 import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-if TYPE_CHECKING:
-    from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.cspace import CSpaceGrid
+from mnhs_ompl.worlds.obstacle import Obstacle
+from mnhs_ompl.worlds.raster import cspace_grid, rasterize_obstacles
 
-ObstacleKind = Literal["box", "circle", "polygon", "cells"]
+__all__ = ["Obstacle", "Pose", "Robot", "World"]
 
 
 @dataclass(frozen=True)
@@ -69,33 +70,6 @@ class Robot:
     def inflation(self) -> float:
         """Distance by which obstacles are grown into C-space obstacles (yaw-independent, conservative)."""
         return self.bounding_radius + self.clearance
-
-
-@dataclass(frozen=True)
-class Obstacle:
-    """One obstacle. ``kind`` says which parameters are meaningful; ``geometry`` is the shapely shape.
-
-    - box: ``center`` (x, y), ``size`` (w, h), ``angle`` (rad, counter-clockwise)
-    - circle: ``center``, ``radius``
-    - polygon: ``points`` (a simple polygon, convex or not)
-    - cells: an axis-aligned box that came from merging blocked cells of an occupancy grid
-    """
-
-    kind: ObstacleKind
-    geometry: BaseGeometry
-    height: float = 1.0
-    center: tuple[float, float] | None = None
-    size: tuple[float, float] | None = None
-    angle: float = 0.0
-    radius: float | None = None
-    points: tuple[tuple[float, float], ...] | None = None
-
-    @property
-    def is_convex(self) -> bool:
-        g = self.geometry
-        return bool(shapely.equals_exact(g.convex_hull.normalize(), g.normalize(), tolerance=1e-9)) or (
-            abs(g.convex_hull.area - g.area) <= 1e-9 * max(g.area, 1.0)
-        )
 
 
 @dataclass(eq=False)
@@ -152,38 +126,14 @@ class World:
         """Unit occupancy grid (bool, ``[iy, ix]``): a cell is blocked if an obstacle overlaps it."""
         if self.grid_blocked is not None:
             return self.grid_blocked
-        from mnhs_ompl.worlds.raster import rasterize_obstacles
-
-        return rasterize_obstacles(self, inflation=0.0)
+        return rasterize_obstacles(self.obstacles, self.shape, self.resolution, self.origin, 0.0)
 
     @cached_property
     def cspace(self) -> CSpaceGrid:
-        """The configuration-space grid for this world's robot (built once, cached)."""
-        from mnhs_ompl.grid import CSpaceGrid
+        """The configuration-space grid for this world's robot (built once, cached).
 
-        return CSpaceGrid.from_world(self)
-
-    def contains(self, x: float, y: float) -> bool:
-        x0, y0, x1, y1 = self.bounds
-        return x0 <= x <= x1 and y0 <= y <= y1
-
-    def world_to_cell(self, x: float, y: float) -> tuple[int, int]:
-        """Cell ``(ix, iy)`` containing a world point (points on the far border map to the last cell)."""
-        ox, oy = self.origin
-        ix = min(max(int(math.floor((x - ox) / self.resolution)), 0), self.nx - 1)
-        iy = min(max(int(math.floor((y - oy) / self.resolution)), 0), self.ny - 1)
-        return ix, iy
-
-    def cell_to_world(self, ix: float, iy: float) -> tuple[float, float]:
-        """World coordinates of the centre of cell ``(ix, iy)``."""
-        ox, oy = self.origin
-        return (ox + (ix + 0.5) * self.resolution, oy + (iy + 0.5) * self.resolution)
-
-    def to_grid_units(self, x: float, y: float) -> tuple[float, float]:
-        """Continuous grid coordinates (cell units, origin at the grid corner)."""
-        ox, oy = self.origin
-        return ((x - ox) / self.resolution, (y - oy) / self.resolution)
-
-    def from_grid_units(self, u: float, v: float) -> tuple[float, float]:
-        ox, oy = self.origin
-        return (ox + u * self.resolution, oy + v * self.resolution)
+        Grid worlds dilate their occupancy grid, vector worlds rasterise their geometry grown by the
+        robot's inflation; a walled workspace adds the border band (``worlds.raster.cspace_grid``).
+        """
+        return cspace_grid(self.shape, self.resolution, self.origin, self.robot.inflation,
+                           obstacles=self.obstacles, occupancy=self.grid_blocked, walled=self.walled)

@@ -1,4 +1,7 @@
-"""Exact rasterisation of world geometry onto the unit grid, and C-space inflation.
+"""Exact rasterisation of world geometry onto the unit grid, and C-space inflation (``cspace_grid``).
+
+Everything here takes primitive arguments (obstacles, grid shape, resolution, origin, inflation), not a
+``World``: ``World.occupancy`` and ``World.cspace`` call in, never the other way round.
 
 A unit cell is *blocked in the occupancy grid* when an obstacle overlaps its interior, and *blocked in
 C-space* when some point of the closed cell square lies closer than the robot's inflation radius ``r`` to
@@ -16,13 +19,13 @@ per cell is 8 cells wide, never 9. No real clearance is lost (1e-9 cell is far b
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from collections.abc import Iterable
 
 import numpy as np
 import shapely
 
-if TYPE_CHECKING:
-    from mnhs_ompl.worlds.model import World
+from mnhs_ompl.cspace import CSpaceGrid
+from mnhs_ompl.worlds.obstacle import Obstacle
 
 # cos of half the angle of one buffer segment at quad_segs=8 (8 segments per quarter circle)
 _COS_QUAD8 = math.cos(math.pi / 32)
@@ -30,27 +33,32 @@ _COS_QUAD8 = math.cos(math.pi / 32)
 _TOL = 1e-9
 
 
-def _candidate_window(world: World, bounds: tuple[float, float, float, float], r: float):
-    ox, oy = world.origin
-    res = world.resolution
+def _candidate_window(shape: tuple[int, int], resolution: float, origin: tuple[float, float],
+                      bounds: tuple[float, float, float, float], r: float):
+    ox, oy = origin
+    res = resolution
     x0, y0, x1, y1 = bounds
     ix0 = max(int(math.floor((x0 - r - ox) / res)) - 1, 0)
     iy0 = max(int(math.floor((y0 - r - oy) / res)) - 1, 0)
-    ix1 = min(int(math.ceil((x1 + r - ox) / res)) + 1, world.nx)
-    iy1 = min(int(math.ceil((y1 + r - oy) / res)) + 1, world.ny)
+    ix1 = min(int(math.ceil((x1 + r - ox) / res)) + 1, shape[1])
+    iy1 = min(int(math.ceil((y1 + r - oy) / res)) + 1, shape[0])
     return ix0, iy0, ix1, iy1
 
 
-def rasterize_obstacles(world: World, inflation: float) -> np.ndarray:
-    """Boolean grid ``[iy, ix]`` of cells blocked by the world's obstacles grown by ``inflation``."""
-    ny, nx = world.shape
-    res = world.resolution
-    ox, oy = world.origin
+def rasterize_obstacles(obstacles: Iterable[Obstacle], shape: tuple[int, int], resolution: float,
+                        origin: tuple[float, float], inflation: float) -> np.ndarray:
+    """Boolean grid ``[iy, ix]`` of ``shape`` (ny, nx): cells blocked by ``obstacles`` grown by ``inflation``.
+
+    Cell ``(ix, iy)`` covers ``[ox + ix*res, ox + (ix+1)*res) x [oy + iy*res, oy + (iy+1)*res)``.
+    """
+    ny, nx = shape
+    res = float(resolution)
+    ox, oy = origin
     out = np.zeros((ny, nx), dtype=bool)
     r = float(inflation)
     tol = _TOL * res
-    for ob in world.obstacles:
-        ix0, iy0, ix1, iy1 = _candidate_window(world, ob.geometry.bounds, r)
+    for ob in obstacles:
+        ix0, iy0, ix1, iy1 = _candidate_window((ny, nx), res, (ox, oy), ob.geometry.bounds, r)
         if ix0 >= ix1 or iy0 >= iy1:
             continue
         cx = ox + (np.arange(ix0, ix1) + 0.5) * res
@@ -142,3 +150,21 @@ def border_band(shape: tuple[int, int], inflation_cells: float) -> np.ndarray:
     out[:k, :] = True
     out[max(ny - k, 0):, :] = True
     return out
+
+
+def cspace_grid(shape: tuple[int, int], resolution: float, origin: tuple[float, float], inflation: float, *,
+                obstacles: Iterable[Obstacle] = (), occupancy: np.ndarray | None = None,
+                walled: bool = True) -> CSpaceGrid:
+    """The C-space grid of a workspace: obstacles grown by ``inflation`` metres.
+
+    With ``occupancy`` (a grid world: the unit occupancy is the truth) its blocked squares are dilated;
+    otherwise ``obstacles`` are rasterised exactly. A ``walled`` workspace adds the ``border_band``.
+    """
+    r_cells = float(inflation) / float(resolution)
+    if occupancy is not None:
+        blocked = dilate_cells(np.asarray(occupancy, dtype=bool), r_cells)
+    else:
+        blocked = rasterize_obstacles(obstacles, shape, resolution, origin, inflation)
+    if walled:
+        blocked |= border_band(blocked.shape, r_cells)
+    return CSpaceGrid(blocked, float(resolution), (float(origin[0]), float(origin[1])), float(inflation))

@@ -1,19 +1,23 @@
 """CSpaceGrid: the unit grid of the configuration space, with its summed-area table (paper eq. 3).
 
-Built once per world. ``blocked`` is the occupancy grid inflated by the robot (see ``worlds.raster``);
-the summed-area table makes the grayness of any axis-aligned block of unit cells an O(1) lookup:
-``Grey(c) = 1 - blocked unit cells / unit cells covered by c`` (eq. 3).
+A leaf module (numpy only): ``worlds.raster.cspace_grid`` builds the grid of a world (the occupancy
+inflated by the robot), ``World.cspace`` caches it. The summed-area table makes the grayness of any
+axis-aligned block of unit cells an O(1) lookup: ``Grey(c) = 1 - blocked unit cells / unit cells
+covered by c`` (eq. 3).
+
+Coordinates: world metres <-> continuous grid units with ``to_units`` / ``from_units``; cell ``(i, j)``
+spans ``[i, i+1) x [j, j+1)`` in grid units (arrays are indexed ``[iy, ix]``). ``check_endpoint`` is the
+one start/goal check of every grid search.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from mnhs_ompl.worlds.model import World
+from mnhs_ompl.errors import InvalidEndpointError
 
 
 def summed_area_table(blocked: np.ndarray) -> np.ndarray:
@@ -39,20 +43,6 @@ class CSpaceGrid:
         if self.blocked.ndim != 2 or self.blocked.size == 0:
             raise ValueError(f"blocked grid must be a non-empty 2-D array, got shape {self.blocked.shape}")
         self.sat = summed_area_table(self.blocked)
-
-    @classmethod
-    def from_world(cls, world: World) -> CSpaceGrid:
-        from mnhs_ompl.worlds.raster import border_band, dilate_cells, rasterize_obstacles
-
-        r = world.robot.inflation
-        r_cells = r / world.resolution
-        if world.grid_blocked is not None:
-            blocked = dilate_cells(world.grid_blocked, r_cells)
-        else:
-            blocked = rasterize_obstacles(world, r) if r > 0 else world.occupancy.copy()
-        if world.walled:
-            blocked |= border_band(world.shape, r_cells)
-        return cls(blocked, world.resolution, world.origin, r)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -80,6 +70,7 @@ class CSpaceGrid:
         return ((x - self.origin[0]) / self.resolution, (y - self.origin[1]) / self.resolution)
 
     def from_units(self, u, v):
+        """Grid units -> world metres (scalars or arrays)."""
         return (self.origin[0] + np.asarray(u) * self.resolution, self.origin[1] + np.asarray(v) * self.resolution)
 
     def cell_of(self, x: float, y: float) -> tuple[int, int] | None:
@@ -89,6 +80,38 @@ class CSpaceGrid:
             return None
         return (min(int(math.floor(u)), self.nx - 1), min(int(math.floor(v)), self.ny - 1))
 
+    def cell_center(self, ix: int, iy: int) -> tuple[float, float]:
+        """World coordinates of the centre of cell ``(ix, iy)``."""
+        return (self.origin[0] + (ix + 0.5) * self.resolution, self.origin[1] + (iy + 0.5) * self.resolution)
+
     def is_free_point(self, x: float, y: float) -> bool:
         c = self.cell_of(x, y)
         return c is not None and not bool(self.blocked[c[1], c[0]])
+
+
+def check_endpoint(blocked: np.ndarray, which: str, point: Any, *, cell: bool = False) -> tuple[int, int]:
+    """The free unit cell ``(ix, iy)`` of a search endpoint, or ``InvalidEndpointError(which, why)``.
+
+    ``point`` is in grid units ``(u, v)`` (the far border belongs to the last cell), or with ``cell=True``
+    a cell ``(ix, iy)`` of two integers. ``blocked[iy, ix]`` is the C-space grid the search runs on.
+    """
+    ny, nx = blocked.shape
+    if cell:
+        try:
+            ix, iy = (int(v) for v in point)
+            if (ix, iy) != tuple(point):
+                raise ValueError
+        except (TypeError, ValueError):
+            raise InvalidEndpointError(which, f"must be a cell (ix, iy) of two integers, got {point!r}") from None
+        if not (0 <= ix < nx and 0 <= iy < ny):
+            raise InvalidEndpointError(which, f"cell {(ix, iy)} is outside the {nx} x {ny} grid")
+        if blocked[iy, ix]:
+            raise InvalidEndpointError(which, f"cell {(ix, iy)} is blocked")
+        return ix, iy
+    u, v = (float(c) for c in point)
+    if not (math.isfinite(u) and math.isfinite(v) and 0.0 <= u <= nx and 0.0 <= v <= ny):
+        raise InvalidEndpointError(which, f"({u:g}, {v:g}) is outside the grid [0, {nx}] x [0, {ny}]")
+    ix, iy = min(int(u), nx - 1), min(int(v), ny - 1)
+    if blocked[iy, ix]:
+        raise InvalidEndpointError(which, f"({u:g}, {v:g}) is in collision (C-space cell {ix}, {iy})")
+    return ix, iy
