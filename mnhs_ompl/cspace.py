@@ -89,12 +89,19 @@ class CSpaceGrid:
         return c is not None and not bool(self.blocked[c[1], c[0]])
 
 
-def check_endpoint(blocked: np.ndarray, which: str, point: Any, *, cell: bool = False) -> tuple[int, int]:
-    """The free unit cell ``(ix, iy)`` of a search endpoint, or ``InvalidEndpointError(which, why)``.
+def check_endpoints(grid: CSpaceGrid | np.ndarray, start: Any, goal: Any, *,
+                    cells: bool = False) -> tuple[tuple[int, int], tuple[int, int]]:
+    """The free unit cells ``(ix, iy)`` of a search's start and goal, or ``InvalidEndpointError(which, why)``.
 
-    ``point`` is in grid units ``(u, v)`` (the far border belongs to the last cell), or with ``cell=True``
-    a cell ``(ix, iy)`` of two integers. ``blocked[iy, ix]`` is the C-space grid the search runs on.
+    ``grid`` is the C-space grid the search runs on (a ``CSpaceGrid`` or its ``blocked[iy, ix]`` array).
+    ``start`` and ``goal`` are in grid units ``(u, v)`` (the far border belongs to the last cell), or with
+    ``cells=True`` cells ``(ix, iy)`` of two integers. The one endpoint check of every grid search.
     """
+    blocked = grid.blocked if isinstance(grid, CSpaceGrid) else np.asarray(grid)
+    return _endpoint_cell(blocked, "start", start, cells), _endpoint_cell(blocked, "goal", goal, cells)
+
+
+def _endpoint_cell(blocked: np.ndarray, which: str, point: Any, cell: bool) -> tuple[int, int]:
     ny, nx = blocked.shape
     if cell:
         try:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from mnhs_ompl.cspace import check_endpoint
+from mnhs_ompl.cspace import check_endpoints
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError
 from mnhs_ompl.outcome import PlanOutcome
 from mnhs_ompl.paths import polyline_free, polyline_length, shorten, yaw_along
@@ -118,8 +118,7 @@ def _stopped_types():
 
 
 def _unit_search(grid, start, goal, planner, alpha, stop):
-    sc = check_endpoint(grid.blocked, "start", start)
-    gc = check_endpoint(grid.blocked, "goal", goal)
+    sc, gc = check_endpoints(grid, start, goal)
     if planner == "astar":
         from mnhs_ompl.search.astar import grid_astar
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mnhs_ompl.cspace import check_endpoint
+from mnhs_ompl.cspace import check_endpoints
 from mnhs_ompl.errors import NoPathError
 from mnhs_ompl.ompl_bridge.planner import SearchStopped
 
@@ -26,8 +26,7 @@ def bfs_search(grid, start_uv, goal_uv, stop):
     """8-connected breadth-first search over free unit cells (no corner cutting); exact endpoints."""
     blocked = grid.blocked
     ny, nx = blocked.shape
-    s = check_endpoint(blocked, "start", start_uv)
-    g = check_endpoint(blocked, "goal", goal_uv)
+    s, g = check_endpoints(blocked, start_uv, goal_uv)
     prev = {s: None}
     queue = collections.deque([s])
     while queue:

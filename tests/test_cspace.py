@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from mnhs_ompl.cspace import CSpaceGrid, check_endpoint
+from mnhs_ompl.cspace import CSpaceGrid, check_endpoints
 from mnhs_ompl.errors import InvalidEndpointError
 
 
@@ -24,22 +24,22 @@ def test_units_cells_and_centres_agree(grid):
     assert not grid.is_free_point(0.75, 3.25) and grid.is_free_point(0.25, 3.25)
 
 
-def test_check_endpoint_in_grid_units(grid):
-    assert check_endpoint(grid.blocked, "start", (0.5, 0.5)) == (0, 0)
-    assert check_endpoint(grid.blocked, "goal", (6.0, 4.0)) == (5, 3)
+def test_check_endpoints_in_grid_units(grid):
+    assert check_endpoints(grid, (0.5, 0.5), (6.0, 4.0)) == ((0, 0), (5, 3))  # far border: last cell
+    assert check_endpoints(grid.blocked, (0.5, 0.5), (6.0, 4.0)) == ((0, 0), (5, 3))
     with pytest.raises(InvalidEndpointError, match=r"^goal \(3.5, 2.5\) is in collision") as e:
-        check_endpoint(grid.blocked, "goal", (3.5, 2.5))
+        check_endpoints(grid, (0.5, 0.5), (3.5, 2.5))
     assert e.value.which == "goal"
     for bad in ((6.01, 1.0), (-0.1, 1.0), (float("nan"), 1.0)):
         with pytest.raises(InvalidEndpointError, match=r"^start .* is outside the grid \[0, 6\] x \[0, 4\]"):
-            check_endpoint(grid.blocked, "start", bad)
+            check_endpoints(grid, bad, (0.5, 0.5))
 
 
-def test_check_endpoint_of_cells(grid):
-    assert check_endpoint(grid.blocked, "start", (5, 3), cell=True) == (5, 3)
+def test_check_endpoints_of_cells(grid):
+    assert check_endpoints(grid, (0, 0), (5, 3), cells=True) == ((0, 0), (5, 3))
     with pytest.raises(InvalidEndpointError, match=r"^start cell \(3, 2\) is blocked"):
-        check_endpoint(grid.blocked, "start", (3, 2), cell=True)
-    with pytest.raises(InvalidEndpointError, match="outside the 6 x 4 grid"):
-        check_endpoint(grid.blocked, "goal", (6, 0), cell=True)
+        check_endpoints(grid, (3, 2), (0, 0), cells=True)
+    with pytest.raises(InvalidEndpointError, match="^goal cell \\(6, 0\\) is outside the 6 x 4 grid"):
+        check_endpoints(grid, (0, 0), (6, 0), cells=True)
     with pytest.raises(InvalidEndpointError, match="two integers"):
-        check_endpoint(grid.blocked, "goal", (1.5, 0), cell=True)
+        check_endpoints(grid, (0, 0), (1.5, 0), cells=True)
