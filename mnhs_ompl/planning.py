@@ -13,13 +13,14 @@ from typing import Any
 
 import numpy as np
 
+from mnhs_ompl.cspace import check_endpoints
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, SearchStopped
 from mnhs_ompl.hierarchy import HMNHSParams, hmnhs, warm_up
 from mnhs_ompl.outcome import PlanOutcome
 from mnhs_ompl.pathgeom import polyline_free, polyline_length, shorten, yaw_along
 from mnhs_ompl.registry import GRID_PLANNERS, planner_key
 from mnhs_ompl.search.astar import grid_astar
-from mnhs_ompl.search.mnhs import check_endpoints, mnhs_grid
+from mnhs_ompl.search.mnhs import mnhs_grid
 from mnhs_ompl.worlds.model import World
 
 
@@ -106,10 +107,7 @@ def _hmnhs_outcome(grid, start, goal, p: HMNHSParams, stop, name: str, t0: float
 
 def _unit_outcome(grid, start, goal, key: str, alpha: int, stop, name: str, t0: float) -> PlanOutcome:
     """A* or flat MNHS on the unit grid, then the line-of-sight shortening when it stays free."""
-    check_endpoints(grid, start, goal)
-    ny, nx = grid.shape
-    sc = (min(int(start[0]), nx - 1), min(int(start[1]), ny - 1))
-    gc = (min(int(goal[0]), nx - 1), min(int(goal[1]), ny - 1))
+    sc, gc = check_endpoints(grid, start, goal)
     if key == "astar":
         r = grid_astar(grid.blocked, sc, gc)
     else:
