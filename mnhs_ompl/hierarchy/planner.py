@@ -36,13 +36,8 @@ from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.hierarchy.fitness import path_fitness
 from mnhs_ompl.hierarchy.trace import GenerationTrace
 from mnhs_ompl.hierarchy.transfer import reduced_graph_set, select_beta, traced_cells
-<<<<<<< HEAD
-from mnhs_ompl.pathgeom import geometric_path, polyline_length, raw_path
-from mnhs_ompl.search.mnhs import SearchResult, SearchState, Transfer, check_endpoints, fitness_bound
-=======
 from mnhs_ompl.pathgeom import geometric_path, polyline_length, raw_path
 from mnhs_ompl.search.mnhs import SearchResult, SearchState, Transfer, fitness_bound
->>>>>>> main
 
 
 @dataclass(frozen=True)
