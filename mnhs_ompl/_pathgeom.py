@@ -81,13 +81,41 @@ def _two_prod(a, b):
 
 
 @njit(cache=True)
+def _two_one_diff(a1, a0, b):
+    i, x0 = _two_sum(a0, -b)
+    x2, x1 = _two_sum(a1, i)
+    return x2, x1, x0
+
+
+@njit(cache=True)
+def _sign4(x3, x2, x1, x0):
+    """Sign of a non-overlapping expansion x3 + x2 + x1 + x0 (x3 the largest)."""
+    for v in (x3, x2, x1, x0):
+        if v > 0.0:
+            return 1
+        if v < 0.0:
+            return -1
+    return 0
+
+
+@njit(cache=True)
 def _orient_exact(ax, ay, bx, by, cx, cy):
-    """Exact sign of (a - c) x (b - c) as a 16-term expansion (the slow path of ``orient``)."""
-    terms = np.empty(16)
+    """Exact sign of (a - c) x (b - c) (the slow path of ``orient``).
+
+    When the four differences are exact in floating point (grid-aligned and half-cell points, the common
+    case) the two products are expanded exactly (Two-Two-Diff, 4 terms); otherwise all 16 partial
+    products of the differences' two-term expansions are summed exactly (Grow-Expansion)."""
     a1, a0 = _two_sum(ax, -cx)
     b1, b0 = _two_sum(by, -cy)
     c1, c0 = _two_sum(ay, -cy)
     d1, d0 = _two_sum(bx, -cx)
+    if a0 == 0.0 and b0 == 0.0 and c0 == 0.0 and d0 == 0.0:
+        l1, l0 = _two_prod(a1, b1)
+        r1, r0 = _two_prod(c1, d1)
+        j, _0, x0 = _two_one_diff(l1, l0, r0)
+        x3, x2, x1 = _two_one_diff(j, _0, r1)
+        return _sign4(x3, x2, x1, x0)
+    terms = np.empty(16)
     k = 0
     for u, v, sg in ((a1, b1, 1.0), (a1, b0, 1.0), (a0, b1, 1.0), (a0, b0, 1.0),
                      (c1, d1, -1.0), (c1, d0, -1.0), (c0, d1, -1.0), (c0, d0, -1.0)):
