@@ -28,8 +28,11 @@ PAPER_MAZE = (
 )
 PAPER_START = (0, 0)
 PAPER_GOAL = (9, 8)
-#: what figure 8 reports: the goal is explored at step 41 by MNHS (a) and 54 by A* (b)
-PAPER_EXPLORED = {"mnhs": 41, "astar": 54}
+#: what figure 8 prints: the goal is labelled 41 by MNHS (a) and 54 by A* (b), i.e. it is the 41st/54th
+#: vertex explored (``Exploration.goal_step``)
+PAPER_GOAL_LABEL = {"mnhs": 41, "astar": 54}
+#: the same quantity as ``Exploration.explored``: vertices explored before the goal
+PAPER_EXPLORED = {k: v - 1 for k, v in PAPER_GOAL_LABEL.items()}
 
 
 def maze_array(rows=PAPER_MAZE) -> np.ndarray:
@@ -66,6 +69,11 @@ class Exploration:
     explored: int  # vertices expanded before the goal was reached
     order: np.ndarray  # [row, column] step of expansion, 0 = never
     length: float
+
+    @property
+    def goal_step(self) -> int:
+        """The goal's number in the exploration order, as figure 8 labels it (explored before it + 1)."""
+        return self.explored + 1
 
 
 def explore(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], alpha: int) -> Exploration:

@@ -82,3 +82,65 @@ def random_map(rng, ny: int, nx: int, kind: str) -> np.ndarray:
 
         return grid_maze(max((ny - 1) // 2, 1), max((nx - 1) // 2, 1), seed=int(rng.integers(1 << 30)))
     raise ValueError(kind)
+
+
+def mnhs_reference(blocked: np.ndarray, s, g, alpha: int):
+    """Plain-Python MNHS on the 8-connected unit grid, written from the paper's listing (section 2).
+
+    Step 5: every round the open list's key range [k_min, k_max] is cut into alpha equal bands; neuron 1
+    takes the best vertex, neuron i (i >= 2) the best vertex whose key lies in band i (the last band is
+    closed above), a vertex taken once per round. Step 6: stop when a neuron holds the goal. Steps 10-15:
+    a move to a vertex already open or closed with an equal or better key is discarded, otherwise the
+    vertex is (re-)opened with the new parent, so a closed vertex reached more cheaply is expanded again.
+    Ties between equal keys go to the earlier push. Key f = g + h, h Euclidean to the goal (eq. 1).
+    Returns (order [row, col] of the last expansion step, expansions before the goal, path length) or None.
+    """
+    ny, nx = blocked.shape
+    gx, gy = g
+    key, gcost, tie, state = {}, {}, {}, {}  # state: 1 open, 2 closed
+    counter = [0]
+
+    def push(v, gv):
+        gcost[v] = gv
+        key[v] = gv + math.hypot(v[0] - gx, v[1] - gy)
+        tie[v] = counter[0]
+        counter[0] += 1
+        state[v] = 1
+
+    push(tuple(s), 0.0)
+    order = np.zeros(blocked.shape, np.int32)
+    step = 0
+    while True:
+        opened = sorted((v for v, st in state.items() if st == 1), key=lambda v: (key[v], tie[v]))
+        if not opened:
+            return None
+        sel = [opened[0]]
+        kmin, kmax = key[opened[0]], key[opened[-1]]
+        width = (kmax - kmin) / alpha
+        if alpha > 1 and width > 0:
+            for b in range(1, alpha):
+                lo = kmin + b * width
+                inband = [v for v in opened if key[v] >= lo and (b == alpha - 1 or key[v] < lo + width)]
+                if inband and inband[0] not in sel:
+                    sel.append(inband[0])
+        if tuple(g) in sel:
+            return order, step, gcost[tuple(g)]
+        for n in sel:
+            if state.get(n) != 1:
+                continue
+            state[n] = 2
+            step += 1
+            order[n[1], n[0]] = step
+            x, y = n
+            for dx, dy in OFFS:
+                X, Y = x + dx, y + dy
+                if not (0 <= X < nx and 0 <= Y < ny) or blocked[Y, X]:
+                    continue
+                if dx and dy and (blocked[y, X] or blocked[Y, x]):
+                    continue
+                m = (X, Y)
+                gm = gcost[n] + math.hypot(dx, dy)
+                km = gm + math.hypot(X - gx, Y - gy)
+                if m in state and key[m] <= km:
+                    continue
+                push(m, gm)

@@ -141,3 +141,91 @@ def test_params_are_validated():
     for bad in ({"alpha": 0}, {"beta": -1}, {"chunk": 0}, {"fitness": "x"}, {"fitness_scale": 0}):
         with pytest.raises(ValueError):
             HMNHSParams(**bad)
+
+
+def _scatter_120():
+    rng = np.random.default_rng(8)
+    b = rng.random((120, 120)) < 0.15
+    b[:3, :3] = False
+    b[-3:, -3:] = False
+    return b, CSpaceGrid(b), (1.5, 1.5), (118.5, 118.5)
+
+
+@pytest.mark.parametrize("mode", ["log", "literal"])
+def test_search_key_at_the_goal_is_eq5_of_the_found_path(mode):
+    """The kernel ranks by eq. 5 of the path so far: its key at the goal, read back as C, equals
+    ``path_fitness`` (eq. 4: the product of the path cells' grayness; eq. 5) of the path it returns."""
+    from mnhs_ompl.hierarchy.fitness import path_fitness
+    from mnhs_ompl.search.mnhs import SearchState, _fmax
+
+    _, grid, s, g = _scatter_120()
+    cm = CellMap(grid, 30)
+    cm.decompose(np.arange(cm.n))  # mixed sizes and gray values along the way
+    fmax = _fmax(grid)
+    # one neuron: with several, the goal can be popped while a vertex of its chain waits re-opened with
+    # a better key, and the chain then no longer matches the key the goal was reached with
+    st = SearchState(cm, s, g, alpha=1, mode=mode, fitness_scale=120.0, fmax=fmax)
+    st.seed_start()
+    st.run()
+    cells = st.path_to(st.goal_leaf)
+    grays = cm.gray[cells]
+    assert grays.min() < 1.0  # the test means something only when grayness enters
+    pf = path_fitness(float(st.g[st.goal_leaf]), grays, mode=mode, scale=120.0, fmax=fmax)
+    assert pf.grayness == pytest.approx(float(np.prod(grays)))
+    key = float(st.key[st.goal_leaf])
+    c = key if mode == "literal" else 1.0 - np.exp(-key)
+    assert c == pytest.approx(pf.fitness, rel=1e-12)
+    fn = pf.cost / fmax if mode == "literal" else 1.0 - np.exp(-pf.cost / 120.0)
+    assert pf.fitness == pytest.approx(fn * pf.grayness + 1.0 - pf.grayness)
+
+
+def test_beta_points_are_spread_from_best_to_worst_and_seed_the_next_generation():
+    """Section 3.4: beta open vertices from the best to the worst cost; their traced paths join the
+    reduced graph set, so more beta hands more vertices to the next generation."""
+    from mnhs_ompl.hierarchy.transfer import select_beta
+    from mnhs_ompl.search.mnhs import SearchState
+
+    _, grid, s, g = _scatter_120()
+    st = SearchState(CellMap(grid, 10), s, g, alpha=5, mode="log", fitness_scale=40.0)
+    st.seed_start()
+    st.run(max_rounds=40)
+    order = st.open_in_order()
+    assert order.size > 20
+    picks = select_beta(st, 6)
+    assert picks.size == 6
+    assert picks[0] == order[0] and picks[-1] == order[-1]
+    assert np.all(np.diff(st.key[picks]) >= 0)
+    assert select_beta(st, 0).size == 0
+    passed = [hmnhs(grid, s, g, HMNHSParams(chunk=30, beta=beta)).generations[1].passed for beta in (0, 3, 10)]
+    assert passed[0] < passed[1] < passed[2]
+
+
+def test_paper_literal_sets_every_setting_to_the_paper():
+    p, d = HMNHSParams.paper_literal(), HMNHSParams()
+    assert (p.fitness, p.refine_free, p.refine_depth) == ("literal", True, 1)
+    assert (d.fitness, d.refine_free, d.refine_depth) == ("log", False, None)
+    assert HMNHSParams.paper_literal(chunk=7).chunk == 7
+    _, grid, s, g = _scatter_120()
+    lit = hmnhs(grid, s, g, HMNHSParams.paper_literal(chunk=30))
+    dflt = hmnhs(grid, s, g, HMNHSParams(chunk=30))
+    # one split per generation, free cells too: many more generations to reach unit-size path cells
+    assert len(lit.generations) > 3 * len(dflt.generations)
+
+
+@pytest.mark.parametrize("literal", [False, True])
+def test_every_decomposable_path_cell_is_split_before_the_next_generation(literal):
+    """Section 3.3: the cells of a generation's path are decomposed into 4 (default: the gray ones,
+    paper: all of them), so none of them is a leaf afterwards (splits are never undone)."""
+    _, grid, s, g = _scatter_120()
+    p = HMNHSParams.paper_literal(chunk=30) if literal else HMNHSParams(chunk=30)
+    res = hmnhs(grid, s, g, p)
+    cm = res.cellmap
+    assert len(res.generations) >= 2
+    for t in res.generations[:-1]:
+        big = (cm.w[t.cells] > 1) | (cm.h[t.cells] > 1)
+        gray = cm.gray[t.cells] < 1.0
+        todo = big & (gray | literal)
+        assert todo.any()
+        assert not cm.alive[t.cells[todo]].any()
+        if not literal:  # our default keeps fully free cells whole
+            assert cm.alive[t.cells[big & ~gray]].all()

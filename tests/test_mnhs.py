@@ -46,20 +46,54 @@ def test_alpha_one_is_optimal_and_every_alpha_is_complete(kind):
 
 
 def test_many_neurons_explore_more_broadly_before_the_goal():
-    # an open field with the goal behind a long wall: A* dives at the wall, many neurons spread out
+    # an open field with the goal behind a long wall: A* dives at the wall, more neurons spread out
     b = np.zeros((40, 40), bool)
     b[5:35, 20] = True
     grid = CSpaceGrid(b)
     s, g = (2.5, 20.5), (37.5, 20.5)
-    a1 = mnhs(CellMap(grid, 1), s, g, alpha=1, record_order=True)
-    a50 = mnhs(CellMap(grid, 1), s, g, alpha=50, record_order=True)
-    # the explored cells of a large alpha reach further back (away from the goal) than those of A*
-    def back_reach(res):
-        cm_x = np.arange(40 * 40) % 40
-        explored = res.order[: 1600] > 0
-        return cm_x[explored].min()
-    assert back_reach(a50) <= back_reach(a1)
-    assert a50.length >= a1.length - 1e-9
+    runs = {a: mnhs(CellMap(grid, 1), s, g, alpha=a, record_order=True) for a in (1, 5, 50)}
+    distinct = {a: int(np.count_nonzero(r.order)) for a, r in runs.items()}
+    # the higher cost bands get their own neurons, so strictly more of the field is explored
+    assert distinct[1] < distinct[5] < distinct[50]
+    # and vertices are re-expanded (steps 11-15: a closed vertex reached more cheaply is re-opened)
+    assert runs[5].expanded > distinct[5]
+    assert runs[1].expanded == distinct[1]  # A* with a consistent heuristic never re-opens
+
+
+@pytest.mark.parametrize("kind", ["random", "blocks", "maze"])
+def test_kernel_follows_the_listing_expansion_for_expansion(kind):
+    """The numba MNHS expands the same vertices in the same order as a plain-Python transcription of the
+    paper's listing (``reference.mnhs_reference``): step 5 (the best vertex plus the best vertex of each
+    of the other alpha - 1 equal cost bands), step 6, steps 10-15 (discard, re-open)."""
+    from reference import mnhs_reference
+
+    rng = np.random.default_rng(5 + len(kind))
+    compared = reopened = 0
+    for _ in range(12):
+        b = random_map(rng, int(rng.integers(6, 28)), int(rng.integers(6, 28)), kind)
+        if (~b).sum() < 2:
+            continue
+        s, g = _endpoints(rng, b)
+        for alpha in (2, 3, 5, 8):
+            ref = mnhs_reference(b, s, g, alpha)
+            cm = CellMap(CSpaceGrid(b), 1)
+            su, gu = (s[0] + 0.5, s[1] + 0.5), (g[0] + 0.5, g[1] + 0.5)
+            if ref is None:
+                with pytest.raises(NoPathError):
+                    mnhs(cm, su, gu, alpha=alpha)
+                continue
+            r = mnhs(cm, su, gu, alpha=alpha, record_order=True)
+            order = np.zeros(b.shape, np.int32)
+            ids = np.arange(cm.n)
+            order[cm.y0[ids], cm.x0[ids]] = r.order[ids]
+            assert r.expanded == ref[1]
+            assert np.array_equal(order, ref[0])
+            assert r.length == pytest.approx(ref[2], abs=1e-9)
+            compared += 1
+            reopened += r.expanded > np.count_nonzero(order)
+    assert compared >= 10
+    if kind != "maze":  # a perfect maze has one path to every vertex: nothing to re-open
+        assert reopened >= 1  # the re-opening branch was exercised
 
 
 def test_endpoints_and_stop():
@@ -77,18 +111,31 @@ def test_endpoints_and_stop():
              stop=lambda: True)
 
 
-def test_log_fitness_prefers_free_cells_over_gray_ones():
-    # two corridors of coarse cells; the direct one is gray, the detour is free
+def _two_corridors():
+    # a wall with the gap at the top; the short way along the bottom runs through gray 4 x 4 cells
     b = np.zeros((40, 40), bool)
-    b[0:30, 18:22] = True  # wall with the gap at the top, and the short way through gray cells
+    b[0:30, 18:22] = True
     b[10:30:3, 16] = True
-    grid = CSpaceGrid(b)
+    return CSpaceGrid(b), (2.0, 2.0), (38.0, 2.0)
+
+
+@pytest.mark.parametrize("mode,scale", [("log", 1e6), ("literal", 1.0)])
+def test_fitness_prefers_free_cells_over_gray_ones(mode, scale):
+    """Eq. 4-5: when distance is cheap (log with a huge K; literal f / f_max is ~0.01 here) the grayness
+    decides, so the search takes the all-free detour that plain distance (eq. 1) does not."""
+    grid, s, g = _two_corridors()
     cm = CellMap(grid, 4)
-    s, g = (2.0, 2.0), (38.0, 2.0)
-    r = mnhs(cm, s, g, alpha=1, mode="log", fitness_scale=1e6)  # distance almost free: grayness decides
-    assert np.all(cm.gray[r.cells] > 0)
-    grey = float(np.prod(cm.gray[r.cells]))
-    r2 = mnhs(CellMap(grid, 4), s, g, alpha=1, mode="distance")
+    r = mnhs(cm, s, g, alpha=1, mode=mode, fitness_scale=scale)
+    assert float(np.prod(cm.gray[r.cells])) == 1.0
     cm2 = CellMap(grid, 4)
-    grey2 = float(np.prod(cm2.gray[r2.cells]))
-    assert grey >= grey2
+    r2 = mnhs(cm2, s, g, alpha=1, mode="distance")
+    assert float(np.prod(cm2.gray[r2.cells])) < 0.5
+    assert r.length > r2.length + 20  # the detour is long: only grayness can make it the choice
+
+
+def test_log_fitness_trades_distance_against_grayness():
+    """With K = 16 (4 x chunk) one unit of -ln(grayness) is worth 16 cells: the short gray way wins."""
+    grid, s, g = _two_corridors()
+    cm = CellMap(grid, 4)
+    r = mnhs(cm, s, g, alpha=1, mode="log", fitness_scale=16.0)
+    assert float(np.prod(cm.gray[r.cells])) < 1.0
