@@ -156,12 +156,12 @@ def test_search_key_at_the_goal_is_eq5_of_the_found_path(mode):
     """The kernel ranks by eq. 5 of the path so far: its key at the goal, read back as C, equals
     ``path_fitness`` (eq. 4: the product of the path cells' grayness; eq. 5) of the path it returns."""
     from mnhs_ompl.hierarchy.fitness import path_fitness
-    from mnhs_ompl.search.mnhs import SearchState, _fmax
+    from mnhs_ompl.search.mnhs import SearchState, fitness_bound
 
     _, grid, s, g = _scatter_120()
     cm = CellMap(grid, 30)
     cm.decompose(np.arange(cm.n))  # mixed sizes and gray values along the way
-    fmax = _fmax(grid)
+    fmax = fitness_bound(grid)
     # one neuron: with several, the goal can be popped while a vertex of its chain waits re-opened with
     # a better key, and the chain then no longer matches the key the goal was reached with
     st = SearchState(cm, s, g, alpha=1, mode=mode, fitness_scale=120.0, fmax=fmax)

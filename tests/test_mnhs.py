@@ -139,3 +139,32 @@ def test_log_fitness_trades_distance_against_grayness():
     cm = CellMap(grid, 4)
     r = mnhs(cm, s, g, alpha=1, mode="log", fitness_scale=16.0)
     assert float(np.prod(cm.gray[r.cells])) < 1.0
+
+
+def test_one_search_stopped_under_mnhs_error():
+    import importlib
+
+    from mnhs_ompl import errors, search
+
+    mnhs_module = importlib.import_module("mnhs_ompl.search.mnhs")
+
+    assert search.SearchStopped is mnhs_module.SearchStopped is errors.SearchStopped
+    assert issubclass(errors.SearchStopped, errors.MnhsError)
+
+
+def test_search_state_reports_a_public_result():
+    from mnhs_ompl.search.mnhs import SearchResult, SearchState
+
+    b = np.zeros((6, 6), bool)
+    b[:, 3] = True
+    cm = CellMap(CSpaceGrid(b), 1)
+    st = SearchState(cm, (0.5, 0.5), (5.5, 5.5))
+    st.seed_start()
+    assert st.run() is SearchResult.EXHAUSTED
+    b[0, 3] = False
+    cm = CellMap(CSpaceGrid(b), 1)
+    st = SearchState(cm, (0.5, 0.5), (5.5, 5.5))
+    st.seed_start()
+    assert st.run_until(lambda: True) is SearchResult.STOPPED
+    assert st.run() is SearchResult.FOUND
+    assert st.path_to(st.goal_leaf)[-1] == st.goal_leaf

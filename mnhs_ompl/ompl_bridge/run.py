@@ -31,11 +31,10 @@ from mnhs_ompl.ompl_bridge.baselines import (
     SAMPLING,
     check_planner_name,
     make_planner,
-    require_available,
 )
 from mnhs_ompl.ompl_bridge.baselines import simplify as simplify_path
 from mnhs_ompl.ompl_bridge.spaces import make_problem
-from mnhs_ompl.ompl_bridge.validity import FclChecker
+from mnhs_ompl.collision import FclChecker
 from mnhs_ompl.outcome import PlanOutcome
 
 _STATUS = {
@@ -110,7 +109,6 @@ def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = 
                 **settings: Any) -> PlanOutcome:
     """Plan ``world`` with the named planner for at most ``time_limit`` seconds (see the module docstring)."""
     key = check_planner_name(planner)
-    require_available(key)
     if not time_limit > 0:
         raise MnhsError(f"time limit must be positive, got {time_limit}")
     if seed is not None:
@@ -143,9 +141,7 @@ def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = 
     res = getattr(p, "last_result", None)
     gens = getattr(res, "generations", None)
     if gens:
-        from mnhs_ompl.planning import generations_json
-
-        outcome.generations = generations_json(world.resolution, gens)
+        outcome.generations = [t.to_json(world.resolution) for t in gens]
         extra["result"] = res
     if not ss.haveSolutionPath() or status not in ("exact", "approximate"):
         if status == "timeout" and not outcome.message:
