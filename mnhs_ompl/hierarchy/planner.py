@@ -31,13 +31,13 @@ from typing import Callable
 import numpy as np
 
 from mnhs_ompl.cells import CellMap
+from mnhs_ompl.cspace import CSpaceGrid, check_endpoints
 from mnhs_ompl.errors import NoPathError, SearchStopped
-from mnhs_ompl.grid import CSpaceGrid
 from mnhs_ompl.hierarchy.fitness import path_fitness
 from mnhs_ompl.hierarchy.trace import GenerationTrace
 from mnhs_ompl.hierarchy.transfer import reduced_graph_set, select_beta, traced_cells
 from mnhs_ompl.paths import geometric_path, polyline_length, raw_path
-from mnhs_ompl.search.mnhs import SearchResult, SearchState, Transfer, check_endpoints, fitness_bound
+from mnhs_ompl.search.mnhs import SearchResult, SearchState, Transfer, fitness_bound
 
 
 @dataclass(frozen=True)
