@@ -2,9 +2,10 @@
 process, serial / ``--workers 2`` / a local Ray cluster, merged with OMPL's statistics script; crashed
 tasks reported, retried once, the rest kept; campaign files checked field by field.
 
-Crashes come from the test-only planners of ``mnhs_ompl.bench._test_planners`` (admitted with
-``MNHS_BENCH_TEST_PLANNERS=1``): ``_abort_once`` aborts its process in the second run of its first
-attempt (the retry succeeds), ``_segv`` raises SIGSEGV in the second run of every attempt.
+Crashes come from the planner factories of ``tests/crash_planners.py`` (campaign entries
+``factory: crash_planners:...``, this folder on ``PYTHONPATH``): ``abort_once`` aborts its process in the
+second run of its first attempt (the retry succeeds), ``segv`` raises SIGSEGV in the second run of every
+attempt.
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from mnhs_ompl.bench.campaign import TEST_PLANNERS_ENV, bundled_campaigns, load_campaign, parse_campaign
+from mnhs_ompl.bench.campaign import bundled_campaigns, load_campaign, parse_campaign
 from mnhs_ompl.bench.campaign_run import run_campaign
 from mnhs_ompl.bench.execute import LocalPool
 from mnhs_ompl.bench.stats import run_keys
@@ -26,25 +27,35 @@ from mnhs_ompl.errors import CampaignError
 
 MNHS = [str(Path(sys.executable).with_name("mnhs"))]
 HAVE_RAY = importlib.util.find_spec("ray") is not None
+TESTS = str(Path(__file__).resolve().parent)
+ABORT_ONCE = {"factory": "crash_planners:abort_once", "name": "TestAbortOnce"}
+SEGV = {"factory": "crash_planners:segv", "name": "TestSegv"}
 
 #: runs=2, 0.2 s: two planners that succeed, one grid planner, one task that recovers, one that never does
 SMALL = {"name": "small-test", "worlds": ["small"], "runs": 2, "time_limit": 0.2, "seed": 7,
-         "planners": ["rrtconnect", {"planner": "hmnhs", "settings": {"chunk": 25}}, "_abort_once", "_segv"]}
+         "planners": ["rrtconnect", {"planner": "hmnhs", "settings": {"chunk": 25}}, ABORT_ONCE, SEGV]}
 OK_PLANNERS = ["geometric_RRTConnect", "geometric_HMNHS[a5,b10,c25]", "geometric_TestAbortOnce"]
 EXPECTED_ROWS = sorted(("small", p, i) for p in OK_PLANNERS for i in range(2))
 
 
+def _with_tests_on_path(env) -> None:
+    """The crash factories' module importable in this process and in every task's process."""
+    if TESTS not in sys.path:
+        sys.path.insert(0, TESTS)
+    env.setenv("PYTHONPATH", os.pathsep.join(p for p in (TESTS, os.environ.get("PYTHONPATH", "")) if p))
+
+
 @pytest.fixture
 def campaign(monkeypatch):
-    monkeypatch.setenv(TEST_PLANNERS_ENV, "1")
+    _with_tests_on_path(monkeypatch)
     return parse_campaign(SMALL, "<test>")
 
 
 def _check_campaign_result(res, out: Path) -> None:
-    assert [r.task.name for r in res.failed] == ["small/_segv"]
+    assert [r.task.name for r in res.failed] == ["small/TestSegv"]
     seg = res.failed[0]
     assert [a.reason for a in seg.attempts] == ["crashed (SIGSEGV)"] * 2
-    assert [r.task.name for r in res.recovered] == ["small/_abort_once"]
+    assert [r.task.name for r in res.recovered] == ["small/TestAbortOnce"]
     assert res.recovered[0].attempts[0].reason == "crashed (SIGABRT)"
     # the crashed attempts' first runs never reach the database; every other run does, exactly once
     assert run_keys(res.database) == EXPECTED_ROWS
@@ -54,11 +65,11 @@ def _check_campaign_result(res, out: Path) -> None:
     finally:
         con.close()
     assert sorted(p.name for p in (out / "logs").iterdir()) == [
-        "000-small--rrtconnect.log", "001-small--hmnhs_chunk=25_.log", "002-small--_abort_once.log"]
+        "000-small--rrtconnect.log", "001-small--hmnhs_chunk=25_.log", "002-small--TestAbortOnce.log"]
     assert sorted(p.name for p in (out / "failures").iterdir()) == [
-        "002-small--_abort_once.attempt1.txt", "003-small--_segv.attempt1.txt",
-        "003-small--_segv.attempt2.txt"]
-    assert "reason: crashed (SIGSEGV)" in (out / "failures" / "003-small--_segv.attempt2.txt").read_text()
+        "002-small--TestAbortOnce.attempt1.txt", "003-small--TestSegv.attempt1.txt",
+        "003-small--TestSegv.attempt2.txt"]
+    assert "reason: crashed (SIGSEGV)" in (out / "failures" / "003-small--TestSegv.attempt2.txt").read_text()
     summ = {s.planner: s for s in res.summaries["small"]}
     assert list(summ) == [p.removeprefix("geometric_") for p in OK_PLANNERS]  # campaign order
     assert all(s.runs == 2 and s.successes == 2 for s in summ.values())
@@ -72,8 +83,8 @@ def test_campaign_locally_keeps_every_finished_run_and_reports_the_crash(campaig
                        on_attempt=lambda rep, r, final: seen.append((rep.task.name, r.ok, final)))
     _check_campaign_result(res, tmp_path)
     assert sorted(seen) == sorted([("small/rrtconnect", True, True), ("small/hmnhs(chunk=25)", True, True),
-                                   ("small/_abort_once", False, False), ("small/_abort_once", True, True),
-                                   ("small/_segv", False, False), ("small/_segv", False, True)])
+                                   ("small/TestAbortOnce", False, False), ("small/TestAbortOnce", True, True),
+                                   ("small/TestSegv", False, False), ("small/TestSegv", False, True)])
 
 
 @pytest.mark.skipif(not HAVE_RAY, reason="ray is not installed (pip install '.[ray]')")
@@ -97,21 +108,23 @@ def test_rerun_into_the_same_folder_replaces_the_database(tmp_path):
 
 def test_cli_workers_prints_progress_tables_and_the_failure_summary(tmp_path, monkeypatch):
     camp = tmp_path / "c.yaml"
-    camp.write_text("worlds: [small]\nruns: 2\ntime_limit: 0.1\nplanners: [rrtconnect, _segv]\n")
-    env = {**os.environ, TEST_PLANNERS_ENV: "1"}
+    camp.write_text("worlds: [small]\nruns: 2\ntime_limit: 0.1\nplanners: [rrtconnect, "
+                    "{factory: 'crash_planners:segv'}]\n")
+    _with_tests_on_path(monkeypatch)
+    env = dict(os.environ)
     cmd = [*MNHS, "bench", "--campaign", str(camp), "--workers", "2", "-o", str(tmp_path / "o")]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=300, env=env)
     assert proc.returncode == 1, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert "2 local processes" in proc.stdout and "tasks" in proc.stdout and "2/2" in proc.stdout
     assert "RRTConnect" in proc.stdout and "100% (2/2)" in proc.stdout
-    assert "task small/_segv failed, retrying once: crashed (SIGSEGV)" in proc.stdout
+    assert "task small/crash_planners:segv failed, retrying once: crashed (SIGSEGV)" in proc.stdout
     assert "1/2 tasks done" in proc.stdout and "1 failed" in proc.stdout
-    assert "small/_segv: attempt 1: crashed (SIGSEGV); attempt 2: crashed (SIGSEGV)" in proc.stderr
+    assert "small/crash_planners:segv: attempt 1: crashed (SIGSEGV); attempt 2: crashed (SIGSEGV)" in proc.stderr
     assert "Traceback" not in proc.stderr and "nanobind" not in proc.stdout + proc.stderr
     assert (tmp_path / "o" / "small.png").is_file()
-    monkeypatch.setenv(TEST_PLANNERS_ENV, "1")
     again = load_campaign(tmp_path / "o" / "campaign.yaml")  # the campaign as run reads back
-    assert [p.planner for p in again.planners] == ["rrtconnect", "_segv"] and again.runs == 2
+    assert [p.planner for p in again.planners] == ["rrtconnect", "crash_planners:segv"] and again.runs == 2
+    assert [p.factory for p in again.planners] == [False, True]
 
 
 def test_cli_ray_without_ray_says_how_to_install_it(monkeypatch, capsys):
@@ -174,7 +187,12 @@ BASE = {"worlds": ["small"], "planners": ["rrtconnect"]}
     ({"worlds": [{"file": "small"}]}, "worlds[0].file", "unknown field"),
     ({"planners": "rrtconnect"}, "planners", "non-empty list"),
     ({"planners": ["rrtstr"]}, "planners[0].planner", "unknown planner 'rrtstr'"),
-    ({"planners": [{"settings": {}}]}, "planners[0].planner", "missing"),
+    ({"planners": [{"settings": {}}]}, "planners[0].planner", "either planner"),
+    ({"planners": [{"planner": "prm", "factory": "crash_planners:segv"}]}, "planners[0].planner",
+     "either planner"),
+    ({"planners": [{"factory": "crash_planners"}]}, "planners[0].factory", "not 'module:callable'"),
+    ({"planners": [{"factory": "no_such_module_xyz:f"}]}, "planners[0].factory", "cannot import"),
+    ({"planners": [{"factory": "crash_planners:nothing"}]}, "planners[0].factory", "no planner factory"),
     ({"planners": [{"planner": "hmnhs", "settings": {"chunkk": 3}}]}, "planners[0].settings", "chunkk"),
     ({"planners": [{"planner": "hmnhs", "settings": {"chunk": -3}}]}, "planners[0].settings",
      "chunk must be"),
@@ -187,10 +205,10 @@ BASE = {"worlds": ["small"], "planners": ["rrtconnect"]}
     ({"planners": ["rrtstar", {"planner": "rrtstar", "settings": {"goal_bias": 0.2}}]}, "planners[1]",
      "same name 'RRTstar'"),
     ({"planners": [{"planner": "prm", "runs": 0}]}, "planners[0].runs", "must be >= 1"),
-    ({"planners": ["_segv"]}, "planners[0].planner", f"set {TEST_PLANNERS_ENV}=1"),
+    ({"planners": ["_segv"]}, "planners[0].planner", "unknown planner '_segv'"),
 ])
 def test_campaign_errors_name_file_field_and_value(change, field, needle, monkeypatch):
-    monkeypatch.delenv(TEST_PLANNERS_ENV, raising=False)
+    _with_tests_on_path(monkeypatch)
     e = _error({**BASE, **change})
     assert e.file == "c.yaml" and e.field == field, str(e)
     assert needle in str(e) and str(e).startswith(f"c.yaml: field '{field}': ")

@@ -19,11 +19,12 @@ A campaign is a YAML mapping::
         name: HMNHS-c500              # optional; the planner's name in the log and database
         runs: 5                       # optional overrides of runs / time_limit for this planner
         time_limit: 10
+      - factory: mypkg.planners:make  # instead of planner: your own ob.Planner, see ``runner.load_factory``
 
 World entries are bundled names or paths relative to the campaign file. Every field is checked before
 anything runs: a ``CampaignError`` names the file, the field (``planners[2].settings``) and the value.
-Planner settings are checked by building each planner once over a stand-in SE2 space, which also gives
-the name it will have in the database; two configurations with one name would merge there, so that is
+Planner names are ``mnhs_ompl.registry``'s. Planner settings are checked by building each planner once over
+a stand-in SE2 space, which also gives the name it will have in the database; two configurations with one name would merge there, so that is
 an error too (give them ``name``).
 
 Bundled campaigns (``mnhs bench --campaign NAME``) are the files in ``mnhs_ompl/bench/campaigns/``.
@@ -32,7 +33,6 @@ The unit of work is a ``Task``: one (world, planner configuration), i.e. one OMP
 from __future__ import annotations
 
 import math
-import os
 import re
 from dataclasses import dataclass, field
 from importlib import resources
@@ -46,10 +46,8 @@ from mnhs_ompl.errors import CampaignError, MnhsError, WorldError
 
 TOP_FIELDS = {"name", "description", "worlds", "planners", "runs", "time_limit", "memory_mb", "simplify",
               "seed", "retries", "task_timeout"}
-PLANNER_FIELDS = {"planner", "name", "settings", "runs", "time_limit"}
+PLANNER_FIELDS = {"planner", "factory", "name", "settings", "runs", "time_limit"}
 WORLD_FIELDS = {"world", "query"}
-#: environment variable that admits the test-only planners of ``_test_planners`` in a campaign
-TEST_PLANNERS_ENV = "MNHS_BENCH_TEST_PLANNERS"
 
 
 @dataclass(frozen=True)
@@ -64,12 +62,13 @@ class WorldEntry:
 
 @dataclass(frozen=True)
 class PlannerEntry:
-    planner: str  # normalised planner name (``check_planner_name``)
+    planner: str  # normalised planner name (``check_planner_name``), or the factory's "module:callable"
     settings: dict[str, Any] = field(default_factory=dict)
     name: str | None = None  # explicit name in the log
     runs: int | None = None
     time_limit: float | None = None
     log_name: str = ""  # the name the planner has in OMPL's log (explicit or its own)
+    factory: bool = False  # ``planner`` is a "module:callable" planner factory
 
     @property
     def label(self) -> str:
@@ -81,13 +80,13 @@ class PlannerEntry:
         return f"{self.planner}(" + ",".join(f"{k}={v}" for k, v in self.settings.items()) + ")"
 
     def to_data(self) -> Any:
-        d: dict[str, Any] = {"planner": self.planner}
+        d: dict[str, Any] = {"factory" if self.factory else "planner": self.planner}
         for key in ("name", "runs", "time_limit"):
             if getattr(self, key) is not None:
                 d[key] = getattr(self, key)
         if self.settings:
             d["settings"] = dict(self.settings)
-        return d if len(d) > 1 else self.planner
+        return d if len(d) > 1 or self.factory else self.planner
 
 
 @dataclass(frozen=True)
@@ -329,13 +328,8 @@ def _probe_si() -> Any:
     return _PROBE["si"]
 
 
-def allow_test_planners() -> bool:
-    return os.environ.get(TEST_PLANNERS_ENV, "") not in ("", "0")
-
-
 def _planners(rd: _Reader, items: Any) -> list[PlannerEntry]:
-    from mnhs_ompl.bench import _test_planners
-    from mnhs_ompl.bench.runner import build_planner
+    from mnhs_ompl.bench.runner import build_planner, load_factory
     from mnhs_ompl.ompl_bridge.baselines import check_planner_name
 
     if not isinstance(items, list) or not items:
@@ -345,11 +339,13 @@ def _planners(rd: _Reader, items: Any) -> list[PlannerEntry]:
     for i, item in enumerate(items):
         fld = f"planners[{i}]"
         obj = {"planner": item} if isinstance(item, str) else rd.mapping(item, fld, PLANNER_FIELDS)
-        if "planner" not in obj:
-            raise rd.err(f"{fld}.planner", None, "missing (required)")
-        raw = obj["planner"]
-        if not isinstance(raw, str):
-            raise rd.err(f"{fld}.planner", raw, "must be a planner name")
+        if ("planner" in obj) == ("factory" in obj):
+            raise rd.err(f"{fld}.planner", None, "give either planner (a name) or factory (module:callable)")
+        kind = "factory" if "factory" in obj else "planner"
+        raw = obj[kind]
+        if not isinstance(raw, str) or not raw.strip():
+            raise rd.err(f"{fld}.{kind}", raw, "must be a planner name" if kind == "planner" else
+                         "must be 'module:callable'")
         settings = obj.get("settings", {}) or {}
         if not isinstance(settings, dict) or not all(isinstance(k, str) for k in settings):
             raise rd.err(f"{fld}.settings", settings, "must be a mapping of setting names to values")
@@ -359,16 +355,17 @@ def _planners(rd: _Reader, items: Any) -> list[PlannerEntry]:
         label = rd.text(obj, "name", f"{fld}.name", None)
         runs = rd.integer(obj, "runs", f"{fld}.runs", None, 1)
         tl = rd.positive(obj, "time_limit", f"{fld}.time_limit", None)
-        test_only = _test_planners.is_test_planner(raw)
-        if test_only and not allow_test_planners():
-            raise rd.err(f"{fld}.planner", raw, f"test-only planner (set {TEST_PLANNERS_ENV}=1 to use it)")
         try:
-            key = raw.strip().lower() if test_only else check_planner_name(raw)
+            if kind == "factory":
+                key = raw.strip()
+                make = load_factory(key)
+            else:
+                key = check_planner_name(raw)
         except MnhsError as e:
-            raise rd.err(f"{fld}.planner", raw, str(e)) from None
+            raise rd.err(f"{fld}.{kind}", raw, str(e)) from None
         try:
-            if test_only:
-                log_name = label or _test_planners.log_name(key)
+            if kind == "factory":
+                log_name = make(_probe_si(), None, dict(settings), label).getName()
             else:
                 log_name = build_planner(key, _probe_si(), None, dict(settings), label).getName()
         except Exception as e:  # a bad setting: any error the constructor or an OMPL setter raises
@@ -378,5 +375,5 @@ def _planners(rd: _Reader, items: Any) -> list[PlannerEntry]:
             raise rd.err(fld, item, f"planners[{names[log_name]}] has the same name {log_name!r} in the "
                                     "database; give one of them a distinct 'name'")
         names[log_name] = i
-        out.append(PlannerEntry(key, dict(settings), label, runs, tl, log_name))
+        out.append(PlannerEntry(key, dict(settings), label, runs, tl, log_name, kind == "factory"))
     return out

@@ -107,7 +107,8 @@ AttemptCallback = Callable[[TaskReport, AttemptResult, bool], None]
 def task_spec(task: Task, attempt: int) -> dict[str, Any]:
     """What ``mnhs_ompl.bench.task`` needs besides the world: plain JSON values."""
     p = task.planner
-    return {"task": task.name, "attempt": attempt, "planner": p.planner, "settings": dict(p.settings),
+    return {"task": task.name, "attempt": attempt, "planner": p.planner, "factory": p.factory,
+            "settings": dict(p.settings),
             "name": p.name, "runs": task.runs, "time_limit": task.time_limit, "memory_mb": task.memory_mb,
             "simplify": task.simplify, "seed": task.seed}
 

@@ -27,9 +27,10 @@ from typing import Any
 import ompl.tools as ot
 
 from mnhs_ompl.bench.stats import PlannerSummary, logs_to_database, read_summaries
+from mnhs_ompl.collision import FclChecker
+from mnhs_ompl.errors import MnhsError
 from mnhs_ompl.ompl_bridge.baselines import GRID, check_planner_name, make_planner
 from mnhs_ompl.ompl_bridge.spaces import make_problem
-from mnhs_ompl.collision import FclChecker
 
 
 @dataclass
@@ -48,6 +49,28 @@ RunCallback = Callable[[str, str, int, bool], None]
 
 #: one planner configuration of an experiment: (planner name, settings, name in the log or None)
 PlannerConfig = tuple[str, dict[str, Any], str | None]
+
+
+def load_factory(spec: str) -> Callable[..., Any]:
+    """The planner factory ``"module:callable"`` of a campaign entry (the module on the Python path of
+    the process that reads the campaign and of every task's process). It is called as
+    ``factory(si, world, settings, name, attempt=1, runs=1)``: the space information, the world (None
+    when the campaign is checked), the entry's settings and name, the task's attempt (1 = first) and runs;
+    it returns an ``ob.Planner``."""
+    import importlib
+
+    mod, sep, attr = spec.partition(":")
+    if not sep or not mod or not attr:
+        raise MnhsError(f"planner factory {spec!r} is not 'module:callable'")
+    try:
+        fn = getattr(importlib.import_module(mod), attr)
+    except ImportError as e:
+        raise MnhsError(f"cannot import the planner factory's module {mod!r} ({e})") from None
+    except AttributeError:
+        raise MnhsError(f"module {mod!r} has no planner factory {attr!r}") from None
+    if not callable(fn):
+        raise MnhsError(f"planner factory {spec!r} is not callable")
+    return fn
 
 
 def build_planner(key: str, si: Any, world: Any, settings: dict[str, Any], name: str | None = None) -> Any:

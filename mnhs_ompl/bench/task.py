@@ -23,8 +23,7 @@ def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
     """Run the experiment of ``spec`` in this process; returns its grid setup."""
     import ompl.util as ou
 
-    from mnhs_ompl.bench import _test_planners
-    from mnhs_ompl.bench.runner import benchmark_experiment, build_planner
+    from mnhs_ompl.bench.runner import benchmark_experiment, build_planner, load_factory
     from mnhs_ompl.ompl_bridge import set_ompl_log_level
 
     set_ompl_log_level("warn")
@@ -33,9 +32,12 @@ def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
     world = pickle.loads(Path(spec["world_file"]).read_bytes())
     key = spec["planner"]
     factory = build_planner
-    if _test_planners.is_test_planner(key):
-        _test_planners.CONTEXT.update(attempt=int(spec.get("attempt", 1)), runs=int(spec["runs"]))
-        factory = _test_planners.make_test_planner
+    if spec.get("factory"):
+        make = load_factory(key)
+        attempt, runs = int(spec.get("attempt", 1)), int(spec["runs"])
+
+        def factory(_key, si, world, settings, name):
+            return make(si, world, settings, name, attempt=attempt, runs=runs)
     return benchmark_experiment(world, [(key, dict(spec.get("settings") or {}), spec.get("name"))],
                                 spec["log"], runs=int(spec["runs"]), time_limit=float(spec["time_limit"]),
                                 memory_mb=float(spec["memory_mb"]), simplify=bool(spec["simplify"]),
