@@ -163,9 +163,9 @@ BASE = {"worlds": ["small"], "planners": ["rrtconnect"]}
 @pytest.mark.parametrize("change, field, needle", [
     ({"runz": 3}, "runz", "unknown field"),
     ({"runs": 0}, "runs", "must be >= 1"),
-    ({"runs": 2.5}, "runs", "must be an integer"),
+    ({"runs": 2.5}, "runs", "expected an integer"),
     ({"time_limit": -1}, "time_limit", "must be positive"),
-    ({"time_limit": "fast"}, "time_limit", "must be a number"),
+    ({"time_limit": "fast"}, "time_limit", "expected a number"),
     ({"seed": 0}, "seed", "must be >= 1"),
     ({"simplify": "yes"}, "simplify", "true or false"),
     ({"worlds": []}, "worlds", "non-empty list"),
@@ -198,7 +198,7 @@ def test_campaign_errors_name_file_field_and_value(change, field, needle, monkey
 
 def test_campaign_missing_required_field_and_not_a_mapping():
     assert _error({"worlds": ["small"]}).field == "planners"
-    assert "must be a mapping" in str(_error(["small"]))
+    assert "expected a mapping" in str(_error(["small"]))
     assert "empty campaign" in str(_error(None))
 
 
@@ -228,7 +228,7 @@ def test_cli_bad_campaign_file_is_one_line(tmp_path, capsys):
     f.write_text("worlds: [small]\nruns: zero\nplanners: [prm]\n")
     assert main(["bench", "--campaign", str(f)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and f"{f}: field 'runs': must be an integer (value: 'zero')" in err[0]
+    assert len(err) == 1 and f"{f}: field 'runs': expected an integer (value: 'zero')" in err[0]
 
 
 def test_a_log_the_statistics_script_rejects_fails_only_its_task(tmp_path):

@@ -31,7 +31,6 @@ The unit of work is a ``Task``: one (world, planner configuration), i.e. one OMP
 """
 from __future__ import annotations
 
-import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -41,7 +40,7 @@ from typing import Any
 
 import yaml
 
-from mnhs_ompl._yamlio import read_yaml
+from mnhs_ompl.yamlio import FieldReader, read_yaml
 from mnhs_ompl.errors import CampaignError, MnhsError, WorldError
 
 TOP_FIELDS = {"name", "description", "worlds", "planners", "runs", "time_limit", "memory_mb", "simplify",
@@ -195,73 +194,27 @@ def load_campaign(spec: str | Path, **overrides: Any) -> Campaign:
     return parse_campaign(data, path, base_dir=path.parent, default_name=path.stem)
 
 
-class _Reader:
-    def __init__(self, file: str | Path):
-        self.file = str(file)
-
-    def err(self, fld: str | None, value: Any, problem: str) -> CampaignError:
-        return CampaignError(self.file, fld, value, problem)
-
-    def mapping(self, obj: Any, fld: str | None, allowed: set[str]) -> dict:
-        if not isinstance(obj, dict):
-            raise self.err(fld, obj, "must be a mapping")
-        unknown = sorted(set(map(str, obj)) - allowed)
-        if unknown:
-            where = f"{fld}.{unknown[0]}" if fld else unknown[0]
-            raise self.err(where, obj[unknown[0]], f"unknown field (allowed: {', '.join(sorted(allowed))})")
-        return obj
-
-    def integer(self, obj: dict, key: str, fld: str, default: Any, minimum: int) -> Any:
-        v = obj.get(key, default)
-        if v is None and default is None:
-            return None
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise self.err(fld, v, "must be an integer")
-        if v < minimum:
-            raise self.err(fld, v, f"must be >= {minimum}")
-        return v
-
-    def positive(self, obj: dict, key: str, fld: str, default: Any) -> Any:
-        v = obj.get(key, default)
-        if v is None and default is None:
-            return None
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self.err(fld, v, "must be a number")
-        if not v > 0:
-            raise self.err(fld, v, "must be positive")
-        return float(v)
-
-    def text(self, obj: dict, key: str, fld: str, default: Any) -> Any:
-        v = obj.get(key, default)
-        if v is None and default is None:
-            return None
-        if not isinstance(v, str) or (key != "description" and not v.strip()):
-            problem = "must be a string" if key == "description" else "must be a non-empty string"
-            raise self.err(fld, v, problem)
-        return v.strip()
-
-
 def parse_campaign(data: Any, file: str | Path = "<campaign>", *, base_dir: str | Path | None = None,
                    default_name: str = "campaign") -> Campaign:
     """Check a campaign mapping (see the module docstring) and resolve its worlds and planners."""
-    rd = _Reader(file)
+    rd = FieldReader(file, CampaignError)
     if data is None:
         raise rd.err(None, data, "empty campaign")
     top = rd.mapping(data, None, TOP_FIELDS)
     for key in ("worlds", "planners"):
         if key not in top:
             raise rd.err(key, None, "missing (required)")
-    name = rd.text(top, "name", "name", default_name)
-    description = rd.text(top, "description", "description", "")
-    runs = rd.integer(top, "runs", "runs", 10, 1)
-    time_limit = rd.positive(top, "time_limit", "time_limit", 5.0)
-    memory = rd.positive(top, "memory_mb", "memory_mb", 4096.0)
+    name = rd.text(top, "name", "name", default=default_name, nonempty=True)
+    description = rd.text(top, "description", "description", default="")
+    runs = rd.integer(top, "runs", "runs", default=10, minimum=1)
+    time_limit = rd.number(top, "time_limit", "time_limit", default=5.0, positive=True)
+    memory = rd.number(top, "memory_mb", "memory_mb", default=4096.0, positive=True)
     simplify = top.get("simplify", False)
     if not isinstance(simplify, bool):
         raise rd.err("simplify", simplify, "must be true or false")
-    seed = rd.integer(top, "seed", "seed", None, 1)  # OMPL ignores seed 0
-    retries = rd.integer(top, "retries", "retries", 1, 0)
-    task_timeout = rd.positive(top, "task_timeout", "task_timeout", None)
+    seed = rd.integer(top, "seed", "seed", default=None, minimum=1)  # OMPL ignores seed 0
+    retries = rd.integer(top, "retries", "retries", default=1, minimum=0)
+    task_timeout = rd.number(top, "task_timeout", "task_timeout", default=None, positive=True)
     worlds = _worlds(rd, top["worlds"], Path(base_dir) if base_dir is not None else None)
     planners = _planners(rd, top["planners"])
     return Campaign(name=name, worlds=worlds, planners=planners, runs=runs, time_limit=time_limit,
@@ -270,7 +223,7 @@ def parse_campaign(data: Any, file: str | Path = "<campaign>", *, base_dir: str 
                     description=description, source=str(file))
 
 
-def _worlds(rd: _Reader, items: Any, base: Path | None) -> list[WorldEntry]:
+def _worlds(rd: FieldReader, items: Any, base: Path | None) -> list[WorldEntry]:
     from mnhs_ompl.worlds import load_world
 
     if not isinstance(items, list) or not items:
@@ -284,7 +237,7 @@ def _worlds(rd: _Reader, items: Any, base: Path | None) -> list[WorldEntry]:
             if "world" not in obj:
                 raise rd.err(f"{fld}.world", None, "missing (required)")
             spec = obj["world"]
-            query = rd.integer(obj, "query", f"{fld}.query", 0, 0)
+            query = rd.integer(obj, "query", f"{fld}.query", default=0, minimum=0)
         else:
             spec = item
         if not isinstance(spec, str) or not spec.strip():
@@ -333,7 +286,7 @@ def allow_test_planners() -> bool:
     return os.environ.get(TEST_PLANNERS_ENV, "") not in ("", "0")
 
 
-def _planners(rd: _Reader, items: Any) -> list[PlannerEntry]:
+def _planners(rd: FieldReader, items: Any) -> list[PlannerEntry]:
     from mnhs_ompl.bench import _test_planners
     from mnhs_ompl.bench.runner import build_planner
     from mnhs_ompl.ompl_bridge.baselines import check_planner_name
@@ -356,9 +309,9 @@ def _planners(rd: _Reader, items: Any) -> list[PlannerEntry]:
         for k, v in settings.items():
             if not isinstance(v, (bool, int, float, str)):
                 raise rd.err(f"{fld}.settings.{k}", v, "must be a number, a string or true/false")
-        label = rd.text(obj, "name", f"{fld}.name", None)
-        runs = rd.integer(obj, "runs", f"{fld}.runs", None, 1)
-        tl = rd.positive(obj, "time_limit", f"{fld}.time_limit", None)
+        label = rd.text(obj, "name", f"{fld}.name", default=None, nonempty=True)
+        runs = rd.integer(obj, "runs", f"{fld}.runs", default=None, minimum=1)
+        tl = rd.number(obj, "time_limit", f"{fld}.time_limit", default=None, positive=True)
         test_only = _test_planners.is_test_planner(raw)
         if test_only and not allow_test_planners():
             raise rd.err(f"{fld}.planner", raw, f"test-only planner (set {TEST_PLANNERS_ENV}=1 to use it)")

@@ -12,7 +12,8 @@ from pathlib import Path
 
 from mnhs_ompl.errors import WorldError
 from mnhs_ompl.worlds.model import Obstacle, Pose, Robot, World
-from mnhs_ompl.worlds.yaml_world import load_yaml_world, parse_world, world_to_yaml
+from mnhs_ompl.worlds.yaml_world import parse_world, world_to_yaml
+from mnhs_ompl.yamlio import read_yaml
 
 __all__ = ["World", "Pose", "Robot", "Obstacle", "WorldError", "load_world", "bundled_worlds",
            "bundled_world_path", "parse_world", "world_to_yaml"]
@@ -68,5 +69,10 @@ def load_world(spec: str | Path, *, query: int = 0) -> World:
 
         return load_image_world(p)
     if low.endswith((".yaml", ".yml")):
-        return load_yaml_world(p)
+        _, data = read_yaml(p, WorldError)
+        if isinstance(data, dict) and "image" in data:  # a ROS map_server map
+            from mnhs_ompl.worlds.ros_map import load_ros_map
+
+            return load_ros_map(p, data)
+        return parse_world(data, p)
     raise WorldError(p, None, p.suffix, "unknown world file type (expected .yaml, .png, .pgm, .map, .scen)")

@@ -14,11 +14,12 @@ invalid; loading never fails for it). Both poses face from start to goal.
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 
 from mnhs_ompl.errors import WorldError
+from mnhs_ompl.worlds.fields import check_inside, world_reader
 from mnhs_ompl.worlds.merge import merge_cells
 from mnhs_ompl.worlds.model import Pose, Robot, World
 from mnhs_ompl.worlds.obstacle import DEFAULT_OBSTACLE_HEIGHT
@@ -46,27 +47,6 @@ def default_endpoint_cells(
             c = _nearest_free(~occupancy, cu, cv)
         cells.append(c if c is not None else fallback)
     return cells[0], cells[1]
-
-
-def as_pose(value: Any, file: str, field: str) -> Pose | None:
-    """Accept a Pose, ``(x, y)`` or ``(x, y, yaw)``; None stays None."""
-    if value is None or isinstance(value, Pose):
-        return value
-    if (
-        isinstance(value, (list, tuple))
-        and len(value) in (2, 3)
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
-    ):
-        return Pose(float(value[0]), float(value[1]), float(value[2]) if len(value) == 3 else 0.0)
-    raise WorldError(file, field, value, "expected a Pose or [x, y] / [x, y, yaw] of finite numbers")
-
-
-def check_inside(file: str, field: str, pose: Pose, bounds: tuple[float, float, float, float]) -> None:
-    x0, y0, x1, y1 = bounds
-    if not (x0 <= pose.x <= x1 and y0 <= pose.y <= y1):
-        raise WorldError(
-            file, field, [pose.x, pose.y], f"outside the workspace [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}]"
-        )
 
 
 def make_grid_world(
@@ -97,7 +77,7 @@ def make_grid_world(
     bounds = (ox, oy, ox + nx * resolution, oy + ny * resolution)
     for field, p in (("start", start), ("goal", goal)):
         if p is not None:
-            check_inside(source, field, p, bounds)
+            check_inside(world_reader(source), field, p, bounds)
     world = World(
         name=name,
         width=nx * resolution,

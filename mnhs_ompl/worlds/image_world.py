@@ -18,16 +18,14 @@ from pathlib import Path
 import numpy as np
 
 from mnhs_ompl.errors import WorldError
-from mnhs_ompl.worlds.gridworld import as_pose, make_grid_world
+from mnhs_ompl.worlds.fields import MAX_CELLS_PER_SIDE, pose_arg, robot_arg
+from mnhs_ompl.worlds.gridworld import make_grid_world
 from mnhs_ompl.worlds.model import Pose, Robot, World
-from mnhs_ompl.worlds.yaml_world import parse_robot
 
-__all__ = ["load_image_world", "read_image", "image_channels", "DARK_THRESHOLD", "MAX_CELLS_PER_SIDE"]
+__all__ = ["load_image_world", "read_image", "image_channels", "DARK_THRESHOLD"]
 
 #: fraction of full-scale intensity below which a pixel is an obstacle
 DARK_THRESHOLD = 0.5
-#: the same limit as the YAML format's workspace
-MAX_CELLS_PER_SIDE = 20000
 
 
 def read_image(path: str | Path, *, file: str | Path | None = None, field: str = "image"):
@@ -98,16 +96,6 @@ def dark_pixels(img) -> np.ndarray:
     return np.asarray(grey, dtype=np.float64) < DARK_THRESHOLD * 255
 
 
-def _robot_arg(robot: Robot | dict | None, file: str) -> Robot:
-    if robot is None:
-        return parse_robot({}, file)
-    if isinstance(robot, Robot):
-        return robot
-    if isinstance(robot, dict):
-        return parse_robot({"robot": robot}, file)
-    raise WorldError(file, "robot", robot, "expected a Robot or a mapping as in the YAML world format")
-
-
 def load_image_world(
     path: str | Path,
     *,
@@ -133,22 +121,11 @@ def load_image_world(
         raise WorldError(file, "resolution", resolution, "expected a finite number (metres per pixel)")
     if resolution <= 0:
         raise WorldError(file, "resolution", resolution, "must be positive")
-    rob = _robot_arg(robot, file)
-    sp = as_pose(start, file, "start")
-    gp = as_pose(goal, file, "goal")
+    rob = robot_arg(robot, file)
+    sp = pose_arg(start, file, "start")
+    gp = pose_arg(goal, file, "goal")
     img = read_image(path)
-    blocked = dark_pixels(img)[::-1]
-    return make_grid_world(
-        blocked,
-        name=name or path.stem,
-        source=file,
-        resolution=float(resolution),
-        origin=(float(origin[0]), float(origin[1])),
-        robot=rob,
-        start=sp,
-        goal=gp,
-        kind="grid",
-        walled=True,
-        description=f"occupancy image {path.name} ({img.size[0]}x{img.size[1]} px, "
-        f"dark < {DARK_THRESHOLD:.0%} = obstacle)",
-    )
+    desc = f"occupancy image {path.name} ({img.size[0]}x{img.size[1]} px, dark < {DARK_THRESHOLD:.0%} = obstacle)"
+    return make_grid_world(dark_pixels(img)[::-1], name=name or path.stem, source=file,
+                           resolution=float(resolution), origin=(float(origin[0]), float(origin[1])),
+                           robot=rob, start=sp, goal=gp, description=desc)

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from mnhs_ompl.errors import WorldError
+from mnhs_ompl.worlds.fields import MAX_CELLS_PER_SIDE
 from mnhs_ompl.worlds.gridworld import make_grid_world
 from mnhs_ompl.worlds.model import Pose, Robot, World
 
@@ -34,7 +35,6 @@ __all__ = [
 ]
 
 PASSABLE = frozenset(".GS")
-MAX_CELLS_PER_SIDE = 20000
 
 
 @dataclass(frozen=True)

@@ -27,17 +27,15 @@ Our extra keys, all optional, with the shapes of the YAML world format: ``start`
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from mnhs_ompl.errors import WorldError
+from mnhs_ompl.worlds.fields import parse_pose, parse_robot, world_reader
 from mnhs_ompl.worlds.gridworld import make_grid_world
 from mnhs_ompl.worlds.image_world import image_channels, read_image
 from mnhs_ompl.worlds.model import World
-from mnhs_ompl.worlds.yaml_world import parse_pose, parse_robot
 
 __all__ = ["load_ros_map", "classify_pixels", "ROS_FIELDS", "MODES"]
 
@@ -97,61 +95,32 @@ def _blocked_from_values(values: np.ndarray, mode: str, free_thresh: float) -> n
     return values != 0
 
 
-def _number(file: str, data: dict, key: str, *, lo: float | None = None, hi: float | None = None) -> float:
-    v = data.get(key, DEFAULTS.get(key))
-    if v is None:
-        raise WorldError(file, key, None, "missing required field")
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise WorldError(file, key, v, "expected a finite number")
-    v = float(v)
-    if lo is not None and v < lo or hi is not None and v > hi:
-        raise WorldError(file, key, v, f"must be in [{lo:g}, {hi:g}]")
-    return v
-
-
 def load_ros_map(path: str | Path, data: Any) -> World:
     """A ``World(kind="grid")`` from a map_server YAML file at ``path`` whose parsed content is ``data``."""
     path = Path(path)
     file = str(path)
-    if not isinstance(data, dict):
-        raise WorldError(file, None, data, "expected a mapping")
-    for k in data:
-        if k not in ROS_FIELDS:
-            raise WorldError(
-                file, str(k), data[k], f"unknown field (allowed: {', '.join(sorted(ROS_FIELDS))})"
-            )
+    rd = world_reader(file)
+    rd.mapping(data, None, ROS_FIELDS)
     image = data.get("image")
     if not isinstance(image, str) or not image:
-        raise WorldError(file, "image", image, "expected the image file name (relative to the YAML file)")
-    res = _number(file, data, "resolution")
-    if res <= 0:
-        raise WorldError(file, "resolution", res, "must be positive")
-    origin = data.get("origin")
-    if (
-        not isinstance(origin, (list, tuple))
-        or len(origin) != 3
-        or any(
-            isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v))
-            for v in origin
-        )
-    ):
-        raise WorldError(file, "origin", origin, "expected [x, y, yaw] of finite numbers")
-    occ_th = _number(file, data, "occupied_thresh", lo=0.0, hi=1.0)
-    free_th = _number(file, data, "free_thresh", lo=0.0, hi=1.0)
+        raise rd.err("image", image, "expected the image file name (relative to the YAML file)")
+    res = rd.number(data, "resolution", "resolution", positive=True)
+    origin = rd.vector(data, "origin", "origin", 3)  # [x, y, yaw]; the yaw is ignored (module docstring)
+    occ_th, free_th = (rd.number(data, k, k, default=DEFAULTS[k], lo=0.0, hi=1.0)
+                       for k in ("occupied_thresh", "free_thresh"))
     if free_th > occ_th:
-        raise WorldError(file, "free_thresh", free_th, f"must not exceed occupied_thresh ({occ_th:g})")
+        raise rd.err("free_thresh", free_th, f"must not exceed occupied_thresh ({occ_th:g})")
     negate = data.get("negate", DEFAULTS["negate"])
     if negate not in (0, 1) or not isinstance(negate, (int, bool)):
-        raise WorldError(file, "negate", negate, "expected 0 or 1 (or true/false)")
+        raise rd.err("negate", negate, "expected 0 or 1 (or true/false)")
     mode = data.get("mode", DEFAULTS["mode"])
     if mode not in MODES:
-        raise WorldError(file, "mode", mode, f"expected one of {', '.join(MODES)}")
-    for key in ("name", "description"):
-        if key in data and not isinstance(data[key], str):
-            raise WorldError(file, key, data[key], "expected a string")
-    robot = parse_robot(data, file)
-    start = parse_pose(data, "start", file) if "start" in data else None
-    goal = parse_pose(data, "goal", file) if "goal" in data else None
+        raise rd.err("mode", mode, f"expected one of {', '.join(MODES)}")
+    name = rd.text(data, "name", "name", default=path.stem)
+    desc = rd.text(data, "description", "description", default="")
+    robot = parse_robot(rd, data)
+    start = parse_pose(rd, data, "start") if "start" in data else None
+    goal = parse_pose(rd, data, "goal") if "goal" in data else None
 
     img_path = Path(image) if Path(image).is_absolute() else path.parent / image
     img = read_image(img_path, file=file, field="image")
@@ -159,20 +128,8 @@ def load_ros_map(path: str | Path, data: Any) -> World:
         image_channels(img), occupied_thresh=occ_th, free_thresh=free_th, negate=bool(negate), mode=mode
     )
     blocked = _blocked_from_values(values, mode, free_th)[::-1]
-    desc = data.get("description") or (
-        f"ROS map {path.name}: {img_path.name} {img.size[0]}x{img.size[1]} px, "
-        f"{res:g} m/px, mode {mode}, negate {int(negate)}"
-    )
-    return make_grid_world(
-        blocked,
-        name=data.get("name") or path.stem,
-        source=file,
-        resolution=res,
-        origin=(float(origin[0]), float(origin[1])),
-        robot=robot,
-        start=start,
-        goal=goal,
-        kind="grid",
-        walled=True,
-        description=desc,
-    )
+    desc = desc or (f"ROS map {path.name}: {img_path.name} {img.size[0]}x{img.size[1]} px, "
+                     f"{res:g} m/px, mode {mode}, negate {int(negate)}")
+    return make_grid_world(blocked, name=name or path.stem, source=file, resolution=res,
+                           origin=(origin[0], origin[1]), robot=robot, start=start, goal=goal,
+                           description=desc)

@@ -5,7 +5,6 @@ Every problem is reported as a ``WorldError`` naming the file, the field (a dott
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
@@ -13,111 +12,22 @@ import shapely
 import yaml
 from shapely import affinity
 
-from mnhs_ompl._yamlio import read_yaml
 from mnhs_ompl.errors import WorldError
-from mnhs_ompl.worlds.model import Obstacle, Pose, Robot, World
+from mnhs_ompl.worlds.fields import MAX_CELLS_PER_SIDE, check_inside, parse_pose, parse_robot, world_reader
+from mnhs_ompl.worlds.model import Obstacle, World
+from mnhs_ompl.worlds.obstacle import DEFAULT_OBSTACLE_HEIGHT
+from mnhs_ompl.yamlio import FieldReader
 
 TOP_FIELDS = {"name", "description", "workspace", "robot", "start", "goal", "obstacles", "format"}
 WORKSPACE_FIELDS = {"width", "height", "resolution", "origin"}
-ROBOT_FIELDS = {"radius", "clearance", "length", "width", "height"}
 OBSTACLE_FIELDS = {
     "box": {"type", "center", "size", "angle", "height"},
     "circle": {"type", "center", "radius", "height"},
     "polygon": {"type", "points", "height"},
 }
-DEFAULT_OBSTACLE_HEIGHT = 1.0
 
 
-class _Reader:
-    """Typed field access that turns every mistake into a WorldError with file and field."""
-
-    def __init__(self, file: str):
-        self.file = file
-
-    def err(self, field: str | None, value: Any, problem: str) -> WorldError:
-        return WorldError(self.file, field, value, problem)
-
-    def mapping(self, obj: Any, field: str | None, allowed: set[str]) -> dict:
-        if not isinstance(obj, dict):
-            raise self.err(field, obj, "expected a mapping")
-        for k in obj:
-            if k not in allowed:
-                fname = f"{field}.{k}" if field else str(k)
-                raise self.err(fname, obj[k], f"unknown field (allowed: {', '.join(sorted(allowed))})")
-        return obj
-
-    def number(self, obj: dict, key: str, field: str, *, default: Any = ..., positive: bool = False,
-               nonneg: bool = False) -> float:
-        if key not in obj:
-            if default is ...:
-                raise self.err(field, None, "missing required field")
-            return default
-        v = obj[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.err(field, v, "expected a number")
-        v = float(v)
-        if not math.isfinite(v):
-            raise self.err(field, v, "expected a finite number")
-        if positive and v <= 0:
-            raise self.err(field, v, "must be positive")
-        if nonneg and v < 0:
-            raise self.err(field, v, "must not be negative")
-        return v
-
-    def vector(self, obj: dict, key: str, field: str, n: int | tuple[int, ...], *, default: Any = ...) -> list[float]:
-        if key not in obj:
-            if default is ...:
-                raise self.err(field, None, "missing required field")
-            return default
-        v = obj[key]
-        sizes = (n,) if isinstance(n, int) else n
-        if not isinstance(v, (list, tuple)) or len(v) not in sizes:
-            raise self.err(field, v, f"expected a list of {' or '.join(map(str, sizes))} numbers")
-        out = []
-        for i, x in enumerate(v):
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(float(x)):
-                raise self.err(f"{field}[{i}]", x, "expected a finite number")
-            out.append(float(x))
-        return out
-
-
-def _pose(rd: _Reader, obj: dict, key: str) -> Pose:
-    if key not in obj:
-        raise rd.err(key, None, "missing required field")
-    v = obj[key]
-    if isinstance(v, dict):
-        rd.mapping(v, key, {"x", "y", "yaw"})
-        return Pose(rd.number(v, "x", f"{key}.x"), rd.number(v, "y", f"{key}.y"),
-                    rd.number(v, "yaw", f"{key}.yaw", default=0.0))
-    xs = rd.vector(obj, key, key, (2, 3))
-    return Pose(xs[0], xs[1], xs[2] if len(xs) == 3 else 0.0)
-
-
-def _robot(rd: _Reader, data: dict) -> Robot:
-    rob = rd.mapping(data.get("robot", {}), "robot", ROBOT_FIELDS)
-    robot = Robot(
-        radius=rd.number(rob, "radius", "robot.radius", default=0.25, nonneg=True),
-        clearance=rd.number(rob, "clearance", "robot.clearance", default=0.0, nonneg=True),
-        length=rd.number(rob, "length", "robot.length", default=None, positive=True),
-        width=rd.number(rob, "width", "robot.width", default=None, positive=True),
-        height=rd.number(rob, "height", "robot.height", default=0.15, positive=True),
-    )
-    if (robot.length is None) != (robot.width is None):
-        raise rd.err("robot", rob, "a rectangular robot needs both length and width")
-    return robot
-
-
-def parse_robot(data: dict, file: str | Path = "<world>") -> Robot:
-    """The ``robot`` entry of a world mapping (defaults when absent), as in the YAML world format."""
-    return _robot(_Reader(str(file)), data)
-
-
-def parse_pose(data: dict, key: str, file: str | Path = "<world>") -> Pose:
-    """A required pose entry (``[x, y]``, ``[x, y, yaw]`` or ``{x, y, yaw}``) of a world mapping."""
-    return _pose(_Reader(str(file)), data, key)
-
-
-def _obstacle(rd: _Reader, obj: Any, i: int) -> Obstacle:
+def _obstacle(rd: FieldReader, obj: Any, i: int) -> Obstacle:
     field = f"obstacles[{i}]"
     if not isinstance(obj, dict):
         raise rd.err(field, obj, "expected a mapping")
@@ -158,8 +68,8 @@ def _obstacle(rd: _Reader, obj: Any, i: int) -> Obstacle:
 
 
 def parse_world(data: Any, file: str | Path = "<world>", name: str | None = None) -> World:
-    """Build a World from the parsed YAML mapping ``data``."""
-    rd = _Reader(str(file))
+    """Build a World from the parsed YAML mapping ``data`` (the format of ``worlds/README.md``)."""
+    rd = world_reader(file)
     rd.mapping(data, None, TOP_FIELDS)
     ws = rd.mapping(data.get("workspace"), "workspace", WORKSPACE_FIELDS) if "workspace" in data else None
     if ws is None:
@@ -172,40 +82,23 @@ def parse_world(data: Any, file: str | Path = "<world>", name: str | None = None
         n = extent / res
         if abs(n - round(n)) > 1e-6 * max(1.0, n):
             raise rd.err(f"workspace.{key}", extent, f"is not a whole number of cells of {res} m")
-        if round(n) > 20000:
-            raise rd.err(f"workspace.{key}", extent, "more than 20000 cells per side is not supported")
-    robot = _robot(rd, data)
-    start = _pose(rd, data, "start")
-    goal = _pose(rd, data, "goal")
+        if round(n) > MAX_CELLS_PER_SIDE:
+            raise rd.err(f"workspace.{key}", extent,
+                         f"more than {MAX_CELLS_PER_SIDE} cells per side is not supported")
+    robot = parse_robot(rd, data)
+    start = parse_pose(rd, data, "start")
+    goal = parse_pose(rd, data, "goal")
     x0, y0 = origin
     for key, p in (("start", start), ("goal", goal)):
-        if not (x0 <= p.x <= x0 + width and y0 <= p.y <= y0 + height):
-            raise rd.err(key, [p.x, p.y], f"outside the workspace [{x0}, {x0 + width}] x [{y0}, {y0 + height}]")
-    obs_raw = data.get("obstacles", [])
-    if obs_raw is None:
-        obs_raw = []
+        check_inside(rd, key, p, (x0, y0, x0 + width, y0 + height))
+    obs_raw = data.get("obstacles") or []
     if not isinstance(obs_raw, list):
         raise rd.err("obstacles", obs_raw, "expected a list")
     obstacles = tuple(_obstacle(rd, o, i) for i, o in enumerate(obs_raw))
-    desc = data.get("description", "")
-    if not isinstance(desc, str):
-        raise rd.err("description", desc, "expected a string")
-    wname = data.get("name", name if name is not None else Path(str(file)).stem)
-    if not isinstance(wname, str):
-        raise rd.err("name", wname, "expected a string")
+    desc = rd.text(data, "description", "description", default="")
+    wname = rd.text(data, "name", "name", default=name if name is not None else Path(str(file)).stem)
     return World(name=wname, width=width, height=height, resolution=res, start=start, goal=goal,
                  robot=robot, obstacles=obstacles, origin=(x0, y0), source=str(file), description=desc)
-
-
-def load_yaml_world(path: str | Path) -> World:
-    """Load a YAML world file. A ROS map_server YAML (with an ``image`` key) is delegated to its loader."""
-    path = Path(path)
-    _, data = read_yaml(path, WorldError)
-    if isinstance(data, dict) and "image" in data:
-        from mnhs_ompl.worlds.ros_map import load_ros_map
-
-        return load_ros_map(path, data)
-    return parse_world(data, path)
 
 
 def world_to_yaml(world: World) -> str:

@@ -1,0 +1,127 @@
+"""Reading YAML input files (worlds, ROS maps, benchmark campaigns) with errors that name the file, the
+field and the value.
+
+One reader for every input format, parametrised by its error class (``WorldError``, ``CampaignError``):
+``read_yaml`` parses a file (a malformed one names the line and its text), ``FieldReader`` checks the
+parsed mapping field by field (a mistake names the dotted field path such as ``obstacles[3].size``).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from mnhs_ompl.errors import FileFieldError
+
+#: ``default=REQUIRED`` (the default of every ``FieldReader`` accessor): the field must be present
+REQUIRED: Any = ...
+
+
+def read_yaml(path: Path, error: type[FileFieldError]) -> tuple[str, Any]:
+    """(text, parsed data) of a YAML file; unreadable, non-UTF-8 or malformed files raise ``error``."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise error(path, None, str(path), f"not a UTF-8 text file ({e.reason} at byte {e.start})") from None
+    except OSError as e:
+        raise error(path, None, str(path), f"cannot read file: {e.strerror or e}") from None
+    try:
+        return text, yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        if mark is None:
+            raise error(path, None, str(path), f"malformed YAML: {e}") from None
+        lines = text.splitlines()
+        shown = lines[mark.line].strip() if mark.line < len(lines) else ""
+        raise error(path, f"line {mark.line + 1}", shown,
+                    f"malformed YAML: {getattr(e, 'problem', None) or e}") from None
+
+
+class FieldReader:
+    """Typed access to the fields of a parsed YAML mapping; every mistake raises ``error`` with the file,
+    the field and the value.
+
+    Accessors take the mapping, the key and the field path to report. A missing key, or an explicit
+    ``null``, gives ``default``; with ``default=REQUIRED`` it is an error ("missing required field").
+    """
+
+    def __init__(self, file: str | Path | None, error: type[FileFieldError]):
+        self.file = str(file) if file is not None else None
+        self.error = error
+
+    def err(self, field: str | None, value: Any, problem: str) -> FileFieldError:
+        return self.error(self.file, field, value, problem)
+
+    def _get(self, obj: dict, key: str, field: str, default: Any) -> Any:
+        v = obj.get(key)
+        if v is None and default is REQUIRED:
+            raise self.err(field, None, "missing required field")
+        return v
+
+    def mapping(self, obj: Any, field: str | None, allowed: set[str]) -> dict:
+        """``obj`` itself, checked to be a mapping with no key outside ``allowed``."""
+        if not isinstance(obj, dict):
+            raise self.err(field, obj, "expected a mapping")
+        for k in obj:
+            if k not in allowed:
+                fname = f"{field}.{k}" if field else str(k)
+                raise self.err(fname, obj[k], f"unknown field (allowed: {', '.join(sorted(allowed))})")
+        return obj
+
+    def number(self, obj: dict, key: str, field: str, *, default: Any = REQUIRED, positive: bool = False,
+               nonneg: bool = False, lo: float | None = None, hi: float | None = None) -> Any:
+        """A finite number as float (``true`` is not a number), optionally > 0, >= 0 or in [lo, hi]."""
+        v = self._get(obj, key, field, default)
+        if v is None:
+            return default
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise self.err(field, v, "expected a number")
+        v = float(v)
+        if not math.isfinite(v):
+            raise self.err(field, v, "expected a finite number")
+        if positive and v <= 0:
+            raise self.err(field, v, "must be positive")
+        if nonneg and v < 0:
+            raise self.err(field, v, "must not be negative")
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise self.err(field, v, f"must be in [{lo:g}, {hi:g}]")
+        return v
+
+    def integer(self, obj: dict, key: str, field: str, *, default: Any = REQUIRED,
+                minimum: int | None = None) -> Any:
+        """An integer (``true`` and ``2.5`` are not), optionally >= ``minimum``."""
+        v = self._get(obj, key, field, default)
+        if v is None:
+            return default
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise self.err(field, v, "expected an integer")
+        if minimum is not None and v < minimum:
+            raise self.err(field, v, f"must be >= {minimum}")
+        return v
+
+    def text(self, obj: dict, key: str, field: str, *, default: Any = REQUIRED, nonempty: bool = False) -> Any:
+        """A string (stripped), optionally non-empty."""
+        v = self._get(obj, key, field, default)
+        if v is None:
+            return default
+        if not isinstance(v, str) or (nonempty and not v.strip()):
+            raise self.err(field, v, "expected a non-empty string" if nonempty else "expected a string")
+        return v.strip()
+
+    def vector(self, obj: dict, key: str, field: str, n: int | tuple[int, ...], *,
+               default: Any = REQUIRED) -> Any:
+        """A list of ``n`` (or any of the sizes in ``n``) finite numbers, as floats."""
+        v = self._get(obj, key, field, default)
+        if v is None:
+            return default
+        sizes = (n,) if isinstance(n, int) else n
+        if not isinstance(v, (list, tuple)) or len(v) not in sizes:
+            raise self.err(field, v, f"expected a list of {' or '.join(map(str, sizes))} numbers")
+        out = []
+        for i, x in enumerate(v):
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(float(x)):
+                raise self.err(f"{field}[{i}]", x, "expected a finite number")
+            out.append(float(x))
+        return out
