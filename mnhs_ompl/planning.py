@@ -17,7 +17,7 @@ from mnhs_ompl.cspace import check_endpoints
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, SearchStopped
 from mnhs_ompl.hierarchy import HMNHSParams, hmnhs, warm_up
 from mnhs_ompl.outcome import PlanOutcome
-from mnhs_ompl.paths import polyline_free, polyline_length, shorten, yaw_along
+from mnhs_ompl.pathgeom import polyline_free, polyline_length, shorten, yaw_along
 from mnhs_ompl.registry import GRID_PLANNERS, planner_key
 from mnhs_ompl.search.astar import grid_astar
 from mnhs_ompl.search.mnhs import mnhs_grid
