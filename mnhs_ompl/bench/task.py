@@ -36,8 +36,10 @@ def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
         make = load_factory(key)
         attempt, runs = int(spec.get("attempt", 1)), int(spec["runs"])
 
-        def factory(_key, si, world, settings, name):
+        def from_factory(_key, si, world, settings, name):
             return make(si, world, settings, name, attempt=attempt, runs=runs)
+
+        factory = from_factory
     return benchmark_experiment(world, [(key, dict(spec.get("settings") or {}), spec.get("name"))],
                                 spec["log"], runs=int(spec["runs"]), time_limit=float(spec["time_limit"]),
                                 memory_mb=float(spec["memory_mb"]), simplify=bool(spec["simplify"]),
