@@ -109,7 +109,8 @@ def _endpoint_cell(blocked: np.ndarray, which: str, point: Any, cell: bool) -> t
             if (ix, iy) != tuple(point):
                 raise ValueError
         except (TypeError, ValueError):
-            raise InvalidEndpointError(which, f"must be a cell (ix, iy) of two integers, got {point!r}") from None
+            problem = f"must be a cell (ix, iy) of two integers, got {point!r}"
+            raise InvalidEndpointError(which, problem) from None
         if not (0 <= ix < nx and 0 <= iy < ny):
             raise InvalidEndpointError(which, f"cell {(ix, iy)} is outside the {nx} x {ny} grid")
         if blocked[iy, ix]:

@@ -40,29 +40,6 @@ def maze_array(rows=PAPER_MAZE) -> np.ndarray:
     return np.array([[ch != "." for ch in r] for r in rows], dtype=bool)
 
 
-def grid_maze(rows: int, cols: int, seed: int = 0) -> np.ndarray:
-    """A perfect maze of ``rows`` x ``cols`` rooms as a (2 rows + 1) x (2 cols + 1) blocked array."""
-    rng = np.random.default_rng(seed)
-    b = np.ones((2 * rows + 1, 2 * cols + 1), bool)
-    seen = np.zeros((rows, cols), bool)
-    stack = [(0, 0)]
-    seen[0, 0] = True
-    b[1, 1] = False
-    while stack:
-        i, j = stack[-1]
-        nb = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
-              if 0 <= i + di < rows and 0 <= j + dj < cols and not seen[i + di, j + dj]]
-        if not nb:
-            stack.pop()
-            continue
-        a, c = nb[int(rng.integers(len(nb)))]
-        seen[a, c] = True
-        b[2 * a + 1, 2 * c + 1] = False
-        b[i + a + 1, j + c + 1] = False
-        stack.append((a, c))
-    return b
-
-
 @dataclass(frozen=True)
 class Exploration:
     alpha: int

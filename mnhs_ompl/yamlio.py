@@ -101,7 +101,8 @@ class FieldReader:
             raise self.err(field, v, f"must be >= {minimum}")
         return v
 
-    def text(self, obj: dict, key: str, field: str, *, default: Any = REQUIRED, nonempty: bool = False) -> Any:
+    def text(self, obj: dict, key: str, field: str, *, default: Any = REQUIRED,
+             nonempty: bool = False) -> Any:
         """A string (stripped), optionally non-empty."""
         v = self._get(obj, key, field, default)
         if v is None:

@@ -79,7 +79,7 @@ def random_map(rng, ny: int, nx: int, kind: str) -> np.ndarray:
             b[rng.integers(0, ny), x] = False
         return b
     if kind == "maze":
-        from mnhs_ompl.experiments import grid_maze
+        from mnhs_ompl.worlds.generate import grid_maze
 
         return grid_maze(max((ny - 1) // 2, 1), max((nx - 1) // 2, 1), seed=int(rng.integers(1 << 30)))
     raise ValueError(kind)

@@ -2,7 +2,8 @@
 import numpy as np
 
 from mnhs_ompl.experiments import (PAPER_EXPLORED, PAPER_GOAL, PAPER_GOAL_LABEL, PAPER_START, explore,
-                                   grid_maze, maze_array)
+                                   maze_array)
+from mnhs_ompl.worlds.generate import grid_maze
 from reference import mnhs_reference
 
 

@@ -139,6 +139,34 @@ def scatter_world(cells: int = 1000, n: int | None = None, seed: int = 7) -> dic
     return d
 
 
+def grid_maze(rows: int, cols: int, seed: int = 0) -> np.ndarray:
+    """A perfect maze of ``rows`` x ``cols`` rooms as a (2 rows + 1) x (2 cols + 1) blocked array.
+
+    Randomised depth-first carving: room (i, j) is cell (2i + 1, 2j + 1), and the cell between two
+    adjacent rooms is free when a passage joins them. The one maze carver of the package (``maze_world``
+    draws the same maze as wall boxes; the figure-8 tests and notebooks use the array).
+    """
+    rng = np.random.default_rng(seed)
+    b = np.ones((2 * rows + 1, 2 * cols + 1), bool)
+    seen = np.zeros((rows, cols), bool)
+    stack = [(0, 0)]
+    seen[0, 0] = True
+    b[1, 1] = False
+    while stack:
+        i, j = stack[-1]
+        nb = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
+              if 0 <= i + di < rows and 0 <= j + dj < cols and not seen[i + di, j + dj]]
+        if not nb:
+            stack.pop()
+            continue
+        a, c = nb[int(rng.integers(len(nb)))]
+        seen[a, c] = True
+        b[2 * a + 1, 2 * c + 1] = False
+        b[i + a + 1, j + c + 1] = False
+        stack.append((a, c))
+    return b
+
+
 def maze_world(cells: int = 1000, rooms: int = 10, seed: int = 11, wall: float = 0.4) -> dict:
     """A perfect maze of rooms x rooms corridors (randomised depth-first carving), walls as boxes."""
     d = _base("maze", cells, f"A {rooms} x {rooms} perfect maze with {wall} m walls.")
@@ -146,31 +174,11 @@ def maze_world(cells: int = 1000, rooms: int = 10, seed: int = 11, wall: float =
     c = s / rooms
     d["start"] = [_r(c / 2), _r(c / 2), 0.0]
     d["goal"] = [_r(s - c / 2), _r(s - c / 2), 0.0]
-    rng = np.random.default_rng(seed)
-    # walls: vertical wall v[i][j] on the right of room (i, j); horizontal h[i][j] above room (i, j)
-    v = np.ones((rooms, rooms), bool)
-    h = np.ones((rooms, rooms), bool)
-    seen = np.zeros((rooms, rooms), bool)
-    stack = [(0, 0)]
-    seen[0, 0] = True
-    while stack:
-        i, j = stack[-1]
-        nb = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
-              if 0 <= i + di < rooms and 0 <= j + dj < rooms and not seen[i + di, j + dj]]
-        if not nb:
-            stack.pop()
-            continue
-        ni, nj = nb[int(rng.integers(len(nb)))]
-        if ni == i + 1:
-            v[i, j] = False
-        elif ni == i - 1:
-            v[ni, nj] = False
-        elif nj == j + 1:
-            h[i, j] = False
-        else:
-            h[ni, nj] = False
-        seen[ni, nj] = True
-        stack.append((ni, nj))
+    # room (i, j) spans [i c, (i+1) c] x [j c, (j+1) c]; the wall on its right stands where the carved
+    # array has no passage to room (i + 1, j), the wall above it where none leads to room (i, j + 1)
+    b = grid_maze(rooms, rooms, seed)
+    v = b[2::2, 1::2]  # v[i, j]: no passage from room (i, j) to (i + 1, j); i = rooms - 1: the outer wall
+    h = b[1::2, 2::2]
     obs = []
     half = wall / 2
     for i in range(rooms):

@@ -125,7 +125,8 @@ def load_image_world(
     sp = pose_arg(start, file, "start")
     gp = pose_arg(goal, file, "goal")
     img = read_image(path)
-    desc = f"occupancy image {path.name} ({img.size[0]}x{img.size[1]} px, dark < {DARK_THRESHOLD:.0%} = obstacle)"
+    desc = (f"occupancy image {path.name} ({img.size[0]}x{img.size[1]} px, "
+            f"dark < {DARK_THRESHOLD:.0%} = obstacle)")
     return make_grid_world(dark_pixels(img)[::-1], name=name or path.stem, source=file,
                            resolution=float(resolution), origin=(float(origin[0]), float(origin[1])),
                            robot=rob, start=sp, goal=gp, description=desc)
