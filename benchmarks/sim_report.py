@@ -99,7 +99,7 @@ def print_table(rows: list[dict]) -> None:
 def plot_grid(worlds: dict, runs: dict, planners: list[str], path: Path) -> Path:
     import matplotlib.pyplot as plt
 
-    from mnhs_ompl.plots import draw_world, save
+    from mnhs_ompl.draw import draw_world, save
     from mnhs_sim.render import draw_execution
 
     names = list(worlds)

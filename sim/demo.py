@@ -88,7 +88,7 @@ def _warm_up() -> None:
 
 
 def draw_report(report: DemoReport, out: Path) -> list[Path]:
-    from mnhs_ompl.plots import draw_path, draw_world, plt, save
+    from mnhs_ompl.draw import draw_path, draw_world, plt, save
 
     world = report.world
     files = []
@@ -118,7 +118,7 @@ def draw_report(report: DemoReport, out: Path) -> list[Path]:
 def _generations_figure(world: World, gens):
     from matplotlib.collections import PolyCollection
 
-    from mnhs_ompl.plots import plt
+    from mnhs_ompl.draw import plt
 
     n = len(gens)
     cols = min(n, 4)
@@ -152,7 +152,7 @@ def _generations_figure(world: World, gens):
 
 
 def _measures_figure(gens):
-    from mnhs_ompl.plots import plt
+    from mnhs_ompl.draw import plt
 
     idx = [g.index for g in gens]
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))

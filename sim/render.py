@@ -1,6 +1,6 @@
 """Pictures of an execution (issue 5, "Command line and pictures").
 
-``plot_execution``: a top-down PNG of the world (``mnhs_ompl.plots.draw_world``) with the planned path,
+``plot_execution``: a top-down PNG of the world (``mnhs_ompl.draw.draw_world``) with the planned path,
 the driven trajectory and the first contact (``draw_execution`` draws a run on any axes, e.g. one panel
 of a grid of runs). ``GifRecorder``: an optional headless video, frames from pybullet's TinyRenderer
 (``ER_TINY_RENDERER``, no display or GPU needed) written as a GIF with Pillow.
@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from mnhs_sim._pb import p
 
-from mnhs_ompl.plots import draw_path, save, world_figure
+from mnhs_ompl.draw import draw_path, save, world_figure
 
 if TYPE_CHECKING:
     from mnhs_ompl.worlds.model import World
@@ -46,7 +46,7 @@ def headline(report: ExecutionReport) -> str:
 def draw_execution(ax, world: World, report: ExecutionReport, *, lw: float = 1.4,
                    marker_size: float = 13) -> None:
     """Planned path, driven trajectory, first contact and the robot's final pose on an axes that already
-    shows the world (``mnhs_ompl.plots.draw_world``); for a figure of one run or a grid of runs."""
+    shows the world (``mnhs_ompl.draw.draw_world``); for a figure of one run or a grid of runs."""
     draw_path(ax, [w[:2] for w in report.waypoints], color="tab:blue", lw=0.85 * lw, ls="--", marker=".",
               ms=4 * lw / 1.4, label="planned path")
     tr = report.trajectory

@@ -208,7 +208,7 @@ def run_campaign(campaign: Campaign, out_dir: str | Path, pool: Pool, *,
     setup = experiment_setup(database) if database else {}
     pngs: list[Path] = []
     if plots and summaries:
-        from mnhs_ompl.bench.plots import box_plots
+        from mnhs_ompl.bench.boxplots import box_plots
 
         limit = max(t.time_limit for t in tasks)
         pngs = [box_plots(w, s, out / f"{w}.png", limit) for w, s in summaries.items()]

@@ -148,7 +148,7 @@ def run_benchmark(worlds: Sequence[Any], planners: Sequence[str], *, runs: int =
         logs.append(log)
     database = logs_to_database(logs, out / "benchmark.db")
     summaries = read_summaries(database)
-    from mnhs_ompl.bench.plots import box_plots  # matplotlib: not needed by a campaign's task processes
+    from mnhs_ompl.bench.boxplots import box_plots  # matplotlib: not needed by a campaign's task processes
 
     pngs = [box_plots(w, s, out / f"{w}.png", time_limit) for w, s in summaries.items()] if plots else []
     return BenchResult(out, logs, database, pngs, summaries, setup)

@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         if out.message:
             print(f"  {out.message}")
     if args.output:
-        from mnhs_ompl.plots import plot_plan
+        from mnhs_ompl.draw import plot_plan
 
         plot_plan(world, out, args.output)
         if not args.json:

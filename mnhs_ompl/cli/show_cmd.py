@@ -17,7 +17,7 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from mnhs_ompl.cells import CellMap
     from mnhs_ompl.errors import MnhsError
-    from mnhs_ompl.plots import save, world_figure
+    from mnhs_ompl.draw import save, world_figure
     from mnhs_ompl.worlds import load_world
 
     if args.cells is not None and args.cells < 1:
