@@ -6,7 +6,6 @@ import dataclasses
 import heapq
 import math
 import threading
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,9 +13,8 @@ import pytest
 from mnhs_ompl.worlds.movingai import read_map, read_scenario
 from mnhs_ompl.errors import InvalidEndpointError, NoPathError
 from mnhs_ompl.search import GridPath, _astar, grid_astar
+from movingai_data import SHARED_ONLY, map_file
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-MOVINGAI = SHARED / "movingai"
 SQRT2 = math.sqrt(2.0)
 
 
@@ -495,27 +493,20 @@ def test_workspace_reuse_across_maps_and_threads():
 # Moving AI benchmark: every query's optimal length
 
 
-def _scen_files():
-    return sorted(MOVINGAI.glob("*.scen")) if MOVINGAI.is_dir() else []
-
-
-def test_every_movingai_query_has_its_optimal_length():
-    files = _scen_files()
-    if not files:
-        pytest.skip("../shared/movingai not present (only in the development workspace)")
-    n = 0
-    for scen in files:
-        queries = read_scenario(scen)
-        blocked = read_map(scen.parent / queries[0].map)
-        for k, q in enumerate(queries):
-            s, t, optimal = q.start, q.goal, q.optimal
-            assert blocked.shape == (q.height, q.width)
-            p = grid_astar(blocked, s, t)
-            assert abs(p.length - optimal) < 1e-6, (scen.name, k, s, t, p.length, optimal)
-            if k % 50 == 0:
-                assert_valid_path(blocked, p, s, t)
-            n += 1
-    assert n == 600
+@pytest.mark.parametrize("name", ["AR0500SR", *SHARED_ONLY])
+def test_every_movingai_query_has_its_optimal_length(name):
+    """AR0500SR ships in tests/data; the other two maps are in the development workspace only."""
+    scen = map_file(name).with_suffix(".map.scen")
+    queries = read_scenario(scen)
+    blocked = read_map(scen.parent / queries[0].map)
+    for k, q in enumerate(queries):
+        s, t, optimal = q.start, q.goal, q.optimal
+        assert blocked.shape == (q.height, q.width)
+        p = grid_astar(blocked, s, t)
+        assert abs(p.length - optimal) < 1e-6, (scen.name, k, s, t, p.length, optimal)
+        if k % 50 == 0:
+            assert_valid_path(blocked, p, s, t)
+    assert len(queries) == 200
 
 
 def test_pyastar2d_cost_model_used_by_the_benchmark():

@@ -13,9 +13,9 @@ from PIL import Image
 
 from mnhs_ompl.cli import main
 from mnhs_ompl.worlds import bundled_worlds
+from movingai_data import map_file
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "movingai"
-MOVINGAI = ["AR0500SR.map", "random512-20-0.map", "maze512-2-5.map"]
+MOVINGAI = {"AR0500SR": 320, "random512-20-0": 512, "maze512-2-5": 512}
 
 
 def _png_ok(path):
@@ -45,27 +45,20 @@ def test_show_every_bundled_world(tmp_path, capsys, name):
     _png_ok(out)
 
 
-@pytest.fixture(scope="module")
-def shared():
-    if not SHARED.is_dir():
-        pytest.skip("../shared/movingai not present (only in the development workspace)")
-    return SHARED
-
-
-def test_worlds_and_show_on_the_moving_ai_maps(shared, tmp_path, capsys):
-    files = [str(shared / m) for m in MOVINGAI]
-    assert main(["worlds", "--json", *files]) == 0
-    rows = [json.loads(ln) for ln in capsys.readouterr().out.splitlines()]
-    assert [r["name"] for r in rows] == [m[:-4] for m in MOVINGAI]
-    assert [r["cells"] for r in rows] == [[320, 320], [512, 512], [512, 512]]
-    assert all(r["obstacles"] > 100 and r["robot_radius"] == 0.0 for r in rows)
-    for m in MOVINGAI:
-        out = tmp_path / f"{m}.png"
-        assert main(["show", str(shared / m), "--cells", "32", "-o", str(out)]) == 0
-        assert capsys.readouterr().out.strip() == f"wrote {out}"
-        _png_ok(out)
+@pytest.mark.parametrize("name", MOVINGAI)
+def test_worlds_and_show_on_the_moving_ai_maps(name, tmp_path, capsys):
+    """AR0500SR ships in tests/data; the other two are read from ../shared when it is there."""
+    mp = map_file(name)
+    assert main(["worlds", "--json", str(mp)]) == 0
+    (row,) = [json.loads(ln) for ln in capsys.readouterr().out.splitlines()]
+    assert row["name"] == name and row["cells"] == [MOVINGAI[name]] * 2
+    assert row["obstacles"] > 100 and row["robot_radius"] == 0.0
+    out = tmp_path / f"{name}.png"
+    assert main(["show", str(mp), "--cells", "32", "-o", str(out)]) == 0
+    assert capsys.readouterr().out.strip() == f"wrote {out}"
+    _png_ok(out)
     out = tmp_path / "scen.png"
-    assert main(["show", str(shared / "AR0500SR.map.scen"), "--query", "3", "-o", str(out)]) == 0
+    assert main(["show", str(mp.with_suffix(".map.scen")), "--query", "3", "-o", str(out)]) == 0
     _png_ok(out)
 
 

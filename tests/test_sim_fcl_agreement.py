@@ -14,7 +14,7 @@ States whose footprint edge lies within 1 cm of an obstacle or of a wall (measur
 opinion) are too close to call -- shapely's circles are 128-gons, pybullet's hulls have 1 mm margins --
 and are left out. Worlds: ``small`` (boxes, a rotated box, a circle, a non-convex polygon),
 ``scalability`` (a 1000 x 1000 vector world), an occupancy picture written by the test (merged cell
-boxes of a grid world) and, where the development workspace has it, a Moving AI map (unwalled, 1 m cells).
+boxes of a grid world) and a Moving AI map (tests/data/AR0500SR.map: unwalled, 1 m cells).
 """
 from __future__ import annotations
 
@@ -32,9 +32,8 @@ from mnhs_ompl.worlds import load_world
 from mnhs_ompl.worlds.image_world import load_image_world
 from mnhs_ompl.worlds.model import Robot, World
 from mnhs_sim.world import build_world
+from movingai_data import BUNDLED_MAP
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-MOVINGAI_MAP = SHARED / "movingai" / "AR0500SR.map"
 #: too close to call: the footprint edge within this of a boundary (metres)
 UNDECIDED = 0.01
 #: pybullet's probe query distance, in footprint radii
@@ -59,9 +58,7 @@ def _picture_world(tmp_path: Path) -> World:
 
 
 def _movingai_world() -> World:
-    if not MOVINGAI_MAP.exists():
-        pytest.skip("../shared/movingai not present (only in the development workspace)")
-    w = load_world(str(MOVINGAI_MAP))
+    w = load_world(str(BUNDLED_MAP))
     # Moving AI agents are points; give it a disc robot 1.5 cells across so that footprints overlap
     # several merged boxes at once
     return dataclasses.replace(w, robot=Robot(radius=0.6, clearance=0.15))

@@ -1,7 +1,7 @@
-"""Moving AI maps and scenarios (issue 2): parsing, frame conventions, errors, the three shared maps."""
+"""Moving AI maps and scenarios (issue 2): parsing, frame conventions, errors, the benchmark maps (one
+shipped in tests/data)."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +15,8 @@ from mnhs_ompl.worlds.movingai import (
     read_map,
     read_scenario,
 )
+from movingai_data import map_file
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "movingai"
 MAP = """type octile
 height 4
 width 6
@@ -173,25 +173,20 @@ def test_start_goal_in_an_obstacle_loads(tiny):
     assert not w.cspace.is_free_point(*w.start.xy) and not w.cspace.is_free_point(*w.goal.xy)
 
 
-@pytest.fixture(scope="module")
-def shared():
-    if not SHARED.is_dir():
-        pytest.skip("../shared/movingai not present (only in the development workspace)")
-    return SHARED
-
-
 @pytest.mark.parametrize("name,size", [("AR0500SR", 320), ("random512-20-0", 512), ("maze512-2-5", 512)])
-def test_shared_maps_and_their_200_queries(shared, name, size):
-    qs = read_scenario(shared / f"{name}.map.scen")
+def test_benchmark_maps_and_their_200_queries(name, size):
+    """AR0500SR ships in tests/data; the other two are read from ../shared when it is there."""
+    mp = map_file(name)
+    qs = read_scenario(mp.with_suffix(".map.scen"))
     assert len(qs) == 200
-    b = read_map(shared / f"{name}.map")
+    b = read_map(mp)
     assert b.shape == (size, size)
     for q in qs:
         assert (q.map, q.width, q.height) == (f"{name}.map", size, size)
         # every benchmark query joins two passable cells
         assert not b[q.start[1], q.start[0]] and not b[q.goal[1], q.goal[0]]
         assert q.optimal >= max(abs(q.goal[0] - q.start[0]), abs(q.goal[1] - q.start[1])) - 1e-9
-    w = load_world(shared / f"{name}.map", query=7)
+    w = load_world(mp, query=7)
     assert (w.start.x, w.start.y) == (qs[7].start[0] + 0.5, qs[7].start[1] + 0.5)
     assert w.cspace.is_free_point(*w.start.xy) and w.cspace.is_free_point(*w.goal.xy)
     # merged boxes: far fewer bodies than blocked cells, covering them exactly
