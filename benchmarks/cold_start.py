@@ -1,0 +1,161 @@
+"""Cold and warm start of the ``mnhs`` command line (issue 15, "the first minutes of a new user").
+
+A fresh install has no numba cache: the first command compiles every kernel it reaches. This script
+points ``NUMBA_CACHE_DIR`` at a new temporary folder (so nothing of this checkout's own cache is used),
+then, side by side in one run:
+
+1. times ``mnhs plan WORLD`` end to end as a user runs it (a subprocess), cold (empty cache) and warm
+   (the same cache, second run);
+2. re-runs the cold and warm command in a probe process that wraps numba's ``Dispatcher.compile`` and
+   records, per kernel, how many specialisations (type signatures) it got, how long compiling them took
+   (exclusive of the kernels they call) and how long loading them from the cache took.
+
+    python benchmarks/cold_start.py [--world small] [--command plan] [--top 25]
+
+Nothing of the measurement is a test: cold-start time depends on the machine and its load.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import load_note  # noqa: E402
+
+PROBE = r"""
+import json, sys, time
+t_start = time.perf_counter()
+import numba.core.dispatcher as D
+
+records = []   # (qualname, signature, inclusive seconds, cache hit?, depth)
+stack = []
+_orig = D.Dispatcher.compile
+
+def compile(self, sig):
+    key = tuple(self.overloads.keys())
+    hits0 = sum(self._cache_hits.values())
+    stack.append(0.0)
+    t0 = time.perf_counter()
+    try:
+        return _orig(self, sig)
+    finally:
+        dt = time.perf_counter() - t0
+        children = stack.pop()
+        if stack:
+            stack[-1] += dt
+        new = tuple(self.overloads.keys()) != key
+        if new:
+            hit = sum(self._cache_hits.values()) > hits0
+            mod = getattr(self.py_func, "__module__", "?")
+            records.append({"kernel": f"{mod}.{self.py_func.__qualname__}", "sig": str(sig),
+                            "seconds": dt - children, "inclusive": dt, "hit": hit})
+
+D.Dispatcher.compile = compile
+from mnhs_ompl.cli import main
+t_import = time.perf_counter() - t_start
+t0 = time.perf_counter()
+code = main(sys.argv[2:])
+t_cmd = time.perf_counter() - t0
+with open(sys.argv[1], "w") as f:
+    json.dump({"code": code, "import_s": t_import, "command_s": t_cmd, "records": records}, f)
+"""
+
+
+def _env(cache: Path) -> dict[str, str]:
+    env = dict(os.environ)
+    env["NUMBA_CACHE_DIR"] = str(cache)
+    env.setdefault("MPLBACKEND", "Agg")
+    return env
+
+
+def _cli(args: list[str], cache: Path) -> tuple[float, subprocess.CompletedProcess]:
+    mnhs = Path(sys.executable).with_name("mnhs")
+    cmd = [str(mnhs)] if mnhs.exists() else [sys.executable, "-m", "mnhs_ompl"]
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd + args, env=_env(cache), capture_output=True, text=True)
+    return time.perf_counter() - t0, r
+
+
+def _probe(args: list[str], cache: Path, tmp: Path) -> dict:
+    out = tmp / "probe.json"
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-c", PROBE, str(out), *args], env=_env(cache), capture_output=True,
+                       text=True)
+    wall = time.perf_counter() - t0
+    if r.returncode not in (0, 1) or not out.exists():
+        sys.exit(f"probe failed ({r.returncode}): {r.stderr.strip()[-2000:]}")
+    d = json.loads(out.read_text())
+    d["wall_s"] = wall
+    d["stderr"] = r.stderr
+    return d
+
+
+def _per_kernel(records: list[dict]) -> list[dict]:
+    by: dict[str, dict] = {}
+    for r in records:
+        k = by.setdefault(r["kernel"], {"kernel": r["kernel"], "compiled": 0, "loaded": 0, "compile_s": 0.0,
+                                        "load_s": 0.0, "sigs": []})
+        if r["hit"]:
+            k["loaded"] += 1
+            k["load_s"] += r["seconds"]
+        else:
+            k["compiled"] += 1
+            k["compile_s"] += r["seconds"]
+        k["sigs"].append(r["sig"])
+    return sorted(by.values(), key=lambda k: -(k["compile_s"] + k["load_s"]))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--world", default="small")
+    ap.add_argument("--command", default="plan", help="mnhs subcommand (plan, sim, movingai ...)")
+    ap.add_argument("--extra", default="", help="further arguments, one string (e.g. '--planner astar')")
+    ap.add_argument("--top", type=int, default=25, help="kernels shown in the table")
+    ap.add_argument("--sigs", action="store_true", help="print every specialisation's signature")
+    a = ap.parse_args()
+    args = [a.command, a.world, *a.extra.split()]
+    with tempfile.TemporaryDirectory(prefix="mnhs-cold-") as d:
+        tmp = Path(d)
+        c1, c2 = tmp / "cache-cli", tmp / "cache-probe"
+        cold_s, r_cold = _cli(args, c1)
+        warm_s, r_warm = _cli(args, c1)
+        pc = _probe(args, c2, tmp)
+        pw = _probe(args, c2, tmp)
+        n_files = sum(1 for _ in c1.rglob("*.nbi"))
+    print(f"mnhs {' '.join(args)}   ({load_note()})")
+    print(f"{'':28}{'cold':>10}{'warm':>10}{'cold/warm':>11}")
+    print(f"{'CLI wall time (s)':28}{cold_s:10.2f}{warm_s:10.2f}{cold_s / warm_s:11.1f}")
+    print(f"{'probe: import (s)':28}{pc['import_s']:10.2f}{pw['import_s']:10.2f}")
+    print(f"{'probe: command (s)':28}{pc['command_s']:10.2f}{pw['command_s']:10.2f}")
+    comp = sum(r["seconds"] for r in pc["records"] if not r["hit"])
+    load = sum(r["seconds"] for r in pw["records"] if r["hit"])
+    print(f"{'probe: numba compile (s)':28}{comp:10.2f}{'':10}")
+    print(f"{'probe: numba cache load (s)':28}{'':10}{load:10.2f}")
+    print(f"exit codes cold/warm: {r_cold.returncode}/{r_warm.returncode}; cache index files written: {n_files}")
+    first = r_cold.stderr.strip().splitlines()
+    print(f"cold run's stderr: {first[:3] if first else '(empty)'}")
+    kc = _per_kernel(pc["records"])
+    kw = {k["kernel"]: k for k in _per_kernel(pw["records"])}
+    print(f"\nper kernel (cold run: compiled specialisations and exclusive compile time; warm run: cache load)")
+    print(f"{'kernel':58}{'specs':>6}{'compile s':>10}{'load s':>8}")
+    for k in kc[: a.top]:
+        w = kw.get(k["kernel"], {"load_s": 0.0})
+        print(f"{k['kernel'][-58:]:58}{k['compiled']:6d}{k['compile_s']:10.2f}{w['load_s']:8.3f}")
+        if a.sigs or k["compiled"] > 1:
+            for s in k["sigs"]:
+                print(f"{'':6}{s[:150]}")
+    rest = kc[a.top:]
+    if rest:
+        print(f"... {len(rest)} more kernels, {sum(k['compile_s'] for k in rest):.2f} s")
+    print(f"{len(kc)} kernels, {sum(k['compiled'] for k in kc)} specialisations compiled cold")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
