@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -60,10 +61,13 @@ D.Dispatcher.compile = compile
 from mnhs_ompl.cli import main
 t_import = time.perf_counter() - t_start
 t0 = time.perf_counter()
+c0 = time.process_time()
 code = main(sys.argv[2:])
 t_cmd = time.perf_counter() - t0
+c_cmd = time.process_time() - c0
 with open(sys.argv[1], "w") as f:
-    json.dump({"code": code, "import_s": t_import, "command_s": t_cmd, "records": records}, f)
+    json.dump({"code": code, "import_s": t_import, "command_s": t_cmd, "command_cpu_s": c_cmd,
+               "records": records}, f)
 """
 
 
@@ -74,12 +78,16 @@ def _env(cache: Path) -> dict[str, str]:
     return env
 
 
-def _cli(args: list[str], cache: Path) -> tuple[float, subprocess.CompletedProcess]:
+def _cli(args: list[str], cache: Path) -> tuple[float, float, subprocess.CompletedProcess]:
+    """(wall s, CPU s of the child, result) of one ``mnhs`` run."""
     mnhs = Path(sys.executable).with_name("mnhs")
     cmd = [str(mnhs)] if mnhs.exists() else [sys.executable, "-m", "mnhs_ompl"]
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     r = subprocess.run(cmd + args, env=_env(cache), capture_output=True, text=True)
-    return time.perf_counter() - t0, r
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), r
 
 
 def _probe(args: list[str], cache: Path, tmp: Path) -> dict:
@@ -123,16 +131,18 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="mnhs-cold-") as d:
         tmp = Path(d)
         c1, c2 = tmp / "cache-cli", tmp / "cache-probe"
-        cold_s, r_cold = _cli(args, c1)
-        warm_s, r_warm = _cli(args, c1)
+        cold_s, cold_cpu, r_cold = _cli(args, c1)
+        warm_s, warm_cpu, r_warm = _cli(args, c1)
         pc = _probe(args, c2, tmp)
         pw = _probe(args, c2, tmp)
         n_files = sum(1 for _ in c1.rglob("*.nbi"))
     print(f"mnhs {' '.join(args)}   ({load_note()})")
     print(f"{'':28}{'cold':>10}{'warm':>10}{'cold/warm':>11}")
     print(f"{'CLI wall time (s)':28}{cold_s:10.2f}{warm_s:10.2f}{cold_s / warm_s:11.1f}")
+    print(f"{'CLI CPU time (s)':28}{cold_cpu:10.2f}{warm_cpu:10.2f}{cold_cpu / warm_cpu:11.1f}")
     print(f"{'probe: import (s)':28}{pc['import_s']:10.2f}{pw['import_s']:10.2f}")
     print(f"{'probe: command (s)':28}{pc['command_s']:10.2f}{pw['command_s']:10.2f}")
+    print(f"{'probe: command CPU (s)':28}{pc['command_cpu_s']:10.2f}{pw['command_cpu_s']:10.2f}")
     comp = sum(r["seconds"] for r in pc["records"] if not r["hit"])
     load = sum(r["seconds"] for r in pw["records"] if r["hit"])
     print(f"{'probe: numba compile (s)':28}{comp:10.2f}{'':10}")
@@ -140,6 +150,7 @@ def main() -> int:
     print(f"exit codes cold/warm: {r_cold.returncode}/{r_warm.returncode}; cache index files written: {n_files}")
     first = r_cold.stderr.strip().splitlines()
     print(f"cold run's stderr: {first[:3] if first else '(empty)'}")
+    print("(compile times are wall seconds, exclusive of the kernels each one calls; CPU/wall shows the load)")
     kc = _per_kernel(pc["records"])
     kw = {k["kernel"]: k for k in _per_kernel(pw["records"])}
     print(f"\nper kernel (cold run: compiled specialisations and exclusive compile time; warm run: cache load)")

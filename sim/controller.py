@@ -12,6 +12,16 @@ planner's clearance to spare, and pure pursuit would cut exactly those corners).
 Limits: linear speed ``v_max``, yaw rate ``w_max``, their rates ``a_max`` and ``alpha_max``; commands
 are rate-limited every control step, speeds are planned so that the robot can stop at every stop point.
 The controller knows nothing about pybullet: it maps a pose to a unicycle command (v, omega).
+
+Margin along the path (issue 15): a plan may be valid with only millimetres to spare between the body and
+an obstacle. Given the path's *margin profile* (least distance from the body to any obstacle at arc
+length s, ``mnhs_sim.margin``), the controller tightens where the margin is below ``tight_margin``: a
+stop point there must be reached within half the margin (not ``stop_tolerance``; stopping 2 cm short of a
+corner and turning puts the robot up to 2 cm sin(turn) beside the next segment) and its turn in place
+ends within a heading error that keeps the lateral drift over ``drift_length`` below half the margin;
+both bounded below by ``min_stop_tolerance`` and ``min_heading_tolerance``. ``TRACKING_ERROR`` is the
+lateral error this tight mode keeps to (measured in pybullet, tests/test_sim_margin.py): a margin below
+it is reported before driving (``mnhs sim``).
 """
 from __future__ import annotations
 
@@ -39,6 +49,15 @@ class FollowerParams:
     stop_tolerance: float = 0.02  #: m, a stop point is reached within this distance
     goal_tolerance: float = 0.1  #: m, the run has reached the goal when it stops within this distance
     creep_speed: float = 0.03  #: m/s, the least speed while approaching a stop point
+    tight_margin: float = 0.03  #: m, stops and turns are tightened where the path's margin is below this
+    min_stop_tolerance: float = 0.002  #: m, the tightest stop tolerance
+    min_heading_tolerance: float = math.radians(0.25)  #: the tightest end of a turn in place
+    drift_length: float = 0.5  #: m, how far a heading error drifts before pure pursuit corrects it
+    margin_window: float = 0.5  #: m, a stop point's margin is the least margin this far either side
+
+
+#: m, the lateral tracking error of the tight mode (the least margin a path should have to be driven)
+TRACKING_ERROR = 0.0015
 
 
 def _wrap(a: float) -> float:
@@ -87,8 +106,8 @@ class Polyline:
         """Arc length of the point nearest to (x, y) on the part of the path between s_lo and s_hi."""
         if self.n_segments == 0:
             return 0.0
-        i0 = max(int(np.searchsorted(self.s, s_lo, side="right")) - 1, 0)
-        i1 = min(int(np.searchsorted(self.s, s_hi, side="left")), self.n_segments)
+        i0 = min(max(int(np.searchsorted(self.s, s_lo, side="right")) - 1, 0), self.n_segments - 1)
+        i1 = min(max(int(np.searchsorted(self.s, s_hi, side="left")), i0 + 1), self.n_segments)
         a = self.pts[i0:i1]
         d = self.pts[i0 + 1:i1 + 1] - a
         L2 = np.maximum((d * d).sum(1), 1e-18)
@@ -117,13 +136,21 @@ class PathFollower:
     """Turns a pose into a unicycle command (v, omega); call ``step`` once per control period."""
 
     def __init__(self, waypoints: Sequence[Sequence[float]], limits: Limits = Limits(),
-                 params: FollowerParams = FollowerParams()):
+                 params: FollowerParams = FollowerParams(),
+                 margin: tuple[Sequence[float], Sequence[float]] | None = None):
+        """``margin``: the path's margin profile as (arc lengths, margins) in metres, increasing arc
+        lengths (``mnhs_sim.margin.margin_profile``); None = plenty of room everywhere."""
         self.path = Polyline(waypoints)
         self.limits = limits
         self.params = params
         # stop points: sharp interior vertices and the end of the path (as vertex indices)
         self.stops = [i for i in range(1, self.path.n_segments) if self.path.turn_at(i) > params.corner_angle]
         self.stops.append(len(self.path.pts) - 1)
+        self.margin = None if margin is None else (np.asarray(margin[0], float), np.asarray(margin[1], float))
+        # per stop point: (stop tolerance, heading tolerance of the turn that follows); index -1: the start
+        self.tolerances = {k: self._tolerances(float(self.path.s[v])) for k, v in enumerate(self.stops)}
+        self.tolerances[-1] = self._tolerances(0.0)
+        self.turn_tolerance = self.tolerances[-1][1]
         self.k = 0  # index into self.stops of the next stop point
         self.s = 0.0  # progress along the path (monotone)
         self.v = 0.0
@@ -132,6 +159,29 @@ class PathFollower:
         self.turn_target = 0.0
         self.done = self.path.n_segments == 0
         self.window = max(1.0, 3.0 * params.lookahead)
+
+    def least_margin(self, s0: float, s1: float) -> float:
+        """Least margin along the path between arc lengths s0 and s1 (inf without a profile)."""
+        if self.margin is None or len(self.margin[0]) == 0:
+            return math.inf
+        ss, mm = self.margin
+        inside = (ss >= s0) & (ss <= s1)
+        ends = np.interp([s0, s1], ss, mm)
+        return float(min(ends.min(), mm[inside].min() if inside.any() else math.inf))
+
+    def _tolerances(self, s: float) -> tuple[float, float]:
+        P = self.params
+        m = self.least_margin(s - P.margin_window, s + P.margin_window)
+        if m >= P.tight_margin:
+            return P.stop_tolerance, P.heading_tolerance
+        half = max(m, 0.0) / 2.0
+        return (min(max(half, P.min_stop_tolerance), P.stop_tolerance),
+                min(max(half / P.drift_length, P.min_heading_tolerance), P.heading_tolerance))
+
+    @property
+    def tight(self) -> bool:
+        """Is the next stop point in a tight place (tolerances below the nominal ones)?"""
+        return self.tolerances[self.k][0] < self.params.stop_tolerance
 
     @property
     def s_stop(self) -> float:
@@ -169,19 +219,21 @@ class PathFollower:
 
         if self.mode == "turn":
             err = _wrap(self.turn_target - yaw)
-            if abs(err) < P.heading_tolerance and abs(self.w) < 0.1:
+            if abs(err) < self.turn_tolerance and abs(self.w) < 0.1:
                 self.mode = "track"
             else:
                 return self._ramp(0.0, self._turn_profile(err), dt)
 
         # arrival at the next stop point
-        if d_stop < P.stop_tolerance or along <= 1e-6:
+        stop_tol, _ = self.tolerances[self.k]
+        if d_stop < stop_tol or along <= 1e-6:
             if self.k == len(self.stops) - 1:
                 self.done = True
                 return self._ramp(0.0, 0.0, dt)
             if abs(self.v) > 0.02:  # brake first (possible only after a too-short approach)
                 return self._ramp(0.0, 0.0, dt)
             vi = self.stops[self.k]
+            self.turn_tolerance = self.tolerances[self.k][1]
             self.k += 1
             self.s = float(path.s[vi])
             self.mode = "turn"
@@ -192,16 +244,17 @@ class PathFollower:
         dx, dy = target[0] - x, target[1] - y
         dist = math.hypot(dx, dy)
         alpha = _wrap(math.atan2(dy, dx) - yaw)
-        if abs(alpha) > P.turn_in_place and d_stop > 2 * P.stop_tolerance:
+        if abs(alpha) > P.turn_in_place and d_stop > 2 * stop_tol:
             if abs(self.v) > 0.02:
                 return self._ramp(0.0, 0.0, dt)
+            self.turn_tolerance = self._tolerances(self.s)[1]
             self.mode = "turn"
             self.turn_target = math.atan2(dy, dx)
             return self._ramp(0.0, self._turn_profile(alpha), dt)
         lim = self.limits
         curv = 2.0 * math.sin(alpha) / max(dist, 1e-6)
         # speed that can still stop at the stop point, never below a creep speed; and the yaw-rate limit
-        v_des = min(lim.v_max, max(math.sqrt(2.0 * lim.a_max * max(along - P.stop_tolerance / 2, 0.0)),
+        v_des = min(lim.v_max, max(math.sqrt(2.0 * lim.a_max * max(along - stop_tol / 2, 0.0)),
                                    P.creep_speed))
         if abs(curv) > 1e-9:
             v_des = min(v_des, lim.w_max / abs(curv))

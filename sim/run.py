@@ -13,6 +13,8 @@ which are not touches). Report fields:
   ``getClosestPoints`` every step against the bodies its broadphase finds near the robot; negative = depth
   of penetration), or None when nothing came within the query distance ``clearance_query``;
 - ``max_deviation``: largest distance from the robot's centre to the planned polyline, over all steps;
+- ``path_margin``: least distance from the body to any obstacle along the *planned* path (before
+  driving; the controller tightens its stops and turns where it is small, ``mnhs_sim.margin``);
 - ``max_speed``, ``max_yaw_rate``: the largest planar speed and yaw rate of the chassis, each averaged
   over 0.25 s (the chassis rocks a little between its casters; instantaneous readings jitter);
 - ``status``: ``collision`` if anything was touched (even if the goal was reached), else ``reached`` if
@@ -32,7 +34,9 @@ import numpy as np
 from mnhs_sim._pb import p
 
 from mnhs_ompl.errors import MnhsError
+from mnhs_sim.body import DEFAULT_BODY, body_radius
 from mnhs_sim.controller import FollowerParams, Limits, PathFollower, Polyline
+from mnhs_sim.margin import MarginProfile, margin_profile
 from mnhs_sim.robot import DiffDriveRobot, RobotSpec
 from mnhs_sim.world import TIME_STEP, SimWorld, build_world
 
@@ -78,6 +82,8 @@ class ExecutionReport:
     time_step: float = TIME_STEP
     wall_time_s: float = 0.0
     message: str = ""
+    #: least distance (m) from the driven body to any obstacle along the planned path (mnhs_sim.margin)
+    path_margin: float | None = None
     #: driven trajectory, one row (x, y, yaw, t) every ``record_every`` physics steps and at the end
     trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)), repr=False)
     #: planned waypoints (x, y, yaw) as executed
@@ -188,23 +194,28 @@ def execute_path(world: World, waypoints: Sequence[Sequence[float]], *, max_time
         max_time = default_max_time(wps, limits, params)
     if not max_time > 0:
         raise MnhsError(f"max_time must be positive, got {max_time}")
-    spec = RobotSpec.for_footprint(world.robot.radius, world.robot.height)
+    # a point robot is driven as the default body (mnhs_sim.body); a rectangle as its bounding disc
+    spec = RobotSpec.for_footprint(body_radius(world), world.robot.height or DEFAULT_BODY.height)
+    # the controller tightens where the body has little room along the path (mnhs_sim.margin)
+    margin = margin_profile(world, wps, spec.radius)
     t_wall = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="mnhs_sim_") as tmp, \
             build_world(world, gui=gui, visual=on_frame is not None) as sim:
         x0, y0, yaw0 = wps[0]
         robot = DiffDriveRobot(sim.client, spec, x0, y0, yaw0, Path(tmp))
         robot.settle()
-        return _run(sim, robot, wps, float(max_time), record_every, limits, params, stop_on_contact,
-                    frame_every, on_frame, t_wall)
+        report = _run(sim, robot, wps, float(max_time), record_every, limits, params, stop_on_contact,
+                      frame_every, on_frame, t_wall, margin)
+    report.path_margin = margin.least if math.isfinite(margin.least) else None
+    return report
 
 
 def _run(sim: SimWorld, robot: DiffDriveRobot, wps, max_time: float, record_every: int, limits: Limits,
          params: FollowerParams, stop_on_contact: bool, frame_every, on_frame,
-         t_wall: float) -> ExecutionReport:
+         t_wall: float, margin: MarginProfile | None = None) -> ExecutionReport:
     cid = sim.client
     world = sim.world
-    follower = PathFollower(wps, limits, params)
+    follower = PathFollower(wps, limits, params, margin=margin.as_arrays() if margin is not None else None)
     path: Polyline = follower.path
     obstacle_of = sim.obstacle_of
     query = 4.0 * robot.spec.radius

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 
@@ -72,7 +73,10 @@ def run(args: argparse.Namespace) -> int:
         raise MnhsError(f"--time-limit must be positive, got {args.time_limit}")
     if args.max_time is not None and not args.max_time > 0:
         raise MnhsError(f"--max-time must be positive, got {args.max_time}")
-    world = load_world(args.world, query=args.query)
+    from mnhs_sim.body import driven_world
+
+    # a point robot (Moving AI, radius 0) is driven, and planned for, as the default body
+    world, body_note = driven_world(load_world(args.world, query=args.query))
     outdir = Path(args.output)
     if outdir.exists() and not outdir.is_dir():
         raise MnhsError(f"-o/--output must be a directory, got the file {args.output!r}")
@@ -98,8 +102,15 @@ def run(args: argparse.Namespace) -> int:
             return 1
         waypoints = [list(w) for w in outcome.waypoints]
 
+    from mnhs_sim.margin import margin_warning
     from mnhs_sim.render import GifRecorder, frame_interval, plot_execution
     from mnhs_sim.run import execute_path, ideal_time
+
+    warning = margin_warning(world, waypoints)  # said before driving: the robot may touch
+    if warning:
+        print(f"mnhs sim: warning: {warning}", file=sys.stderr, flush=True)
+    if body_note:
+        plan["body"] = body_note
 
     recorder = GifRecorder() if args.video else None
     frame_s = frame_interval(ideal_time(waypoints), recorder.max_frames) if recorder else None
