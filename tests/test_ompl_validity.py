@@ -9,7 +9,7 @@ import pytest
 import shapely
 
 from mnhs_ompl.ompl_bridge.spaces import make_space_information, se2_state
-from mnhs_ompl.ompl_bridge.validity import FclChecker, triangulate
+from mnhs_ompl.collision import FclChecker, triangulate
 from mnhs_ompl.worlds import Obstacle, Pose, Robot, World, load_world, parse_world
 
 BAND = 1e-3  # states within 1 mm of the free/blocked boundary are not compared
@@ -150,7 +150,7 @@ def test_known_colliding_and_free_motion_for_grid_cells():
     grid = world.cspace
     for iy in range(0, 30, 3):
         for ix in range(0, 40, 3):
-            x, y = world.cell_to_world(ix, iy)
+            x, y = grid.cell_center(ix, iy)
             if grid.is_free_point(x, y):
                 assert checker.is_valid(x, y)
 
