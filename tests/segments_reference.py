@@ -26,17 +26,6 @@ def _crossings(a: Fraction, d: Fraction) -> list[Fraction]:
     return [(k - a) / d for k in range(math.floor(lo) + 1, math.ceil(hi))]
 
 
-def _depth(b, x: float, y: float) -> float:
-    """Distance from (x, y) to the nearest free cell's closed square (searched in the 3 x 3 block)."""
-    cx, cy = math.floor(x), math.floor(y)
-    best = math.inf
-    for i in (cx - 1, cx, cx + 1):
-        for j in (cy - 1, cy, cy + 1):
-            if not _blocked(b, i, j):
-                best = min(best, math.hypot(max(i - x, 0.0, x - i - 1), max(j - y, 0.0, y - j - 1)))
-    return best
-
-
 def _side_cells(b, px: Fraction, py: Fraction, dx: Fraction, dy: Fraction) -> set[tuple[int, int]]:
     """Free cells touching the open piece of segment through midpoint (px, py), direction (dx, dy)."""
     on_x, on_y = px.denominator == 1, py.denominator == 1
@@ -71,10 +60,8 @@ def _vertex_ok(b, vx: int, vy: int, s_in: set, s_out: set) -> bool:
     return any(comp.get(c) is not None and comp.get(c) == comp.get(e) for c in s_in for e in s_out)
 
 
-def polyline_free_exact(blocked: np.ndarray, pts, tol: float = 0.0) -> tuple[bool, str]:
-    """(ok, why not) for a polyline in grid units (x = column, y = row). With ``tol`` > 0 a piece of a
-    segment may enter a blocked cell by at most ``tol`` (measured at 9 points of the piece); squeezing
-    through a vertex is never tolerated."""
+def polyline_free_exact(blocked: np.ndarray, pts) -> tuple[bool, str]:
+    """(ok, why not) for a polyline in grid units (x = column, y = row)."""
     b = np.asarray(blocked, bool)
     P = [(Fraction(float(x)), Fraction(float(y))) for x, y in np.asarray(pts, float)]
     if len(P) == 1:
@@ -94,11 +81,6 @@ def polyline_free_exact(blocked: np.ndarray, pts, tol: float = 0.0) -> tuple[boo
         for t0, t1 in zip(ts[:-1], ts[1:]):
             tm = (t0 + t1) / 2
             cells = _side_cells(b, ax + tm * dx, ay + tm * dy, dx, dy)
-            if not cells and tol > 0:
-                depth = max(_depth(b, float(ax + t * dx), float(ay + t * dy))
-                            for t in (t0 + (t1 - t0) * Fraction(i, 8) for i in range(9)))
-                if depth <= tol:
-                    cells = {(math.floor(ax + tm * dx), math.floor(ay + tm * dy))}  # treated as passable
             if not cells:
                 return False, f"segment ({float(ax)}, {float(ay)})-({float(bx)}, {float(by)}) enters a blocked cell near t={float(tm):.6f}"
             pieces.append((t0, t1, cells))

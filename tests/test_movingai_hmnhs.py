@@ -18,8 +18,6 @@ from segments_reference import polyline_free_exact
 
 #: today's worst query is 1.73 x the 8-connected optimum (issue 11 tightens this to 1.05)
 WORST_RATIO = 2.0
-#: float round-off: how far (in cells) a segment may enter a blocked cell (measured today: < 1e-8)
-ROUND_OFF = 1e-7
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +40,7 @@ def test_hmnhs_on_every_query_of_the_shipped_map(solved):
         assert res.certain and not res.stopped, k
         pts = np.asarray(res.path_uv, float)
         assert np.allclose(pts[0], s) and np.allclose(pts[-1], g), k
-        ok, why = polyline_free_exact(blocked, pts, tol=ROUND_OFF)
+        ok, why = polyline_free_exact(blocked, pts)
         assert ok, (k, q.start, q.goal, why)
         length = float(np.hypot(*np.diff(pts, axis=0).T).sum())
         assert math.isclose(length, res.length, rel_tol=1e-9), k
@@ -53,9 +51,16 @@ def test_hmnhs_on_every_query_of_the_shipped_map(solved):
     assert statistics.median(ratios) < 1.0  # any-angle shortcuts beat the 8-connected optimum
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: the package's segment test has a float tolerance; 8 of "
-                   "the 200 paths enter a blocked cell by < 1e-8 cells (remove this mark when it passes)")
-def test_hmnhs_paths_never_enter_a_blocked_cell_at_all(solved):
-    blocked, results = solved
-    bad = [k for k, (_q, _s, _g, res) in enumerate(results) if not polyline_free_exact(blocked, res.path_uv)[0]]
-    assert bad == []
+
+def test_the_exact_reference_catches_dips_and_squeezes():
+    """The reference itself: a segment 1e-12 into a blocked cell and one through a pinch vertex fail."""
+    b = np.zeros((4, 4), bool)
+    b[1, 2] = True  # cell (x=2, y=1)
+    assert polyline_free_exact(b, [(0.5, 0.5), (3.5, 3.5)])[0]  # grazes the corner (2, 2)
+    assert polyline_free_exact(b, [(0.5, 1.0), (3.5, 1.0)])[0]  # along its top edge
+    assert not polyline_free_exact(b, [(0.5, 1.0 + 1e-12), (3.5, 1.0 + 1e-12)])[0]
+    b[2, 1] = True  # (x=1, y=2): now (2, 2) is a pinch between diagonally blocked cells
+    ok, why = polyline_free_exact(b, [(0.5, 0.5), (3.5, 3.5)])
+    assert not ok and "squeezes through the vertex (2, 2)" in why
+    assert not polyline_free_exact(b, [(0.5, 2.0), (3.5, 2.0)])[0]  # along y = 2 through the pinch
+    assert not polyline_free_exact(b, [(1.5, 1.5), (2.0, 2.0), (2.5, 2.5)])[0]  # a joint at the pinch
