@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from mnhs_ompl.cspace import check_endpoints
+from mnhs_ompl.cspace import CSpaceGrid, check_endpoints
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, SearchStopped
-from mnhs_ompl.hierarchy import HMNHSParams, hmnhs, warm_up
+from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+from mnhs_ompl.hierarchy import warm_up as _warm_up_hmnhs
 from mnhs_ompl.outcome import PlanOutcome
 from mnhs_ompl.pathgeom import polyline_free, polyline_length, shorten, yaw_along
 from mnhs_ompl.registry import GRID_PLANNERS, planner_key
@@ -67,6 +68,28 @@ def plan_world(world: World, planner: str = "hmnhs", *, time_limit: float | None
     grid = world.cspace
     return plan_grid(grid, grid.to_units(*world.start.xy), grid.to_units(*world.goal.xy), key,
                      time_limit=time_limit, params=params, **settings)
+
+
+_warm = {"done": False}
+
+
+def warm_up() -> None:
+    """Load (or, on a cold cache, compile) every kernel the grid planners use, once per process.
+
+    HMNHS's (``hierarchy.warm_up``), then unit-grid A* and flat MNHS with the line-of-sight shortening
+    and the exact segment test, on a small grid: front ends and benchmarks call it before they time a
+    query, so no timed query carries compilation (issue 11: the first A* query of ``mnhs movingai``
+    used to carry ~5 s of it).
+    """
+    if _warm["done"]:
+        return
+    _warm_up_hmnhs()
+    b = np.zeros((16, 16), bool)
+    b[2:14, 7] = True
+    grid = CSpaceGrid(b)
+    for key in ("astar", "mnhs"):
+        _unit_outcome(grid, (1.5, 1.5), (14.5, 14.5), key, 2, None, key, time.perf_counter())
+    _warm["done"] = True
 
 
 def plan_grid(grid, start_uv, goal_uv, planner: str = "hmnhs", *, time_limit: float | None = 10.0,
