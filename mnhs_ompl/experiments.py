@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from mnhs_ompl.cells import CellMap
-from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.search.mnhs import mnhs
 
 PAPER_MAZE = (
@@ -28,36 +28,16 @@ PAPER_MAZE = (
 )
 PAPER_START = (0, 0)
 PAPER_GOAL = (9, 8)
-#: what figure 8 reports: the goal is explored at step 41 by MNHS (a) and 54 by A* (b)
-PAPER_EXPLORED = {"mnhs": 41, "astar": 54}
+#: what figure 8 prints: the goal is labelled 41 by MNHS (a) and 54 by A* (b), i.e. it is the 41st/54th
+#: vertex explored (``Exploration.goal_step``)
+PAPER_GOAL_LABEL = {"mnhs": 41, "astar": 54}
+#: the same quantity as ``Exploration.explored``: vertices explored before the goal
+PAPER_EXPLORED = {k: v - 1 for k, v in PAPER_GOAL_LABEL.items()}
 
 
 def maze_array(rows=PAPER_MAZE) -> np.ndarray:
     """Blocked cells as a bool array [row, column] from rows of '.' (free) and '#' (blocked)."""
     return np.array([[ch != "." for ch in r] for r in rows], dtype=bool)
-
-
-def grid_maze(rows: int, cols: int, seed: int = 0) -> np.ndarray:
-    """A perfect maze of ``rows`` x ``cols`` rooms as a (2 rows + 1) x (2 cols + 1) blocked array."""
-    rng = np.random.default_rng(seed)
-    b = np.ones((2 * rows + 1, 2 * cols + 1), bool)
-    seen = np.zeros((rows, cols), bool)
-    stack = [(0, 0)]
-    seen[0, 0] = True
-    b[1, 1] = False
-    while stack:
-        i, j = stack[-1]
-        nb = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
-              if 0 <= i + di < rows and 0 <= j + dj < cols and not seen[i + di, j + dj]]
-        if not nb:
-            stack.pop()
-            continue
-        a, c = nb[int(rng.integers(len(nb)))]
-        seen[a, c] = True
-        b[2 * a + 1, 2 * c + 1] = False
-        b[i + a + 1, j + c + 1] = False
-        stack.append((a, c))
-    return b
 
 
 @dataclass(frozen=True)
@@ -66,6 +46,11 @@ class Exploration:
     explored: int  # vertices expanded before the goal was reached
     order: np.ndarray  # [row, column] step of expansion, 0 = never
     length: float
+
+    @property
+    def goal_step(self) -> int:
+        """The goal's number in the exploration order, as figure 8 labels it (explored before it + 1)."""
+        return self.explored + 1
 
 
 def explore(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], alpha: int) -> Exploration:

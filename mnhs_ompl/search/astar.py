@@ -28,7 +28,8 @@ from typing import Literal
 
 import numpy as np
 
-from mnhs_ompl.errors import InvalidEndpointError, NoPathError
+from mnhs_ompl.cspace import check_endpoints
+from mnhs_ompl.errors import NoPathError
 from mnhs_ompl.search import _astar
 
 __all__ = ["HEURISTICS", "GridPath", "grid_astar", "grid_astar_unit_diagonals"]
@@ -100,21 +101,6 @@ def _give_workspace(ws: _Workspace) -> None:
     _POOL[ws.n] = ws
 
 
-def _check_endpoint(which: str, cell, blocked: np.ndarray) -> tuple[int, int]:
-    try:
-        ix, iy = (int(v) for v in cell)
-        if (ix, iy) != tuple(cell):
-            raise ValueError
-    except (TypeError, ValueError):
-        raise InvalidEndpointError(which, f"must be a cell (ix, iy) of two integers, got {cell!r}") from None
-    ny, nx = blocked.shape
-    if not (0 <= ix < nx and 0 <= iy < ny):
-        raise InvalidEndpointError(which, f"cell {(ix, iy)} is outside the {nx} x {ny} grid")
-    if blocked[iy, ix]:
-        raise InvalidEndpointError(which, f"cell {(ix, iy)} is blocked")
-    return ix, iy
-
-
 def grid_astar(
     blocked: np.ndarray,
     start: tuple[int, int],
@@ -178,7 +164,8 @@ def _checked(blocked, start, goal, tie_break: str) -> tuple[np.ndarray, tuple[in
         raise ValueError(f"tie_break must be 'fifo' or 'lifo', got {tie_break!r}")
     if arr.size > _MAX_CELLS:
         raise ValueError(f"grid of {arr.size} cells is too large (at most {_MAX_CELLS})")
-    return arr, _check_endpoint("start", start, arr), _check_endpoint("goal", goal, arr)
+    s, t = check_endpoints(arr, start, goal, cells=True)
+    return arr, s, t
 
 
 def _search(arr: np.ndarray, start: tuple[int, int], goal: tuple[int, int], connectivity: int, hcode: int,

@@ -14,7 +14,8 @@ scanning. A heap cannot answer the band query; a sorted array would make every p
 ``SearchState`` holds the per-vertex arrays so the hierarchy can seed a search (from the start, or from
 the reduced graph set of the previous generation: ``seed_from``, section 3.4), run it in budgets
 (checking a stop callback between budgets, ``SearchResult``) and read the open list back in cost order.
-``check_endpoints`` and ``fitness_bound`` are the checks and bounds every search on a grid shares.
+``fitness_bound`` is the bound every search on a grid shares; ``mnhs_ompl.cspace.check_endpoints`` the
+endpoint check.
 """
 from __future__ import annotations
 
@@ -26,16 +27,16 @@ from typing import Callable
 import numpy as np
 
 from mnhs_ompl.cells import CellMap
-from mnhs_ompl.errors import InvalidEndpointError, NoPathError, SearchStopped
-from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.cspace import CSpaceGrid, check_endpoints
+from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.search import _mnhs as K
 from mnhs_ompl.search._openlist import new_skiplist, sl_to_array
 
 MODES = {"distance": 0, "log": 1, "literal": 2}
 
 
-__all__ = ["MODES", "LeafPath", "SearchResult", "SearchState", "SearchStopped", "Transfer", "check_endpoints",
-           "fitness_bound", "mnhs", "mnhs_grid"]
+__all__ = ["MODES", "LeafPath", "SearchResult", "SearchState", "SearchStopped", "Transfer", "fitness_bound",
+           "mnhs", "mnhs_grid"]
 
 
 class SearchResult(IntEnum):
@@ -171,17 +172,6 @@ class SearchState:
         return out[:k].copy()
 
 
-def check_endpoints(grid: CSpaceGrid, start_uv, goal_uv) -> None:
-    """Raise InvalidEndpointError naming start or goal when it is outside the grid or in a blocked cell."""
-    ny, nx = grid.shape
-    for which, (u, v) in (("start", start_uv), ("goal", goal_uv)):
-        if not (math.isfinite(u) and math.isfinite(v) and 0.0 <= u <= nx and 0.0 <= v <= ny):
-            raise InvalidEndpointError(which, f"({u:g}, {v:g}) is outside the grid [0, {nx}] x [0, {ny}]")
-        ix, iy = min(int(u), nx - 1), min(int(v), ny - 1)
-        if grid.blocked[iy, ix]:
-            raise InvalidEndpointError(which, f"({u:g}, {v:g}) is in collision (C-space cell {ix}, {iy})")
-
-
 def mnhs(cmap: CellMap, start_uv, goal_uv, *, alpha: int = 5, mode: str = "distance",
          fitness_scale: float = 1.0, record_order: bool = False,
          stop: Callable[[], bool] | None = None) -> LeafPath:
@@ -214,9 +204,7 @@ def mnhs_grid(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int]
     from mnhs_ompl.search.astar import GridPath
 
     grid = CSpaceGrid(np.asarray(blocked, dtype=bool))
-    for which, (ix, iy) in (("start", start), ("goal", goal)):
-        if not (0 <= ix < grid.nx and 0 <= iy < grid.ny):
-            raise InvalidEndpointError(which, f"cell ({ix}, {iy}) is outside the {grid.nx} x {grid.ny} grid")
+    check_endpoints(grid, start, goal, cells=True)
     cmap = CellMap(grid, 1)
     res = mnhs(cmap, (start[0] + 0.5, start[1] + 0.5), (goal[0] + 0.5, goal[1] + 0.5), alpha=alpha,
                mode="distance", record_order=record_order, stop=stop)
