@@ -6,10 +6,10 @@ import pytest
 
 from mnhs_ompl.cells.components import ComponentMap, clear_cache, component_map
 from mnhs_ompl.errors import NoPathError, SearchStopped
-from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
 from mnhs_ompl.hierarchy import _anyangle as A
-from mnhs_ompl.paths import polyline_free, polyline_length
+from mnhs_ompl.pathgeom import polyline_free, polyline_length
 from mnhs_ompl.search import grid_astar
 from reference import dijkstra, polyline_free_sampled, random_map
 

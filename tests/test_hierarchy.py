@@ -202,7 +202,7 @@ def test_beta_points_are_spread_from_best_to_worst_and_seed_the_next_generation(
     assert picks[0] == order[0] and picks[-1] == order[-1]
     assert np.all(np.diff(st.key[picks]) >= 0)
     assert select_beta(st, 0).size == 0
-    passed = [hmnhs(grid, s, g, HMNHSParams(chunk=30, beta=beta)).generations[1].passed for beta in (0, 3, 10)]
+    passed = [hmnhs(grid, s, g, HMNHSParams.leaves(chunk=30, beta=beta)).generations[1].passed for beta in (0, 3, 10)]
     assert passed[0] < passed[1] < passed[2]
 
 
@@ -213,7 +213,7 @@ def test_paper_literal_sets_every_setting_to_the_paper():
     assert HMNHSParams.paper_literal(chunk=7).chunk == 7
     _, grid, s, g = _scatter_120()
     lit = hmnhs(grid, s, g, HMNHSParams.paper_literal(chunk=30))
-    dflt = hmnhs(grid, s, g, HMNHSParams(chunk=30))
+    dflt = hmnhs(grid, s, g, HMNHSParams.leaves(chunk=30))
     # one split per generation, free cells too: many more generations to reach unit-size path cells
     assert len(lit.generations) > 3 * len(dflt.generations)
 
@@ -223,7 +223,7 @@ def test_every_decomposable_path_cell_is_split_before_the_next_generation(litera
     """Section 3.3: the cells of a generation's path are decomposed into 4 (default: the gray ones,
     paper: all of them), so none of them is a leaf afterwards (splits are never undone)."""
     _, grid, s, g = _scatter_120()
-    p = HMNHSParams.paper_literal(chunk=30) if literal else HMNHSParams(chunk=30)
+    p = HMNHSParams.paper_literal(chunk=30) if literal else HMNHSParams.leaves(chunk=30)
     res = hmnhs(grid, s, g, p)
     cm = res.cellmap
     assert len(res.generations) >= 2

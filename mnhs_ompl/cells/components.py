@@ -24,7 +24,7 @@ import weakref
 import numpy as np
 
 from mnhs_ompl.cells import _components as K
-from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.cspace import CSpaceGrid
 
 
 class ComponentMap:

@@ -3,17 +3,17 @@
 The unit-cell path of the final generation is a chain of 8-connected cells without corner cutting. A
 diagonal step a -> b passes the two orthogonal cells, both free; inserting one of them makes the chain
 edge-connected, and the shared edges of consecutive cells are *portals*. The shortest path from start
-to goal crossing those portals in order (the funnel algorithm, as in ``paths.funnel``, which works on
+to goal crossing those portals in order (the funnel algorithm, as in ``pathgeom.funnel``, which works on
 the coarse leaf cells) lies inside the union of the chain's closed free squares, so it is never longer
 than the cell path and is at most the any-angle shortest path of that channel. The caller verifies it
-with the exact segment test (``paths.polyline_free``) before calling it exact.
+with the exact segment test (``pathgeom.polyline_free``) before calling it exact.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-from mnhs_ompl._paths import segment_free
+from mnhs_ompl._pathgeom import segment_free
 
 
 @njit(cache=True)
@@ -173,7 +173,7 @@ def funnel(sx, sy, gx, gy, left, right, npor, out):
 def shortcut_forward(blocked, pts, keep):
     """Line-of-sight string pulling: from each kept point go as far along the polyline as stays visible.
 
-    Visibility is the segment test of ``paths`` (``_paths.segment_free``). The walk stops at the first
+    Visibility is the exact segment test of ``pathgeom`` (``_pathgeom.segment_free``). The walk stops at the first
     point that is not visible, so the cost is the summed length of the segments tried, not quadratic in
     the number of points. Returns the count of kept indices written to ``keep``.
     """

@@ -32,10 +32,10 @@ import numpy as np
 
 from mnhs_ompl.cells.components import ComponentMap, component_map
 from mnhs_ompl.errors import NoPathError, SearchStopped
-from mnhs_ompl.grid import CSpaceGrid
+from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.hierarchy import _anyangle as A
 from mnhs_ompl.hierarchy.trace import GenerationTrace
-from mnhs_ompl.paths import polyline_free, polyline_length, segment_free
+from mnhs_ompl.pathgeom import polyline_free, polyline_length, segment_free
 from mnhs_ompl.search import _corridor as K
 from mnhs_ompl.search._openlist import LEVELS, sl_to_array
 
