@@ -134,6 +134,30 @@ def run_attempt(spec: dict[str, Any], world_blob: bytes, timeout: float, workdir
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+def collect_finished(pending: dict[Any, Any], wait_some: Callable[[list[Any]], Any],
+                     result_of: Callable[[Any], AttemptResult],
+                     on_tick: Callable[[], None] | None) -> list[tuple[Any, AttemptResult]]:
+    """Block until ``wait_some(handles)`` (waiting at most about 0.5 s a call; ``on_tick`` runs after each)
+    returns finished handles; take them out of ``pending`` (handle -> key): their (key, result)."""
+    done: list[Any] = []
+    while not done:
+        done = list(wait_some(list(pending)))
+        if on_tick is not None:
+            on_tick()
+    return [(pending.pop(h), result_of(h)) for h in done]
+
+
+def _first_done(futures: list[Future]) -> set[Future]:
+    return wait(futures, timeout=0.5, return_when=FIRST_COMPLETED)[0]
+
+
+def _future_result(fut: Future) -> AttemptResult:
+    try:
+        return fut.result()
+    except Exception as e:  # a bug in run_attempt itself must not end the campaign
+        return AttemptResult(False, f"internal error: {type(e).__name__}: {e}")
+
+
 class LocalPool:
     """At most ``workers`` attempts at once, each in its own child process on this machine."""
 
@@ -160,20 +184,7 @@ class LocalPool:
 
     def wait(self, on_tick: Callable[[], None] | None = None) -> list[tuple[Any, AttemptResult]]:
         """Block until at least one attempt has finished; returns (key, result) of every finished one."""
-        done: set[Future] = set()
-        while not done:
-            done, _ = wait(list(self._futures), timeout=0.5, return_when=FIRST_COMPLETED)
-            if on_tick is not None:
-                on_tick()
-        out = []
-        for fut in done:
-            key = self._futures.pop(fut)
-            try:
-                res = fut.result()
-            except Exception as e:  # a bug in run_attempt itself must not end the campaign
-                res = AttemptResult(False, f"internal error: {type(e).__name__}: {e}")
-            out.append((key, res))
-        return out
+        return collect_finished(self._futures, _first_done, _future_result, on_tick)
 
     def close(self, kill: bool = False) -> None:
         if kill:

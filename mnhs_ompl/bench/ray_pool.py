@@ -22,7 +22,7 @@ import os
 from collections.abc import Callable
 from typing import Any
 
-from mnhs_ompl.bench.execute import AttemptResult, run_attempt
+from mnhs_ompl.bench.execute import AttemptResult, collect_finished, run_attempt
 from mnhs_ompl.errors import MnhsError
 
 INSTALL_HINT = ("--ray needs Ray, an optional extra: pip install 'mnhs-ompl[ray]' "
@@ -78,21 +78,15 @@ class RayPool:
         return len(self._refs)
 
     def wait(self, on_tick: Callable[[], None] | None = None) -> list[tuple[Any, AttemptResult]]:
-        ready: list[Any] = []
-        while not ready:
-            ready, _ = self._ray.wait(list(self._refs), num_returns=1, timeout=0.5)
-            if on_tick is not None:
-                on_tick()
-        out = []
-        for ref in ready:
-            key = self._refs.pop(ref)
-            try:
-                res = self._ray.get(ref)
-            except self._ray.exceptions.RayError as e:
-                first = str(e).strip().splitlines()[0] if str(e).strip() else ""
-                res = AttemptResult(False, f"Ray: {type(e).__name__}: {first}")
-            out.append((key, res))
-        return out
+        return collect_finished(self._refs, lambda refs: self._ray.wait(refs, num_returns=1, timeout=0.5)[0],
+                                self._result, on_tick)
+
+    def _result(self, ref: Any) -> AttemptResult:
+        try:
+            return self._ray.get(ref)
+        except self._ray.exceptions.RayError as e:
+            first = str(e).strip().splitlines()[0] if str(e).strip() else ""
+            return AttemptResult(False, f"Ray: {type(e).__name__}: {first}")
 
     def close(self, kill: bool = False) -> None:
         if kill:
