@@ -276,7 +276,12 @@ def print_tables(points: list[Point]) -> None:
         def mem(planner, key, ps=ps):
             return [p.mem.get(planner, {}).get(key) or np.nan for p in ps]
 
-        rows.append([fam, f"{min(ns)}-{max(ns)}", C.fmt(slope(ns, [C.median(p.final) for p in ps]), ".2f"),
+        k_final = slope(ns, [C.median(p.final) for p in ps])
+        k_path = slope(ns, [p.a_len for p in ps])
+        bound = max(1.2, k_path)  # issue 11: <= 1.2, or no more than the growth of the path's own length
+        target = "-" if not np.isfinite(k_final) else ("met" if k_final <= bound else "NOT met")
+        rows.append([fam, f"{min(ns)}-{max(ns)}", C.fmt(k_final, ".2f"), C.fmt(k_path, ".2f"),
+                     f"{target} (<= {bound:.2f})",
                      C.fmt(slope(ns, [C.median(p.first) for p in ps]), ".2f"),
                      C.fmt(slope(ns, [C.median(p.astar) for p in ps]), ".2f"),
                      C.fmt(slope(ns, [p.cspace_s for p in ps]), ".2f"), C.fmt(slope(ns, [p.sat_s for p in ps]), ".2f"),
@@ -285,9 +290,10 @@ def print_tables(points: list[Point]) -> None:
                      C.fmt(slope(ns, mem("hmnhs", "tracemalloc_peak")), ".2f"),
                      C.fmt(slope(ns, mem("astar", "tracemalloc_peak")), ".2f")])
     C.print_table("fitted growth exponents: value ~ N^k (log-log least squares over the sizes)",
-                  ["family", "N", "HMNHS final", "HMNHS first", "A*", "C-space", "SAT", "HMNHS peak RSS",
-                   "A* peak RSS", "HMNHS tracemalloc", "A* tracemalloc"], rows,
-                  caption="k = 1: linear in the side (the path), k = 2: linear in the area (the map)")
+                  ["family", "N", "HMNHS final", "path length", "issue 11 target", "HMNHS first", "A*", "C-space",
+                   "SAT", "HMNHS peak RSS", "A* peak RSS", "HMNHS tracemalloc", "A* tracemalloc"], rows,
+                  caption="k = 1: linear in the side (the path), k = 2: linear in the area (the map); path length: "
+                          "A*'s 8-connected optimum; issue 11 target: HMNHS final <= max(1.2, path length's k)")
 
 
 def plot(points: list[Point], path: Path) -> None:

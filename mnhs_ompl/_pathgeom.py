@@ -12,9 +12,14 @@ one diagonal blocked, the other two free). A segment (or polyline) is free iff i
 - it never touches a pinch vertex, not even with an endpoint, so no path squeezes between two diagonally
   blocked cells (the Moving AI rule);
 - running along an edge between a free and a blocked cell, or touching the corner of a single blocked
-  cell, is allowed (as in the any-angle planners on Moving AI maps, e.g. Theta*, ANYA). The 8-connected
-  no-corner-cutting moves of Moving AI are all free: a straight move along a free/blocked edge is
-  allowed there too, and a diagonal move, which needs its two side cells free, touches no blocked cell.
+  cell, is allowed: the convention of any-angle planning on Moving AI maps ("an agent can move along the
+  boundary of blocked cells but cannot squeeze between blocked cells that share only a corner", Uras and
+  Koenig 2015, the setting of Theta* and ANYA), and what the C-space rasterisation guarantees (a point of
+  a closed free cell has the robot's clearance). The 8-connected no-corner-cutting moves of Moving AI
+  are all free: a straight move along a free/blocked edge is allowed there too, and a diagonal move,
+  which needs its two side cells free, touches no blocked cell. The converse does not hold: a straight
+  segment through a vertex with one blocked side cell (a staircase corridor cut diagonally) is free
+  here, which is why any-angle paths can be much shorter than the 8-connected optimum in 1-2 cell mazes.
 F has the connectivity of 8-connected moves without corner cutting (4-connectivity of free cells), and a
 polyline lies in F iff each of its segments does, so the test composes.
 
