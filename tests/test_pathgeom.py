@@ -43,6 +43,20 @@ def test_segment_test_agrees_with_the_exact_reference():
     assert min(kinds.values()) > 300  # the sample covers each case
 
 
+def test_segment_test_agrees_with_the_reference_on_a_clutter_map():
+    """30 % clutter: segments between cell centres, vertices and edge midpoints, as paths use them."""
+    rng = np.random.default_rng(12)
+    b = rng.random((48, 48)) < 0.3
+    n_free = 0
+    for _ in range(400):
+        p, q = (rng.integers(0, 49, 2) + rng.choice([0.0, 0.5], 2) for _ in range(2))
+        q = np.clip(p + (q - p) * rng.uniform(0.05, 0.4), 0, 48)  # mostly short: some are free
+        ref = segment_free_exact(b, p, q)
+        assert segment_free(b, p, q) == ref, (p, q)
+        n_free += ref
+    assert n_free > 40
+
+
 def test_vertical_segment_through_a_diagonal_pinch_is_rejected():
     """The issue's case: x = 564 through vertex (564, 418), cells (563, 417) and (564, 418) blocked."""
     b = np.zeros((1000, 1000), bool)
