@@ -56,7 +56,7 @@ def _wrap(name_of, fn):
 
 def instrument() -> None:
     from mnhs_ompl.cells import CellMap
-    from mnhs_ompl.hierarchy import planner as P
+    from mnhs_ompl.hierarchy import generations as P
     from mnhs_ompl.search.mnhs import SearchState
 
     CellMap.__init__ = _wrap("CellMap build", CellMap.__init__)
