@@ -35,12 +35,12 @@ from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.hierarchy import _anyangle as A
 from mnhs_ompl.hierarchy.trace import GenerationTrace
-from mnhs_ompl.pathgeom import polyline_free, polyline_length, segment_free
+from mnhs_ompl.pathgeom import polyline_free, polyline_length, segment_free, tighten
 from mnhs_ompl.search import _corridor as K
 from mnhs_ompl.search._openlist import LEVELS, sl_to_array
 
 if TYPE_CHECKING:
-    from mnhs_ompl.hierarchy.planner import HMNHSParams, PlanResult
+    from mnhs_ompl.hierarchy.generations import HMNHSParams, PlanResult
 
 _MODES = {"distance": 0, "log": 1, "literal": 2}
 
@@ -138,7 +138,7 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
                     stop: Callable[[], bool] | None, on_generation: Callable[[GenerationTrace], None] | None,
                     t0: float, fmax: float) -> PlanResult:
     """The component engine behind ``hmnhs`` (endpoints already validated)."""
-    from mnhs_ompl.hierarchy.planner import PlanResult
+    from mnhs_ompl.hierarchy.generations import PlanResult
 
     if p.direct_check and segment_free(grid.blocked, start, goal):
         # the straight segment is free: it is the shortest path, no generation can improve on it
@@ -260,7 +260,7 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     raw = centres.copy()
     raw[0] = start
     raw[-1] = goal
-    path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten)
+    path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten, p.tighten_max_vertices)
     now = time.perf_counter()
     tr2 = GenerationTrace(index=2, cells=flat, cell_rects=np.concatenate([cells_xy, np.ones_like(cells_xy)], 1),
                           path_uv=raw, length=polyline_length(raw), cost=ulen, grayness=1.0,
@@ -274,7 +274,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
                       time_s=now - t0, time_to_first_s=now - t0, cellmap=None)
 
 
-def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray, do_shorten: bool):
+def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray, do_shorten: bool,
+               tighten_max: int):
     blocked = grid.blocked
     m = flat.size
     if m >= 2:
@@ -290,7 +291,10 @@ def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray,
     if do_shorten:
         keep = np.empty(taut.shape[0], np.int64)
         ks = A.shortcut_forward(blocked, taut, keep)
-        candidates.append(taut[keep[:ks]])
+        short = taut[keep[:ks]]
+        if 0 < short.shape[0] - 2 <= tighten_max:
+            candidates.append(tighten(blocked, short))
+        candidates.append(short)
     candidates.append(taut)
     candidates.append(raw)
     for c in candidates:

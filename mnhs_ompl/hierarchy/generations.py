@@ -92,6 +92,11 @@ class HMNHSParams:
     #: components engine: first test the straight segment start-goal with the exact segment test; when
     #: it is free it is the shortest path and the answer (no generation runs)
     direct_check: bool = True
+    #: components engine: after line-of-sight shortening, cut the remaining corners as deep as the grid
+    #: allows (``pathgeom.tighten``, as the leaf engine's final geometry does) when the path has at most
+    #: this many interior vertices (0: never). Its cost grows with the vertices (about 15 exact segment
+    #: tests per vertex and pass): on maze512 it would triple the query time for 2 % of length.
+    tighten_max_vertices: int = 32
 
     def __post_init__(self) -> None:
         if self.alpha < 1:
@@ -110,6 +115,8 @@ class HMNHSParams:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations}")
         if self.engine not in ("components", "leaves"):
             raise ValueError(f"engine must be components or leaves, got {self.engine!r}")
+        if self.tighten_max_vertices < 0:
+            raise ValueError(f"tighten_max_vertices must be >= 0, got {self.tighten_max_vertices}")
         if self.corridor_ring < 0:
             raise ValueError(f"corridor_ring must be >= 0, got {self.corridor_ring}")
         if self.corridor_heuristic not in ("octile", "route", "portals"):
@@ -147,7 +154,8 @@ class HMNHSParams:
             d = HMNHSParams()
             for name, short in (("corridor_ring", "ring"), ("corridor_weight", "cw"), ("corridor_heuristic", "ch"),
                                 ("route_weight", "rw"), ("keep_map", "keep"),
-                                ("direct_check", "direct"), ("route_guide", "guide")):
+                                ("direct_check", "direct"), ("route_guide", "guide"),
+                                ("tighten_max_vertices", "tighten")):
                 if getattr(self, name) != getattr(d, name):
                     t += f",{short}={getattr(self, name)}"
         if self.fitness != "log":
