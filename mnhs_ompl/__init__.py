@@ -21,9 +21,9 @@ __version__ = "0.1.0"
 def __getattr__(name: str):
     # the OMPL planners import ompl; keep ``import mnhs_ompl`` free of it until they are asked for
     if name in ("HMNHS", "MNHS", "GridAStar"):
-        from mnhs_ompl.ompl_bridge import planner
+        from mnhs_ompl.ompl_bridge import grid_planners
 
-        return getattr(planner, name)
+        return getattr(grid_planners, name)
     raise AttributeError(f"module 'mnhs_ompl' has no attribute {name!r}")
 
 

@@ -33,7 +33,7 @@ def _crash(kind: str) -> None:
 def _crashing(kind: str, once: bool, default_name: str):
     def factory(si: Any, world: Any, settings: dict[str, Any], name: str | None = None, *, attempt: int = 1,
                 runs: int = 1) -> Any:
-        from mnhs_ompl.ompl_bridge.planner import GridAStar
+        from mnhs_ompl.ompl_bridge.grid_planners import GridAStar
 
         class Crashing(GridAStar):
             def __init__(self, *a: Any, **kw: Any) -> None:

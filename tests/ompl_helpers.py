@@ -13,7 +13,7 @@ import numpy as np
 
 from mnhs_ompl.cspace import check_endpoints
 from mnhs_ompl.errors import NoPathError
-from mnhs_ompl.ompl_bridge.planner import SearchStopped
+from mnhs_ompl.ompl_bridge.grid_planners import SearchStopped
 
 
 @dataclass

@@ -18,7 +18,7 @@ import pytest
 from ompl_helpers import bfs_search, broken_search, spin_until_stopped, straight_line
 
 from mnhs_ompl.ompl_bridge import GridPlanner, LazyValidityGrid, make_problem
-from mnhs_ompl.ompl_bridge.planner import HMNHS, MNHS, GridAStar
+from mnhs_ompl.ompl_bridge.grid_planners import HMNHS, MNHS, GridAStar
 from mnhs_ompl.ompl_bridge.spaces import se2_state
 from mnhs_ompl.worlds import load_world, parse_world
 
@@ -222,7 +222,7 @@ def test_grid_astar_adapter_speaks_the_cell_api_of_the_core(small, monkeypatch):
     stand-in of that signature."""
     import ompl_helpers
 
-    import mnhs_ompl.ompl_bridge.planner as planner_mod
+    import mnhs_ompl.ompl_bridge.grid_planners as planner_mod
 
     monkeypatch.setattr(planner_mod, "grid_astar", ompl_helpers.bfs_cells)
     ss = make_problem(small)

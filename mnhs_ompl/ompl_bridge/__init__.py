@@ -2,14 +2,14 @@
 
 - ``state_validity_checker``: an ``mnhs_ompl.collision.FclChecker`` as an OMPL validity checker (``validity``)
 - ``make_space_information``, ``make_problem``: SE2 space, motion resolution tied to the grid (``spaces``)
-- ``GridPlanner``, ``HMNHS``, ``MNHS``, ``GridAStar``: grid searches as ``ob.Planner`` (``planner``)
+- ``GridPlanner``, ``HMNHS``, ``MNHS``, ``GridAStar``: grid searches as ``ob.Planner`` (``grid_planners``)
 - ``LazyValidityGrid``: a C-space grid read from any OMPL validity checker (``lazygrid``)
 - ``make_planner``: every planner by name, OMPL baselines configured (``baselines``)
 - ``solve_world``: one plan -> ``PlanOutcome`` (``run``)
 """
 from mnhs_ompl.ompl_bridge.baselines import DEFAULT_PLANNERS, make_planner, planner_names
 from mnhs_ompl.ompl_bridge.lazygrid import LazyValidityGrid
-from mnhs_ompl.ompl_bridge.planner import HMNHS, MNHS, GridAStar, GridPlanner, SearchStopped
+from mnhs_ompl.ompl_bridge.grid_planners import HMNHS, MNHS, GridAStar, GridPlanner, SearchStopped
 from mnhs_ompl.ompl_bridge.run import set_ompl_log_level, solve_world
 from mnhs_ompl.ompl_bridge.spaces import make_problem, make_space_information
 from mnhs_ompl.ompl_bridge.validity import state_validity_checker

@@ -26,7 +26,7 @@ import ompl.base as ob
 import ompl.geometric as og
 
 from mnhs_ompl.errors import MnhsError
-from mnhs_ompl.ompl_bridge.planner import HMNHS, MNHS, GridAStar, GridPlanner
+from mnhs_ompl.ompl_bridge.grid_planners import HMNHS, MNHS, GridAStar, GridPlanner
 from mnhs_ompl.registry import DEFAULT_BENCH_PLANNERS, OMPL_PLANNERS, planner_key
 from mnhs_ompl.registry import planner_names as all_planner_names
 
