@@ -6,7 +6,7 @@ Kinds (``blocked[row, col]``, one unit per cell, deterministic for a given seed)
   tree of rooms gets a door in every tree wall (so all rooms connect), every other wall gets one with
   probability 1/2; doors are max(1, k // 8) cells wide.
 - ``clutter``: Moving AI "random" style: each cell blocked with probability ``density`` (10-35 %).
-- ``maze``: Moving AI "maze" style: a perfect maze (``experiments.grid_maze``) with corridors of width w
+- ``maze``: Moving AI "maze" style: a perfect maze (``worlds.generate.grid_maze``) with corridors of width w
   and walls of width 1, padded with blocked cells to the side.
 - ``caves``: game-like: large open areas with irregular walls: a cellular automaton (45 % noise, the
   4-5 rule) on a coarse grid (side / 16), upsampled, its boundary roughened with noise and smoothed again
@@ -101,7 +101,7 @@ def clutter_map(side: int, density: float, seed: int) -> np.ndarray:
 
 
 def maze_map(side: int, w: int, seed: int) -> np.ndarray:
-    from mnhs_ompl.experiments import grid_maze
+    from mnhs_ompl.worlds.generate import grid_maze
 
     n = (side - 1) // (w + 1)
     m = grid_maze(n, n, seed=seed)  # rooms at odd indices, walls at even ones
