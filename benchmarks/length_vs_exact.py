@@ -17,7 +17,7 @@ Planners: HMNHS (``plan_world(world, "hmnhs")``): the shortened path (``PlanResu
 path through portal midpoints (``raw_length``); A*: its 8-connected cell path and that path after the
 same line-of-sight shortcutting; RRT* and PRM: ``plan_world(world, "rrtstar", time_limit=2, seed=...)``
 after OMPL's PathSimplifier (``solve_world``'s default, up to 0.4 s more), over several runs. OMPL's
-seed can only be set once per process (``ompl_bridge.run``), so the runs are successive draws of one
+seed can only be set once per process (``ompl_bridge.solve``), so the runs are successive draws of one
 seeded stream and, under a time limit, not bit-reproducible. Only verified ("exact") paths count as
 successes; their lengths are reported as median [min-max] of the ratio.
 
@@ -257,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from rich.progress import Progress
 
-    from mnhs_ompl.ompl_bridge.run import set_ompl_log_level
+    from mnhs_ompl.ompl_bridge.solve import set_ompl_log_level
 
     set_ompl_log_level("error")
     q_near = args.q or (8 if args.quick else 16)

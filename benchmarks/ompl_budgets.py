@@ -16,7 +16,7 @@ own shortening is inside its budget. Ratios are to the exact shortest length whe
 to the shortest verified path any planner found here.
 
 Per-map set-up (C-space grid for HMNHS, fcl collision manager for OMPL) is outside every budget.
-OMPL's seed is set once per process (``ompl_bridge.run``); runs are successive draws of that stream,
+OMPL's seed is set once per process (``ompl_bridge.solve``); runs are successive draws of that stream,
 and under a time limit they are not bit-reproducible. The order of the planners rotates from run to
 run so that load noise hits all of them alike.
 
@@ -184,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     from rich.progress import Progress
 
-    from mnhs_ompl.ompl_bridge.run import set_ompl_log_level
+    from mnhs_ompl.ompl_bridge.solve import set_ompl_log_level
 
     set_ompl_log_level("error")
     runs = args.runs or (2 if args.quick else 5)

@@ -11,7 +11,7 @@ Columns: the plan's status, length and time; ``plan clr`` is the planned polylin
 then the execution report (``reached``, ``contacts`` = physics steps touching / distinct touches,
 ``min_clearance``, ``max_deviation``, ``sim_time_s``, ``status``) and the wall time of the run.
 
-OMPL's seed is global and takes effect once per process (``mnhs_ompl.ompl_bridge.run``): the first OMPL
+OMPL's seed is global and takes effect once per process (``mnhs_ompl.ompl_bridge.solve``): the first OMPL
 call is seeded, later ones continue its random stream, and a time-limited planner's result also depends
 on how many iterations fit in the time, so OMPL rows vary a little from run to run and machine to machine.
 
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-    from mnhs_ompl.ompl_bridge.run import set_ompl_log_level
+    from mnhs_ompl.ompl_bridge.solve import set_ompl_log_level
 
     set_ompl_log_level("warn")
     worlds = {name: load_world(name) for name in args.worlds}

@@ -60,7 +60,7 @@ def plan_world(world: World, planner: str = "hmnhs", *, time_limit: float | None
     if time_limit is not None and not time_limit > 0:
         raise MnhsError(f"time limit must be positive, got {time_limit}")
     if key not in GRID_PLANNERS:
-        from mnhs_ompl.ompl_bridge.run import set_ompl_log_level, solve_world
+        from mnhs_ompl.ompl_bridge.solve import set_ompl_log_level, solve_world
 
         if quiet_ompl:
             set_ompl_log_level("warn")  # OMPL's Info lines go to stdout and would mix into JSON output

@@ -50,7 +50,7 @@ def run_demo(world_name: str = "scalability", out_dir: str | Path = "report", *,
              hmnhs_time: float = 10.0, seed: int = 1, simulate: bool = True,
              step: Callable[[str], None] | None = None) -> DemoReport:
     """Plan, simulate and draw; ``step(text)`` is called before each stage (progress display)."""
-    from mnhs_ompl.ompl_bridge.run import set_ompl_log_level, solve_world
+    from mnhs_ompl.ompl_bridge.solve import set_ompl_log_level, solve_world
 
     say = step or (lambda text: None)
     out = Path(out_dir)

@@ -5,12 +5,12 @@
 - ``GridPlanner``, ``HMNHS``, ``MNHS``, ``GridAStar``: grid searches as ``ob.Planner`` (``grid_planners``)
 - ``LazyValidityGrid``: a C-space grid read from any OMPL validity checker (``lazygrid``)
 - ``make_planner``: every planner by name, OMPL baselines configured (``baselines``)
-- ``solve_world``: one plan -> ``PlanOutcome`` (``run``)
+- ``solve_world``: one plan -> ``PlanOutcome`` (``solve``)
 """
 from mnhs_ompl.ompl_bridge.baselines import DEFAULT_PLANNERS, make_planner, planner_names
 from mnhs_ompl.ompl_bridge.lazygrid import LazyValidityGrid
 from mnhs_ompl.ompl_bridge.grid_planners import HMNHS, MNHS, GridAStar, GridPlanner, SearchStopped
-from mnhs_ompl.ompl_bridge.run import set_ompl_log_level, solve_world
+from mnhs_ompl.ompl_bridge.solve import set_ompl_log_level, solve_world
 from mnhs_ompl.ompl_bridge.spaces import make_problem, make_space_information
 from mnhs_ompl.ompl_bridge.validity import state_validity_checker
 
