@@ -252,7 +252,7 @@ def test_cli_bad_campaign_file_is_one_line(tmp_path, capsys):
 def test_a_log_the_statistics_script_rejects_fails_only_its_task(tmp_path):
     from mnhs_ompl.bench.campaign_run import TaskReport, _merge
     from mnhs_ompl.bench.execute import AttemptResult
-    from mnhs_ompl.bench.runner import benchmark_experiment
+    from mnhs_ompl.bench.experiment import benchmark_experiment
     from mnhs_ompl.worlds import load_world
 
     camp = parse_campaign({**BASE, "planners": ["rrtconnect", "prm"], "runs": 1, "time_limit": 0.1}, "<test>")

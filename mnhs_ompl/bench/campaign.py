@@ -19,7 +19,7 @@ A campaign is a YAML mapping::
         name: HMNHS-c500              # optional; the planner's name in the log and database
         runs: 5                       # optional overrides of runs / time_limit for this planner
         time_limit: 10
-      - factory: mypkg.planners:make  # instead of planner: your own ob.Planner, see ``runner.load_factory``
+      - factory: mypkg.planners:make  # instead of planner: your own ob.Planner, see ``experiment.load_factory``
 
 World entries are bundled names or paths relative to the campaign file. Every field is checked before
 anything runs: a ``CampaignError`` names the file, the field (``planners[2].settings``) and the value.
@@ -282,7 +282,7 @@ def _probe_si() -> Any:
 
 
 def _planners(rd: FieldReader, items: Any) -> list[PlannerEntry]:
-    from mnhs_ompl.bench.runner import build_planner, load_factory
+    from mnhs_ompl.bench.experiment import build_planner, load_factory
     from mnhs_ompl.ompl_bridge.baselines import check_planner_name
 
     if not isinstance(items, list) or not items:

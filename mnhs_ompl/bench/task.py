@@ -23,7 +23,7 @@ def run_spec(spec: dict[str, Any]) -> dict[str, Any]:
     """Run the experiment of ``spec`` in this process; returns its grid setup."""
     import ompl.util as ou
 
-    from mnhs_ompl.bench.runner import benchmark_experiment, build_planner, load_factory
+    from mnhs_ompl.bench.experiment import benchmark_experiment, build_planner, load_factory
     from mnhs_ompl.ompl_bridge import set_ompl_log_level
 
     set_ompl_log_level("warn")
