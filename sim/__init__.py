@@ -5,8 +5,8 @@
 ``ExecutionReport``. The only package of the project that imports pybullet.
 """
 from mnhs_sim.controller import FollowerParams, Limits, PathFollower
+from mnhs_sim.execution import ExecutionReport, default_max_time, execute_path, ideal_time
 from mnhs_sim.robot import RobotSpec
-from mnhs_sim.run import ExecutionReport, default_max_time, execute_path, ideal_time
 from mnhs_sim.world import SimWorld, build_world
 
 __all__ = ["execute_path", "ExecutionReport", "default_max_time", "ideal_time", "build_world", "SimWorld",

@@ -21,7 +21,7 @@ from mnhs_ompl.draw import draw_path, save, world_figure
 if TYPE_CHECKING:
     from mnhs_ompl.worlds.model import World
     from mnhs_sim.robot import DiffDriveRobot
-    from mnhs_sim.run import ExecutionReport
+    from mnhs_sim.execution import ExecutionReport
     from mnhs_sim.world import SimWorld
 
 SMALL_WORLD = 12.0

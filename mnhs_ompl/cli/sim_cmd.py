@@ -110,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
 
     from mnhs_sim.margin import margin_warning
     from mnhs_sim.render import GifRecorder, frame_interval, plot_execution
-    from mnhs_sim.run import execute_path, ideal_time
+    from mnhs_sim.execution import execute_path, ideal_time
 
     warning = margin_warning(world, waypoints)  # said before driving: the robot may touch
     if warning:
