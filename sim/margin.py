@@ -21,6 +21,10 @@ if TYPE_CHECKING:
     from mnhs_ompl.worlds.model import World
 
 
+#: at most this many samples along a path (a longer path is sampled more coarsely)
+MAX_SAMPLES = 200_000
+
+
 @dataclass(frozen=True)
 class MarginProfile:
     s: np.ndarray  #: arc lengths of the samples (m), increasing
@@ -48,7 +52,7 @@ def margin_profile(world: World, waypoints: Sequence[Sequence[float]], body_radi
                    step: float = 0.01) -> MarginProfile:
     """Margin of a disc body of ``body_radius`` along the polyline ``waypoints`` (metres)."""
     path = Polyline(waypoints)
-    n = max(2, int(math.ceil(path.length / step)) + 1)
+    n = max(2, min(int(math.ceil(path.length / step)) + 1, MAX_SAMPLES))
     s = np.linspace(0.0, path.length, n)
     xy = np.array([path.point_at(float(a)) for a in s])
     d = np.full(n, np.inf)

@@ -154,6 +154,24 @@ def _window_rates(xy: np.ndarray, yaw: np.ndarray) -> tuple[float, float]:
     return float(np.hypot(d[:, 0], d[:, 1]).max() / dt), float(np.abs(th[k:] - th[:-k]).max() / dt)
 
 
+#: the longest simulated run (seconds): the trajectory buffers hold one row per 1/240 s step
+MAX_SIM_TIME_S = 4 * 3600.0
+
+
+def check_waypoints(world: World | None, waypoints: Sequence[Sequence[float]]) -> list[tuple[float, float, float]]:
+    """Waypoints as (x, y, yaw) tuples, or an MnhsError naming the first bad one: fewer than 2, not
+    finite, or (given a world) outside its workspace. A missing yaw points along travel."""
+    out = _check_waypoints(waypoints)
+    if world is not None:
+        x0, y0, x1, y1 = world.bounds
+        tol = 1e-9 * max(x1 - x0, y1 - y0)
+        for i, (x, y, _) in enumerate(out):
+            if not (x0 - tol <= x <= x1 + tol and y0 - tol <= y <= y1 + tol):
+                raise MnhsError(f"waypoint {i} ({x:g}, {y:g}) is outside the workspace "
+                                f"[{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] of world {world.name!r}")
+    return out
+
+
 def _check_waypoints(waypoints: Sequence[Sequence[float]]) -> list[tuple[float, float, float]]:
     out = []
     for i, w in enumerate(waypoints):
@@ -165,8 +183,10 @@ def _check_waypoints(waypoints: Sequence[Sequence[float]]) -> list[tuple[float, 
         if len(vals) == 2:
             vals.append(math.nan)
         out.append((vals[0], vals[1], vals[2]))
-    if len(out) < 2:
-        raise MnhsError(f"a path needs at least 2 waypoints, got {len(out)}")
+    if not out:
+        raise MnhsError("a path needs at least 1 waypoint, got none")
+    if len(out) == 1:  # start == goal: a zero-length path (stay where you are)
+        out.append(out[0])
     along = yaw_along([(x, y) for x, y, _ in out])
     for i in range(len(out)):  # a missing yaw points along travel
         if math.isnan(out[i][2]):
@@ -183,17 +203,18 @@ def execute_path(world: World, waypoints: Sequence[Sequence[float]], *, max_time
     """Drive ``waypoints`` [(x, y, yaw), ...] (metres) in a pybullet copy of ``world``; report the run.
 
     The robot starts at the first waypoint with its yaw and follows the polyline (see
-    ``mnhs_sim.controller``). ``max_time`` defaults to ``default_max_time``. ``stop_on_contact`` ends
+    ``mnhs_sim.controller``). ``max_time`` defaults to ``default_max_time`` (at most ``MAX_SIM_TIME_S``);
+    waypoints must lie in the world's workspace. ``stop_on_contact`` ends
     the run at the first touch. ``on_frame(sim, robot, t)`` is called every ``frame_every`` simulated
     seconds (pictures; ``mnhs_sim.render``).
     """
-    wps = _check_waypoints(waypoints)
+    wps = check_waypoints(world, waypoints)
     if record_every < 1:
         raise MnhsError(f"record_every must be a positive number of steps, got {record_every}")
     if max_time is None:
-        max_time = default_max_time(wps, limits, params)
-    if not max_time > 0:
-        raise MnhsError(f"max_time must be positive, got {max_time}")
+        max_time = min(default_max_time(wps, limits, params), MAX_SIM_TIME_S)
+    if not 0 < max_time <= MAX_SIM_TIME_S:
+        raise MnhsError(f"max_time must be positive and at most {MAX_SIM_TIME_S:g} s, got {max_time}")
     # a point robot is driven as the default body (mnhs_sim.body); a rectangle as its bounding disc
     spec = RobotSpec.for_footprint(body_radius(world), world.robot.height or DEFAULT_BODY.height)
     # the controller tightens where the body has little room along the path (mnhs_sim.margin)

@@ -62,7 +62,7 @@ def test_bad_path_files_are_one_line_errors(tmp_path, capsys):
     cases = {
         "missing.json": None,
         "notjson.json": "not json",
-        "short.json": json.dumps([[0.5, 0.5]]),
+        "empty.json": json.dumps([]),
         "badpoint.json": json.dumps([[0.5, 0.5], ["a", 1]]),
         "nowaypoints.json": json.dumps({"status": "exact"}),
     }

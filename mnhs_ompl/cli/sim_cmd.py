@@ -51,8 +51,8 @@ def read_waypoints(path: str | Path) -> list[list[float]]:
         if "waypoints" not in data:
             raise MnhsError(f"{path}: field 'waypoints' is missing (expected a list of [x, y, yaw])")
         data = data["waypoints"]
-    if not isinstance(data, list) or len(data) < 2:
-        raise MnhsError(f"{path}: field 'waypoints': expected a list of at least 2 [x, y, yaw] points")
+    if not isinstance(data, list) or not data:
+        raise MnhsError(f"{path}: field 'waypoints': expected a non-empty list of [x, y, yaw] points")
     out = []
     for i, w in enumerate(data):
         if (not isinstance(w, (list, tuple)) or len(w) not in (2, 3)
@@ -77,8 +77,11 @@ def run(args: argparse.Namespace) -> int:
         planner_key(args.planner)
     if args.time_limit is not None and not args.time_limit > 0:
         raise MnhsError(f"--time-limit must be positive, got {args.time_limit}")
-    if args.max_time is not None and not args.max_time > 0:
-        raise MnhsError(f"--max-time must be positive, got {args.max_time}")
+    from mnhs_sim.run import MAX_SIM_TIME_S, check_waypoints
+
+    if args.max_time is not None and not 0 < args.max_time <= MAX_SIM_TIME_S:
+        raise MnhsError(f"--max-time must be a positive number of seconds up to {MAX_SIM_TIME_S:g}, "
+                        f"got {args.max_time}")
     from mnhs_sim.body import driven_world
 
     # a point robot (Moving AI, radius 0) is driven, and planned for, as the default body
@@ -99,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
         label = args.planner
         plan = {"planner": outcome.planner, "status": outcome.status, "length": outcome.length,
                 "time_s": outcome.time_s, "message": outcome.message}
-        if not outcome.solved or len(outcome.waypoints) < 2:
+        if not outcome.solved or not outcome.waypoints:
             if args.json:
                 print(json.dumps({"world": world.name, "plan": plan, "status": "no_plan"}))
             else:
@@ -107,11 +110,17 @@ def run(args: argparse.Namespace) -> int:
                       f"{': ' + outcome.message if outcome.message else ''}); nothing to drive")
             return 1
         waypoints = [list(w) for w in outcome.waypoints]
+        if len(waypoints) == 1:  # start == goal: a zero-length plan, driven as "stay where you are"
+            waypoints.append(list(waypoints[0]))
 
     from mnhs_sim.margin import margin_warning
     from mnhs_sim.render import GifRecorder, frame_interval, plot_execution
     from mnhs_sim.run import execute_path, ideal_time
 
+    try:  # before anything sized by the path (margins, buffers)
+        check_waypoints(world, waypoints)
+    except MnhsError as e:
+        raise MnhsError(f"{args.path}: {e}" if args.path else str(e)) from None
     warning = margin_warning(world, waypoints)  # said before driving: the robot may touch
     if warning:
         print(f"mnhs sim: warning: {warning}", file=sys.stderr, flush=True)
