@@ -147,13 +147,16 @@ def main() -> int:
     load = sum(r["seconds"] for r in pw["records"] if r["hit"])
     print(f"{'probe: numba compile (s)':28}{comp:10.2f}{'':10}")
     print(f"{'probe: numba cache load (s)':28}{'':10}{load:10.2f}")
-    print(f"exit codes cold/warm: {r_cold.returncode}/{r_warm.returncode}; cache index files written: {n_files}")
+    print(f"exit codes cold/warm: {r_cold.returncode}/{r_warm.returncode}; "
+          f"cache index files written: {n_files}")
     first = r_cold.stderr.strip().splitlines()
     print(f"cold run's stderr: {first[:3] if first else '(empty)'}")
-    print("(compile times are wall seconds, exclusive of the kernels each one calls; CPU/wall shows the load)")
+    print("(compile times are wall seconds, exclusive of the kernels each one calls; "
+          "CPU/wall shows the load)")
     kc = _per_kernel(pc["records"])
     kw = {k["kernel"]: k for k in _per_kernel(pw["records"])}
-    print(f"\nper kernel (cold run: compiled specialisations and exclusive compile time; warm run: cache load)")
+    print("\nper kernel (cold run: compiled specialisations and exclusive compile time; "
+          "warm run: cache load)")
     print(f"{'kernel':58}{'specs':>6}{'compile s':>10}{'load s':>8}")
     for k in kc[: a.top]:
         w = kw.get(k["kernel"], {"load_s": 0.0})

@@ -158,7 +158,8 @@ def _window_rates(xy: np.ndarray, yaw: np.ndarray) -> tuple[float, float]:
 MAX_SIM_TIME_S = 4 * 3600.0
 
 
-def check_waypoints(world: World | None, waypoints: Sequence[Sequence[float]]) -> list[tuple[float, float, float]]:
+def check_waypoints(world: World | None,
+                    waypoints: Sequence[Sequence[float]]) -> list[tuple[float, float, float]]:
     """Waypoints as (x, y, yaw) tuples, or an MnhsError naming the first bad one: fewer than 2, not
     finite, or (given a world) outside its workspace. A missing yaw points along travel."""
     out = _check_waypoints(waypoints)

@@ -82,7 +82,8 @@ def polyline_free_exact(blocked: np.ndarray, pts) -> tuple[bool, str]:
             tm = (t0 + t1) / 2
             cells = _side_cells(b, ax + tm * dx, ay + tm * dy, dx, dy)
             if not cells:
-                return False, f"segment ({float(ax)}, {float(ay)})-({float(bx)}, {float(by)}) enters a blocked cell near t={float(tm):.6f}"
+                return False, (f"segment ({float(ax)}, {float(ay)})-({float(bx)}, {float(by)}) enters a "
+                               f"blocked cell near t={float(tm):.6f}")
             pieces.append((t0, t1, cells))
         # vertices: where the segment starts (joint with the previous one), inside it, and nowhere else
         for k, (t0, _t1, cells) in enumerate(pieces):
@@ -91,6 +92,7 @@ def polyline_free_exact(blocked: np.ndarray, pts) -> tuple[bool, str]:
             if s_in is None or vx.denominator != 1 or vy.denominator != 1:
                 continue
             if not _vertex_ok(b, int(vx), int(vy), s_in, cells):
-                return False, f"squeezes through the vertex ({int(vx)}, {int(vy)}) between diagonally blocked cells"
+                return False, (f"squeezes through the vertex ({int(vx)}, {int(vy)}) between diagonally "
+                               "blocked cells")
         last_out = pieces[-1][2]
     return True, ""

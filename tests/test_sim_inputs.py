@@ -27,7 +27,8 @@ def test_max_time_out_of_range_is_an_input_error(tmp_path, capsys, value):
 
 
 PATHS = {
-    "far.json": ("[[0.5, 0.5], [1e9, 0.5]]", "waypoint 1 (1e+09, 0.5) is outside the workspace [0, 5] x [0, 5]"),
+    "far.json": ("[[0.5, 0.5], [1e9, 0.5]]",
+                 "waypoint 1 (1e+09, 0.5) is outside the workspace [0, 5] x [0, 5]"),
     "below.json": ("[[0.5, 0.5], [0.5, -0.2, 0]]", "waypoint 1 (0.5, -0.2) is outside the workspace"),
     "nan.json": ("[[0.5, 0.5], [NaN, 0.5]]", "waypoint 1: not finite"),
     "inf.json": ('{"waypoints": [[0.5, 0.5], [Infinity, 0.5]]}', "waypoint 1: not finite"),

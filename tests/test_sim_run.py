@@ -175,7 +175,8 @@ def test_bad_waypoints_are_a_clear_error():
     world = load_world("free")
     with pytest.raises(MnhsError, match="at least 1 waypoint"):
         execute_path(world, [])
-    with pytest.raises(MnhsError, match=r"waypoint 1 \(1e\+09, 1\) is outside the workspace \[0, 50\] x \[0, 50\]"):
+    with pytest.raises(MnhsError,
+                       match=r"waypoint 1 \(1e\+09, 1\) is outside the workspace \[0, 50\] x \[0, 50\]"):
         execute_path(world, [(1.0, 1.0, 0.0), (1e9, 1.0, 0.0)])
     with pytest.raises(MnhsError, match="outside the workspace"):
         execute_path(world, [(1.0, 1.0), (1.0, -0.01)])

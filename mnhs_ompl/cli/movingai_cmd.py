@@ -47,10 +47,15 @@ def run(args: argparse.Namespace) -> int:
         raise MnhsError(f"{args.scen}: no queries")
     if args.limit is not None:
         queries = queries[: args.limit]
-    world = load_movingai_scenario_world(args.scen, query=0)
-    grid = world.cspace
+    # each line names its map and size: load every distinct one (and check its size) before planning
+    worlds = {}
+    for i, q in enumerate(queries):
+        if (q.map, q.width, q.height) not in worlds:
+            worlds[q.map, q.width, q.height] = load_movingai_scenario_world(args.scen, query=i)
     rows = []
     for i, q in enumerate(queries):
+        world = worlds[q.map, q.width, q.height]
+        grid = world.cspace
         s = (q.start[0] + 0.5, q.start[1] + 0.5)
         g = (q.goal[0] + 0.5, q.goal[1] + 0.5)
         if grid_planner:
@@ -58,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             w = replace(world, start=Pose(*s), goal=Pose(*g))
             out = plan_world(w, args.planner, time_limit=args.time_limit)
-        row = {"query": i, "start": list(q.start), "goal": list(q.goal), "optimal": q.optimal,
+        row = {"query": i, "map": q.map, "start": list(q.start), "goal": list(q.goal), "optimal": q.optimal,
                "status": out.status, "length": out.length, "time_s": out.time_s,
                "waypoints": [[float(a) for a in wp[:2]] for wp in out.waypoints]}
         rows.append(row)

@@ -15,7 +15,7 @@ def add_parser(sub) -> None:
     add_hmnhs_arguments(p)
     p.add_argument("--time-limit", type=float, default=10.0, help="seconds (default 10)")
     p.add_argument("--literal", action="store_true", help="the paper-literal variant (refine to unit cells, f/f_max)")
-    p.add_argument("--query", type=int, default=0, help="Moving AI scenario query for start/goal")
+    p.add_argument("--query", type=int, default=None, help="Moving AI scenario query for start/goal")
     p.add_argument("--seed", type=int, default=None, help="random seed for OMPL planners")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", help="PNG: the map and the paths of all generations")

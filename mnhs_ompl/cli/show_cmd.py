@@ -10,7 +10,7 @@ def add_parser(sub) -> None:
     p.add_argument("-o", "--output", required=True, help="PNG file to write")
     p.add_argument("--cells", type=int, metavar="CHUNK", help="also draw the initial cell map of CHUNK cells, "
                    "shaded by grayness")
-    p.add_argument("--query", type=int, default=0, help="Moving AI scenario query to take start/goal from")
+    p.add_argument("--query", type=int, default=None, help="Moving AI scenario query to take start/goal from")
     p.set_defaults(func=run)
 
 

@@ -27,7 +27,7 @@ def add_parser(sub) -> None:
     p.add_argument("--path", metavar="FILE.json", help="drive the waypoints in this file instead of planning")
     p.add_argument("--max-time", type=float, metavar="S",
                    help="simulated time limit (default: twice an ideal run plus 10 s)")
-    p.add_argument("--query", type=int, default=0, help="Moving AI scenario query to take start/goal from")
+    p.add_argument("--query", type=int, default=None, help="Moving AI scenario query to take start/goal from")
     p.add_argument("-o", "--output", default="out", metavar="DIR", help="directory for the pictures and "
                    "the full report (default: out)")
     p.add_argument("--video", action="store_true", help="also write a GIF of the run (pybullet TinyRenderer)")

@@ -45,8 +45,9 @@ def bundled_world_path(name: str) -> Path:
                                        f"(bundled: {', '.join(bundled_worlds())})")
 
 
-def load_world(spec: str | Path, *, query: int = 0) -> World:
-    """Load a world from a bundled name or a file path. ``query`` selects a Moving AI scenario line."""
+def load_world(spec: str | Path, *, query: int | None = None) -> World:
+    """Load a world from a bundled name or a file path. ``query`` selects a Moving AI scenario line
+    (default 0); given for any other world it is an error, not silently ignored."""
     p = Path(spec)
     name = str(spec)
     if not p.exists():
@@ -59,11 +60,14 @@ def load_world(spec: str | Path, *, query: int = 0) -> World:
     if low.endswith(".scen"):
         from mnhs_ompl.worlds.movingai import load_movingai_scenario_world
 
-        return load_movingai_scenario_world(p, query=query)
+        return load_movingai_scenario_world(p, query=query or 0)
     if low.endswith(".map"):
         from mnhs_ompl.worlds.movingai import load_movingai_world
 
-        return load_movingai_world(p, query=query)
+        return load_movingai_world(p, query=query or 0)
+    if query is not None:
+        raise WorldError(p, "query", query, "a query selects a line of a Moving AI scenario; this is not a "
+                                            "Moving AI world (.map / .map.scen)")
     if low.endswith((".png", ".pgm")):
         from mnhs_ompl.worlds.image_world import load_image_world
 

@@ -13,6 +13,7 @@ A picture carries no start or goal: unless given, they are chosen by the rule of
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -35,8 +36,12 @@ def read_image(path: str | Path, *, file: str | Path | None = None, field: str =
     path = Path(path)
     where = str(file if file is not None else path)
     try:
-        img = Image.open(path)
-        img.load()
+        with warnings.catch_warnings():
+            # Pillow warns (on stderr) above 89 Mpx and refuses above 179 Mpx; the refusal stays an
+            # error below, the warning is noise on a run that succeeds (our own cap is per side)
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            img = Image.open(path)
+            img.load()
     except FileNotFoundError:
         raise WorldError(where, field, str(path), "image file not found") from None
     except IsADirectoryError:

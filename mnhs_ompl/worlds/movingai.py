@@ -90,6 +90,10 @@ def read_map(path: str | Path) -> np.ndarray:
         if parts[0] in header:
             raise WorldError(path, parts[0], raw, f"given twice (line {i})")
         header[parts[0]] = parts[1]
+    if header.get("type", "octile") != "octile":
+        # the benchmark's other types (hex, ...) are other neighbourhoods: read as octile they would
+        # be planned on the wrong graph
+        raise WorldError(path, "type", header["type"], "unsupported map type (expected 'octile')")
     dims = {}
     for key in ("height", "width"):
         if key not in header:
