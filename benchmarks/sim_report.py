@@ -2,7 +2,7 @@
 
 Each world is planned with ``mnhs_ompl.planning.plan_world`` -- HMNHS with its defaults, the OMPL planners
 with ``time_limit`` (default 2 s) and ``seed`` (default 1), both with OMPL's path simplifier -- and every
-solved path is driven in pybullet by ``mnhs_sim.execute_path`` (240 Hz, contacts read every step). The
+solved path is driven in pybullet by ``sim.execute_path`` (240 Hz, contacts read every step). The
 OMPL planners use the python-fcl checker with the same footprint as the grid (robot radius + 0.05 m
 clearance), so their paths may pass obstacles with as little as that 5 cm to spare.
 
@@ -49,7 +49,7 @@ def plan_clearance(world, waypoints) -> float:
 
 
 def run_one(world, planner: str, time_limit: float, seed: int) -> tuple[dict, object | None]:
-    from mnhs_sim import execute_path
+    from sim import execute_path
 
     kw = {} if planner in ("hmnhs", "mnhs", "astar") else {"time_limit": time_limit, "seed": seed}
     if planner == "hmnhs":
@@ -100,7 +100,7 @@ def plot_grid(worlds: dict, runs: dict, planners: list[str], path: Path) -> Path
     import matplotlib.pyplot as plt
 
     from mnhs_ompl.draw import draw_world, save
-    from mnhs_sim.render import draw_execution
+    from sim.render import draw_execution
 
     names = list(worlds)
     fig, axes = plt.subplots(len(planners), len(names), figsize=(4.2 * len(names), 4.4 * len(planners)),

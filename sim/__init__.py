@@ -1,13 +1,13 @@
-"""mnhs_sim: execute planned paths with a differential-drive robot in a headless pybullet world (issue 5).
+"""sim: execute planned paths with a differential-drive robot in a headless pybullet world (issue 5).
 
 ``execute_path(world, waypoints)`` builds the world (``world.build_world``), loads the robot
 (``robot.urdf``), follows the path (``controller.PathFollower``) at 240 Hz and returns an
 ``ExecutionReport``. The only package of the project that imports pybullet.
 """
-from mnhs_sim.controller import FollowerParams, Limits, PathFollower
-from mnhs_sim.robot import RobotSpec
-from mnhs_sim.run import ExecutionReport, default_max_time, execute_path, ideal_time
-from mnhs_sim.world import SimWorld, build_world
+from sim.controller import FollowerParams, Limits, PathFollower
+from sim.robot import RobotSpec
+from sim.run import ExecutionReport, default_max_time, execute_path, ideal_time
+from sim.world import SimWorld, build_world
 
 __all__ = ["execute_path", "ExecutionReport", "default_max_time", "ideal_time", "build_world", "SimWorld",
            "Limits", "FollowerParams", "PathFollower", "RobotSpec"]

@@ -1,7 +1,7 @@
 """The body that is driven, and the world the plan for it is made in (issue 15).
 
 A world's robot may be a point (Moving AI agents; a YAML robot of radius 0): it cannot be driven. Such a
-robot is driven as ``DEFAULT_BODY``, the reference robot of ``mnhs_sim.robot`` (a disc of radius 0.25 m
+robot is driven as ``DEFAULT_BODY``, the reference robot of ``sim.robot`` (a disc of radius 0.25 m
 with a 0.05 m planning clearance, 0.15 m tall). Moving AI worlds are one unit per cell and are driven
 with that unit read as one metre: the body is half a cell across and the controller's limits
 (``controller.Limits``, 0.5 m/s) are 0.5 cells/s.

@@ -15,7 +15,7 @@ The controller knows nothing about pybullet: it maps a pose to a unicycle comman
 
 Margin along the path (issue 15): a plan may be valid with only millimetres to spare between the body and
 an obstacle. Given the path's *margin profile* (least distance from the body to any obstacle at arc
-length s, ``mnhs_sim.margin``), the controller tightens where the margin is below ``tight_margin``: a
+length s, ``sim.margin``), the controller tightens where the margin is below ``tight_margin``: a
 stop point there must be reached within half the margin (not ``stop_tolerance``; stopping 2 cm short of a
 corner and turning puts the robot up to 2 cm sin(turn) beside the next segment) and its turn in place
 ends within a heading error that keeps the lateral drift over ``drift_length`` below half the margin;
@@ -140,7 +140,7 @@ class PathFollower:
                  params: FollowerParams = FollowerParams(),
                  margin: tuple[Sequence[float], Sequence[float]] | None = None):
         """``margin``: the path's margin profile as (arc lengths, margins) in metres, increasing arc
-        lengths (``mnhs_sim.margin.margin_profile``); None = plenty of room everywhere."""
+        lengths (``sim.margin.margin_profile``); None = plenty of room everywhere."""
         self.path = Polyline(waypoints)
         self.limits = limits
         self.params = params

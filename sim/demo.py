@@ -22,7 +22,7 @@ from mnhs_ompl.worlds.model import World
 class DemoRow:
     planner: str
     plan: PlanOutcome
-    run: Any = None  # mnhs_sim.run.ExecutionReport, or None when there was no path to drive
+    run: Any = None  # sim.run.ExecutionReport, or None when there was no path to drive
 
     def cells(self) -> dict[str, Any]:
         r = self.run
@@ -70,7 +70,7 @@ def run_demo(world_name: str = "scalability", out_dir: str | Path = "report", *,
     rrt = solve_world(world, "rrtstar", time_limit=rrt_time, seed=seed)
     report.rows = [DemoRow("hmnhs", hm), DemoRow("rrtstar", rrt)]
     if simulate:
-        from mnhs_sim.run import execute_path
+        from sim.run import execute_path
 
         for row in report.rows:
             if row.plan.solved and len(row.plan.waypoints) >= 2:

@@ -3,7 +3,7 @@
 The planner guarantees that the inflated footprint (robot radius + clearance) is free along the path; how
 much room the *body* that is driven has is another number: ``margin(s) = distance(path(s), obstacles and
 walls) - body radius``, sampled every ``step`` metres of arc length (shapely, on the world's exact
-geometry). The controller tightens where it is small (``mnhs_sim.controller``) and ``mnhs sim`` warns
+geometry). The controller tightens where it is small (``sim.controller``) and ``mnhs sim`` warns
 before driving when it is below the controller's tracking error.
 """
 from __future__ import annotations
@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 import shapely
 
-from mnhs_sim.controller import Polyline
+from sim.controller import Polyline
 
 if TYPE_CHECKING:
     from mnhs_ompl.worlds.model import World
@@ -64,8 +64,8 @@ def margin_profile(world: World, waypoints: Sequence[Sequence[float]], body_radi
 def margin_warning(world: World, waypoints: Sequence[Sequence[float]]) -> str:
     """A one-line warning when the body has less room along the path than the controller's tracking
     error (``controller.TRACKING_ERROR``), else ""."""
-    from mnhs_sim.body import body_radius
-    from mnhs_sim.controller import TRACKING_ERROR
+    from sim.body import body_radius
+    from sim.controller import TRACKING_ERROR
 
     prof = margin_profile(world, waypoints, body_radius(world))
     m = prof.least

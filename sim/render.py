@@ -14,15 +14,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from mnhs_sim._pb import p
+from sim._pb import p
 
 from mnhs_ompl.draw import draw_path, save, world_figure
 
 if TYPE_CHECKING:
     from mnhs_ompl.worlds.model import World
-    from mnhs_sim.robot import DiffDriveRobot
-    from mnhs_sim.run import ExecutionReport
-    from mnhs_sim.world import SimWorld
+    from sim.robot import DiffDriveRobot
+    from sim.run import ExecutionReport
+    from sim.world import SimWorld
 
 SMALL_WORLD = 12.0
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from mnhs_sim._pb import p
+from sim._pb import p
 
 REFERENCE_RADIUS = 0.25
 
@@ -155,7 +155,7 @@ def urdf_text(spec: RobotSpec) -> str:
 """
 
     return f"""<?xml version="1.0"?>
-<!-- Differential-drive robot for mnhs_sim (see mnhs_sim/robot.py for the layout and the numbers).
+<!-- Differential-drive robot for sim (see sim/robot.py for the layout and the numbers).
      Footprint: a disc of radius {_f(s.radius)} m;
      chassis from {_f(s.ground_clearance)} m to {_f(s.height)} m above the ground.
      Total mass {_f(s.total_mass)} kg; wheel torque limit {_f(s.wheel_torque)} N m per wheel.
@@ -188,9 +188,9 @@ def urdf_text(spec: RobotSpec) -> str:
 
 
 def reference_urdf_path() -> Path:
-    """The committed URDF of the reference robot (package data of mnhs_sim)."""
+    """The committed URDF of the reference robot (package data of sim)."""
     try:
-        return Path(str(resources.files("mnhs_sim") / "robot.urdf"))
+        return Path(str(resources.files("sim") / "robot.urdf"))
     except ModuleNotFoundError:
         return Path(__file__).resolve().with_name("robot.urdf")
 

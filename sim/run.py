@@ -14,7 +14,7 @@ which are not touches). Report fields:
   of penetration), or None when nothing came within the query distance ``clearance_query``;
 - ``max_deviation``: largest distance from the robot's centre to the planned polyline, over all steps;
 - ``path_margin``: least distance from the body to any obstacle along the *planned* path (before
-  driving; the controller tightens its stops and turns where it is small, ``mnhs_sim.margin``);
+  driving; the controller tightens its stops and turns where it is small, ``sim.margin``);
 - ``max_speed``, ``max_yaw_rate``: the largest planar speed and yaw rate of the chassis, each averaged
   over 0.25 s (the chassis rocks a little between its casters; instantaneous readings jitter);
 - ``status``: ``collision`` if anything was touched (even if the goal was reached), else ``reached`` if
@@ -31,15 +31,15 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
-from mnhs_sim._pb import p
+from sim._pb import p
 
 from mnhs_ompl.errors import MnhsError
 from mnhs_ompl.pathgeom import polyline_length, yaw_along
-from mnhs_sim.body import DEFAULT_BODY, body_radius
-from mnhs_sim.controller import FollowerParams, Limits, PathFollower, Polyline
-from mnhs_sim.margin import MarginProfile, margin_profile
-from mnhs_sim.robot import DiffDriveRobot, RobotSpec
-from mnhs_sim.world import TIME_STEP, SimWorld, build_world
+from sim.body import DEFAULT_BODY, body_radius
+from sim.controller import FollowerParams, Limits, PathFollower, Polyline
+from sim.margin import MarginProfile, margin_profile
+from sim.robot import DiffDriveRobot, RobotSpec
+from sim.world import TIME_STEP, SimWorld, build_world
 
 if TYPE_CHECKING:
     from mnhs_ompl.worlds.model import World
@@ -83,7 +83,7 @@ class ExecutionReport:
     time_step: float = TIME_STEP
     wall_time_s: float = 0.0
     message: str = ""
-    #: least distance (m) from the driven body to any obstacle along the planned path (mnhs_sim.margin)
+    #: least distance (m) from the driven body to any obstacle along the planned path (sim.margin)
     path_margin: float | None = None
     #: driven trajectory, one row (x, y, yaw, t) every ``record_every`` physics steps and at the end
     trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)), repr=False)
@@ -183,9 +183,9 @@ def execute_path(world: World, waypoints: Sequence[Sequence[float]], *, max_time
     """Drive ``waypoints`` [(x, y, yaw), ...] (metres) in a pybullet copy of ``world``; report the run.
 
     The robot starts at the first waypoint with its yaw and follows the polyline (see
-    ``mnhs_sim.controller``). ``max_time`` defaults to ``default_max_time``. ``stop_on_contact`` ends
+    ``sim.controller``). ``max_time`` defaults to ``default_max_time``. ``stop_on_contact`` ends
     the run at the first touch. ``on_frame(sim, robot, t)`` is called every ``frame_every`` simulated
-    seconds (pictures; ``mnhs_sim.render``).
+    seconds (pictures; ``sim.render``).
     """
     wps = _check_waypoints(waypoints)
     if record_every < 1:
@@ -194,9 +194,9 @@ def execute_path(world: World, waypoints: Sequence[Sequence[float]], *, max_time
         max_time = default_max_time(wps, limits, params)
     if not max_time > 0:
         raise MnhsError(f"max_time must be positive, got {max_time}")
-    # a point robot is driven as the default body (mnhs_sim.body); a rectangle as its bounding disc
+    # a point robot is driven as the default body (sim.body); a rectangle as its bounding disc
     spec = RobotSpec.for_footprint(body_radius(world), world.robot.height or DEFAULT_BODY.height)
-    # the controller tightens where the body has little room along the path (mnhs_sim.margin)
+    # the controller tightens where the body has little room along the path (sim.margin)
     margin = margin_profile(world, wps, spec.radius)
     t_wall = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="mnhs_sim_") as tmp, \

@@ -21,7 +21,7 @@ the 600-obstacle scatter world took half the CPU time that way (0.10-0.16 agains
 step, measured). pybullet's ``getCollisionShapeData`` does not answer for such bodies; ``shapes_of``
 records what each body is made of.
 
-Only ``mnhs_sim`` imports pybullet (binding rule of the project).
+Only ``sim`` imports pybullet (binding rule of the project).
 """
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-from mnhs_sim._pb import p
+from sim._pb import p
 import shapely
 from shapely.geometry import Polygon
 

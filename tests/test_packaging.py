@@ -1,64 +1,74 @@
-"""pyproject's explicit package list matches the source tree (issue 2, "Package and commands").
+"""The wheel holds exactly the three source folders, every file in them, under the folders' own names
+(issue 14, "Packaging without indirection").
 
-``packages`` is listed by hand because ``sim/`` and ``worlds/`` install under other import names
-(``mnhs_sim``, ``mnhs_worlds``): a forgotten subpackage would be missing from a wheel, and a listed one
-that does not exist makes ``pip install .`` fail on a fresh clone.
+pyproject finds the packages with one rule (``mnhs_ompl*``, ``sim*``, ``worlds*``) and ships data files
+by type; nothing lists packages or files by hand. This test builds the wheel from a copy of the source
+and compares it with the source folders, so a file the rules would leave out (a new data type, a
+folder without ``__init__.py``) fails here, not on a user's machine.
 """
+from __future__ import annotations
 
+import shutil
+import subprocess
+import sys
+import zipfile
 from pathlib import Path
 
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10: pytest depends on tomli there
-    import tomli as tomllib
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+FOLDERS = ("mnhs_ompl", "sim", "worlds")
 
 
-def _config():
-    return tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+def _source_files() -> set[str]:
+    out = set()
+    for folder in FOLDERS:
+        for f in (ROOT / folder).rglob("*"):
+            rel = f.relative_to(ROOT)
+            if f.is_file() and "__pycache__" not in rel.parts and f.suffix != ".pyc" \
+                    and not any(p.startswith(".") for p in rel.parts):
+                out.add(rel.as_posix())
+    return out
 
 
-def _tree_packages():
-    """Import name of every directory with an ``__init__.py`` under the mapped source folders."""
-    found = {}
-    for name, folder in _config()["package-dir"].items():
-        base = ROOT / folder
-        for init in sorted(base.rglob("__init__.py")):
-            rel = init.parent.relative_to(base)
-            if any(part.startswith(".") or part == "__pycache__" for part in rel.parts):
-                continue
-            found[".".join((name, *rel.parts))] = init.parent
-    return found
+@pytest.fixture(scope="module")
+def wheel_names(tmp_path_factory) -> set[str]:
+    src = tmp_path_factory.mktemp("src")
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, src / name)
+    for folder in FOLDERS:
+        shutil.copytree(ROOT / folder, src / folder, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    out = tmp_path_factory.mktemp("wheel")
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(out), str(src)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    (whl,) = out.glob("*.whl")
+    with zipfile.ZipFile(whl) as z:
+        return set(z.namelist())
 
 
-def test_package_dir_maps_the_three_folders():
-    assert _config()["package-dir"] == {"mnhs_ompl": "mnhs_ompl", "mnhs_sim": "sim", "mnhs_worlds": "worlds"}
+def test_every_source_file_is_in_the_wheel(wheel_names):
+    missing = sorted(_source_files() - wheel_names)
+    assert not missing, f"not installed by pyproject's package rules: {missing}"
 
 
-def test_every_source_package_is_listed():
-    listed = set(_config()["packages"])
-    missing = sorted(set(_tree_packages()) - listed)
-    assert not missing, f"add to [tool.setuptools] packages in pyproject.toml: {missing}"
+def test_the_wheel_holds_only_the_three_folders(wheel_names):
+    tops = {n.split("/", 1)[0] for n in wheel_names}
+    assert {t for t in tops if not t.endswith(".dist-info")} == set(FOLDERS)
+    extra = sorted(n for n in wheel_names if n.split("/", 1)[0] in FOLDERS and n not in _source_files())
+    assert not extra, f"in the wheel but not in the source folders: {extra}"
 
 
-def test_every_listed_package_exists():
-    tree = _tree_packages()
-    absent = sorted(p for p in _config()["packages"] if p not in tree)
-    assert not absent, f"listed in pyproject.toml but no <dir>/__init__.py in the tree: {absent}"
+def test_bundled_data_is_in_the_wheel(wheel_names):
+    # the files the package reads at run time, found through importlib.resources
+    assert "sim/robot.urdf" in wheel_names
+    assert {"worlds/small.yaml", "worlds/maze.yaml", "worlds/README.md"} <= wheel_names
+    assert "mnhs_ompl/bench/campaigns/five_worlds.yaml" in wheel_names
 
 
-def test_bundled_world_files_are_package_data():
-    patterns = _config()["package-data"]["mnhs_worlds"]
-    for f in (ROOT / "worlds").iterdir():
-        if f.is_file() and f.name != "__init__.py" and not f.name.endswith(".pyc"):
-            assert any(f.match(p) for p in patterns), f"{f.name} would not be installed"
+def test_bundled_worlds_are_found_through_the_package():
+    from mnhs_ompl.worlds import bundled_world_path, bundled_worlds
 
-
-def test_bundled_campaign_files_are_package_data():
-    patterns = _config()["package-data"]["mnhs_ompl.bench"]
-    files = sorted((ROOT / "mnhs_ompl" / "bench" / "campaigns").iterdir())
-    assert [f.name for f in files] == ["chunk_sweep.yaml", "five_worlds.yaml"]
-    for f in files:
-        rel = f.relative_to(ROOT / "mnhs_ompl" / "bench")
-        assert any(rel.match(p) for p in patterns), f"{rel} would not be installed"
+    names = bundled_worlds()
+    assert {"small", "maze", "free", "single", "scatter", "scalability"} <= set(names)
+    assert bundled_world_path("small").parent.name == "worlds"

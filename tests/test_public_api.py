@@ -62,7 +62,7 @@ def test_submodule_all_lists_exist():
 
 
 def test_core_imports_without_ompl_or_pybullet():
-    """Only the OMPL adapter imports ompl and only mnhs_sim imports pybullet (design rule)."""
+    """Only the OMPL adapter imports ompl and only sim imports pybullet (design rule)."""
     import subprocess
     import sys
 

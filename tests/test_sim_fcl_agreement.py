@@ -1,7 +1,7 @@
 """Issue 5, tests: "The world built in pybullet agrees with the fcl checker: sample states, compare".
 
 The planner's python-fcl checker (``mnhs_ompl.collision.FclChecker``) and the pybullet scene
-(``mnhs_sim.world.build_world``) are built independently from one ``World``. At sampled states the
+(``sim.world.build_world``) are built independently from one ``World``. At sampled states the
 planning footprint (a disc of radius + clearance = ``robot.inflation``) is probed in both:
 
 - validity: fcl ``is_valid`` equals "pybullet's closest distance from the footprint cylinder to any
@@ -31,7 +31,7 @@ from mnhs_ompl.collision import FclChecker
 from mnhs_ompl.worlds import load_world
 from mnhs_ompl.worlds.image_world import load_image_world
 from mnhs_ompl.worlds.model import Robot, World
-from mnhs_sim.world import build_world
+from sim.world import build_world
 from movingai_data import BUNDLED_MAP
 
 #: too close to call: the footprint edge within this of a boundary (metres)

@@ -13,7 +13,7 @@ import shapely
 
 from mnhs_ompl.planning import plan_world
 from mnhs_ompl.worlds import load_world
-from mnhs_sim import execute_path
+from sim import execute_path
 
 BUNDLED = ["small", "free", "single", "scalability", "scatter", "maze"]
 

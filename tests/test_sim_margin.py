@@ -14,9 +14,9 @@ import yaml
 from mnhs_ompl.cli import main
 from mnhs_ompl.planning import plan_world
 from mnhs_ompl.worlds import load_world
-from mnhs_sim.controller import TRACKING_ERROR, FollowerParams, PathFollower
-from mnhs_sim.margin import margin_profile, margin_warning
-from mnhs_sim.run import execute_path
+from sim.controller import TRACKING_ERROR, FollowerParams, PathFollower
+from sim.margin import margin_profile, margin_warning
+from sim.run import execute_path
 
 
 def corridor(tmp_path, width: float = 0.44, start_y: float = 0.6, goal_y: float = 2.4,

@@ -9,8 +9,8 @@ from PIL import Image
 
 from mnhs_ompl.cli import main
 from mnhs_ompl.worlds.model import Obstacle, Pose, Robot, World
-from mnhs_sim import execute_path
-from mnhs_sim.render import plot_execution
+from sim import execute_path
+from sim.render import plot_execution
 
 
 def _write(tmp_path, name, data):

@@ -12,8 +12,8 @@ import yaml
 from mnhs_ompl.cli import main
 from mnhs_ompl.worlds import load_world
 from mnhs_ompl.worlds.model import Robot
-from mnhs_sim.body import DEFAULT_BODY, body_radius, driven_world
-from mnhs_sim.margin import margin_warning
+from sim.body import DEFAULT_BODY, body_radius, driven_world
+from sim.margin import margin_warning
 from movingai_data import BUNDLED_SCEN
 
 #: a short query of the shipped scenario (8.2 cells)

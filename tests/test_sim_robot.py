@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from mnhs_sim._pb import p
-from mnhs_sim.robot import DiffDriveRobot, RobotSpec, reference_urdf_path, urdf_text
+from sim._pb import p
+from sim.robot import DiffDriveRobot, RobotSpec, reference_urdf_path, urdf_text
 
 
 def test_committed_urdf_is_the_reference_spec():

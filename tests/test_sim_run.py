@@ -11,9 +11,9 @@ import shapely
 
 from mnhs_ompl.errors import MnhsError
 from mnhs_ompl.worlds import load_world
-from mnhs_sim import Limits, execute_path
-from mnhs_sim._pb import p
-from mnhs_sim.world import build_world
+from sim import Limits, execute_path
+from sim._pb import p
+from sim.world import build_world
 
 # small world: box [1,2]x[1.2,1.8], rotated box at (3.5,1.5), circle (1.6,3.5) r 0.45, L polygon at
 # x 2.6-3.8 / y 2.4-3.8; start (0.5,0.5), goal (4.5,4.5). Along the bottom, then up the right side:
@@ -140,7 +140,7 @@ def _ground_contacts_of_a_resting_robot(sim) -> int:
     import tempfile
     from pathlib import Path
 
-    from mnhs_sim.robot import DiffDriveRobot, RobotSpec
+    from sim.robot import DiffDriveRobot, RobotSpec
 
     with tempfile.TemporaryDirectory() as tmp:
         robot = DiffDriveRobot(sim.client, RobotSpec(), 2.0, 2.0, 0.0, Path(tmp))

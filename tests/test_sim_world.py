@@ -9,8 +9,8 @@ import shapely
 
 from mnhs_ompl.worlds import load_world
 from mnhs_ompl.worlds.model import Obstacle, Pose, Robot, World
-from mnhs_sim._pb import p
-from mnhs_sim.world import WALL, build_world, convex_pieces
+from sim._pb import p
+from sim.world import WALL, build_world, convex_pieces
 
 def _cells_world() -> World:
     """A grid-sourced world: blocked cells merged into boxes (kind "cells"), as image loaders produce."""

@@ -1,1 +1,2 @@
-"""Bundled world files (installed as the package ``mnhs_worlds``; see README.md here for the format)."""
+"""Bundled world files: the package ``worlds`` (``mnhs_ompl.worlds.load_world`` finds them by name; the
+format is in README.md here)."""

@@ -23,7 +23,7 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.rrt_time > 0:
         raise MnhsError(f"--rrt-time must be positive, got {args.rrt_time}")
-    from mnhs_sim.demo import run_demo
+    from sim.demo import run_demo
 
     console = Console()
     with console.status("starting") as status:

@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         raise MnhsError(f"--time-limit must be positive, got {args.time_limit}")
     if args.max_time is not None and not args.max_time > 0:
         raise MnhsError(f"--max-time must be positive, got {args.max_time}")
-    from mnhs_sim.body import driven_world
+    from sim.body import driven_world
 
     # a point robot (Moving AI, radius 0) is driven, and planned for, as the default body
     world, body_note = driven_world(load_world(args.world, query=args.query))
@@ -108,9 +108,9 @@ def run(args: argparse.Namespace) -> int:
             return 1
         waypoints = [list(w) for w in outcome.waypoints]
 
-    from mnhs_sim.margin import margin_warning
-    from mnhs_sim.render import GifRecorder, frame_interval, plot_execution
-    from mnhs_sim.run import execute_path, ideal_time
+    from sim.margin import margin_warning
+    from sim.render import GifRecorder, frame_interval, plot_execution
+    from sim.run import execute_path, ideal_time
 
     warning = margin_warning(world, waypoints)  # said before driving: the robot may touch
     if warning:

@@ -22,11 +22,8 @@ _WORLD_SUFFIXES = (".yaml", ".yml", ".png", ".pgm", ".map")
 
 
 def _bundle_dir() -> Path:
-    try:
-        return Path(str(resources.files("mnhs_worlds")))
-    except ModuleNotFoundError:
-        # running from a source tree on PYTHONPATH without installing: worlds/ sits beside the package
-        return Path(__file__).resolve().parents[2] / "worlds"
+    # the top-level folder worlds/ is the package ``worlds``, installed or in a source checkout alike
+    return Path(str(resources.files("worlds")))
 
 
 def bundled_worlds() -> list[str]:
