@@ -6,7 +6,7 @@ Kinds (``blocked[row, col]``, one unit per cell, deterministic for a given seed)
   tree of rooms gets a door in every tree wall (so all rooms connect), every other wall gets one with
   probability 1/2; doors are max(1, k // 8) cells wide.
 - ``clutter``: Moving AI "random" style: each cell blocked with probability ``density`` (10-35 %).
-- ``maze``: Moving AI "maze" style: a perfect maze (``experiments.grid_maze``) with corridors of width w
+- ``maze``: Moving AI "maze" style: a perfect maze (``worlds.generate.grid_maze``) with corridors of width w
   and walls of width 1, padded with blocked cells to the side.
 - ``caves``: game-like: large open areas with irregular walls: a cellular automaton (45 % noise, the
   4-5 rule) on a coarse grid (side / 16), upsampled, its boundary roughened with noise and smoothed again
@@ -50,6 +50,8 @@ KINDS = ("rooms", "clutter", "maze", "caves", "city")
 
 
 def rooms_map(side: int, k: int, seed: int) -> np.ndarray:
+    from mnhs_ompl.worlds.generate import carve_maze
+
     rng = np.random.default_rng(seed)
     b = np.zeros((side, side), bool)
     period = k + 1
@@ -62,21 +64,7 @@ def rooms_map(side: int, k: int, seed: int) -> np.ndarray:
         return i * period, min(i * period + k, side)
 
     # a random spanning tree (randomised DFS) over the room grid, then extra doors with probability 1/2
-    seen = np.zeros((n, n), bool)
-    stack = [(0, 0)]
-    seen[0, 0] = True
-    doors: set[tuple[int, int, int, int]] = set()
-    while stack:
-        i, j = stack[-1]
-        nb = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
-              if 0 <= i + di < n and 0 <= j + dj < n and not seen[i + di, j + dj]]
-        if not nb:
-            stack.pop()
-            continue
-        a, c = nb[int(rng.integers(len(nb)))]
-        seen[a, c] = True
-        doors.add((min(i, a), min(j, c), max(i, a), max(j, c)))
-        stack.append((a, c))
+    doors = {(min(i, a), min(j, c), max(i, a), max(j, c)) for (i, j), (a, c) in carve_maze(n, n, rng)}
     for i in range(n):
         for j in range(n):
             for a, c in ((i + 1, j), (i, j + 1)):
@@ -101,7 +89,7 @@ def clutter_map(side: int, density: float, seed: int) -> np.ndarray:
 
 
 def maze_map(side: int, w: int, seed: int) -> np.ndarray:
-    from mnhs_ompl.experiments import grid_maze
+    from mnhs_ompl.worlds.generate import grid_maze
 
     n = (side - 1) // (w + 1)
     m = grid_maze(n, n, seed=seed)  # rooms at odd indices, walls at even ones

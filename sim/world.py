@@ -73,10 +73,6 @@ class SimWorld:
     gui: bool = False
     _probes: dict[tuple[float, float], int] = field(default_factory=dict, repr=False)
 
-    @property
-    def obstacle_bodies(self) -> list[int]:
-        return list(self.obstacle_of)
-
     def close(self) -> None:
         if self.client >= 0 and p.isConnected(self.client):
             p.disconnect(self.client)

@@ -114,9 +114,6 @@ class CellMap:
     def grayness(self, c: int) -> float:
         return float(self.gray[c])
 
-    def center(self, c: int) -> tuple[float, float]:
-        return (self.x0[c] + 0.5 * self.w[c], self.y0[c] + 0.5 * self.h[c])
-
     @property
     def owner(self) -> np.ndarray:
         """Raster ``[iy, ix]`` of the leaf id covering each unit cell (materialised on demand: O(area))."""
@@ -188,9 +185,6 @@ class CellMap:
         right = np.empty((m, 2))
         K.portal_chain(ids, self.x0, self.y0, self.w, self.h, left, right)
         return left, right
-
-    def is_decomposable(self, c: int) -> bool:
-        return self.w[c] > 1 or self.h[c] > 1
 
     # -- changes -------------------------------------------------------------------------------------
     def decompose(self, cells) -> np.ndarray:

@@ -8,7 +8,7 @@ Metric: for a disc robot the yaw does not change validity, so the SO2 component'
 and every planner's path length (and the Benchmark's "solution length") is the planar length in metres;
 a rectangular robot keeps OMPL's default SE2 weight 0.5.
 
-Pitfalls of the OMPL 2.0.1 nanobind bindings, each reproduced on this install (tests/test_ompl_pitfalls.py):
+Pitfalls of the OMPL 2.0.1 nanobind bindings, each reproduced on this install (tests/test_ompl_planner.py):
 - ``ProblemDefinition.getStartState(i)`` returns a wrapper that *owns* the C++ state the problem
   definition also owns: when the wrapper is garbage-collected it frees the state, and the next solve (the
   second Benchmark run, or a second ``SimpleSetup.solve``) crashes. Holding it in the planner is not

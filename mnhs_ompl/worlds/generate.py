@@ -139,19 +139,17 @@ def scatter_world(cells: int = 1000, n: int | None = None, seed: int = 7) -> dic
     return d
 
 
-def grid_maze(rows: int, cols: int, seed: int = 0) -> np.ndarray:
-    """A perfect maze of ``rows`` x ``cols`` rooms as a (2 rows + 1) x (2 cols + 1) blocked array.
+def carve_maze(rows: int, cols: int, rng: np.random.Generator) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+    """The passages of a perfect maze over ``rows`` x ``cols`` rooms, in carving order.
 
-    Randomised depth-first carving: room (i, j) is cell (2i + 1, 2j + 1), and the cell between two
-    adjacent rooms is free when a passage joins them. The one maze carver of the package (``maze_world``
-    draws the same maze as wall boxes; the figure-8 tests and notebooks use the array).
+    Randomised depth-first search from room (0, 0): a spanning tree of the room grid, each passage a pair
+    of adjacent rooms ``((i, j), (a, c))``. The one maze carver of the project (``grid_maze``,
+    ``maze_world`` and the benchmark map generators build on it).
     """
-    rng = np.random.default_rng(seed)
-    b = np.ones((2 * rows + 1, 2 * cols + 1), bool)
     seen = np.zeros((rows, cols), bool)
     stack = [(0, 0)]
     seen[0, 0] = True
-    b[1, 1] = False
+    out = []
     while stack:
         i, j = stack[-1]
         nb = [(i + di, j + dj) for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1))
@@ -161,9 +159,21 @@ def grid_maze(rows: int, cols: int, seed: int = 0) -> np.ndarray:
             continue
         a, c = nb[int(rng.integers(len(nb)))]
         seen[a, c] = True
-        b[2 * a + 1, 2 * c + 1] = False
-        b[i + a + 1, j + c + 1] = False
+        out.append(((i, j), (a, c)))
         stack.append((a, c))
+    return out
+
+
+def grid_maze(rows: int, cols: int, seed: int = 0) -> np.ndarray:
+    """A perfect maze of ``rows`` x ``cols`` rooms as a (2 rows + 1) x (2 cols + 1) blocked array.
+
+    Room (i, j) is cell (2i + 1, 2j + 1); the cell between two adjacent rooms is free when a passage of
+    ``carve_maze`` joins them (``maze_world`` draws the same maze as wall boxes).
+    """
+    b = np.ones((2 * rows + 1, 2 * cols + 1), bool)
+    b[1::2, 1::2] = False
+    for (i, j), (a, c) in carve_maze(rows, cols, np.random.default_rng(seed)):
+        b[i + a + 1, j + c + 1] = False
     return b
 
 
