@@ -139,7 +139,8 @@ def scatter_world(cells: int = 1000, n: int | None = None, seed: int = 7) -> dic
     return d
 
 
-def carve_maze(rows: int, cols: int, rng: np.random.Generator) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+def carve_maze(rows: int, cols: int,
+               rng: np.random.Generator) -> list[tuple[tuple[int, int], tuple[int, int]]]:
     """The passages of a perfect maze over ``rows`` x ``cols`` rooms, in carving order.
 
     Randomised depth-first search from room (0, 0): a spanning tree of the room grid, each passage a pair
