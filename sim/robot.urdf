@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Differential-drive robot for mnhs_sim (see mnhs_sim/robot.py for the layout and the numbers).
+<!-- Differential-drive robot for sim (see sim/robot.py for the layout and the numbers).
      Footprint: a disc of radius 0.25 m;
      chassis from 0.02 m to 0.15 m above the ground.
      Total mass 13.4 kg; wheel torque limit 2 N m per wheel.
