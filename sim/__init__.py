@@ -5,8 +5,8 @@
 ``ExecutionReport``. The only package of the project that imports pybullet.
 """
 from sim.controller import FollowerParams, Limits, PathFollower
+from sim.execution import ExecutionReport, default_max_time, execute_path, ideal_time
 from sim.robot import RobotSpec
-from sim.run import ExecutionReport, default_max_time, execute_path, ideal_time
 from sim.world import SimWorld, build_world
 
 __all__ = ["execute_path", "ExecutionReport", "default_max_time", "ideal_time", "build_world", "SimWorld",

@@ -21,7 +21,7 @@ from mnhs_ompl.draw import draw_path, save, world_figure
 if TYPE_CHECKING:
     from mnhs_ompl.worlds.model import World
     from sim.robot import DiffDriveRobot
-    from sim.run import ExecutionReport
+    from sim.execution import ExecutionReport
     from sim.world import SimWorld
 
 SMALL_WORLD = 12.0
