@@ -67,56 +67,30 @@ def _table(rows: list[tuple[str, str]]) -> str:
     return "\n".join(f"{k:<{wk}}  {v}" for k, v in rows)
 
 
-def run(args: argparse.Namespace) -> int:
-    from mnhs_ompl.errors import MnhsError
-    from mnhs_ompl.worlds import load_world
-
-    from mnhs_ompl.registry import planner_key
-
-    if not args.path:
-        planner_key(args.planner)
-    if args.time_limit is not None and not args.time_limit > 0:
-        raise MnhsError(f"--time-limit must be positive, got {args.time_limit}")
-    if args.max_time is not None and not args.max_time > 0:
-        raise MnhsError(f"--max-time must be positive, got {args.max_time}")
-    from mnhs_sim.body import driven_world
-
-    # a point robot (Moving AI, radius 0) is driven, and planned for, as the default body
-    world, body_note = driven_world(load_world(args.world, query=args.query))
-    outdir = Path(args.output)
-    if outdir.exists() and not outdir.is_dir():
-        raise MnhsError(f"-o/--output must be a directory, got the file {args.output!r}")
-
-    plan: dict = {}
+def _waypoints(args: argparse.Namespace, world) -> tuple[list[list[float]], str, dict] | None:
+    """The waypoints to drive (from ``--path`` or planned), their label and what the report says of the
+    plan; None (after saying so) when the planner found no path."""
     if args.path:
-        waypoints = read_waypoints(args.path)
-        label = "path"
-        plan = {"source": str(args.path)}
-    else:
-        from mnhs_ompl.planning import plan_world
+        return read_waypoints(args.path), "path", {"source": str(args.path)}
+    from mnhs_ompl.planning import plan_world
 
-        outcome = plan_world(world, planner=args.planner, time_limit=args.time_limit)
-        label = args.planner
-        plan = {"planner": outcome.planner, "status": outcome.status, "length": outcome.length,
-                "time_s": outcome.time_s, "message": outcome.message}
-        if not outcome.solved or len(outcome.waypoints) < 2:
-            if args.json:
-                print(json.dumps({"world": world.name, "plan": plan, "status": "no_plan"}))
-            else:
-                print(f"{world.name}: {args.planner} found no path ({outcome.status}"
-                      f"{': ' + outcome.message if outcome.message else ''}); nothing to drive")
-            return 1
-        waypoints = [list(w) for w in outcome.waypoints]
+    outcome = plan_world(world, planner=args.planner, time_limit=args.time_limit)
+    plan = {"planner": outcome.planner, "status": outcome.status, "length": outcome.length,
+            "time_s": outcome.time_s, "message": outcome.message}
+    if not outcome.solved or len(outcome.waypoints) < 2:
+        if args.json:
+            print(json.dumps({"world": world.name, "plan": plan, "status": "no_plan"}))
+        else:
+            print(f"{world.name}: {args.planner} found no path ({outcome.status}"
+                  f"{': ' + outcome.message if outcome.message else ''}); nothing to drive")
+        return None
+    return [list(w) for w in outcome.waypoints], args.planner, plan
 
-    from mnhs_sim.margin import margin_warning
-    from mnhs_sim.render import GifRecorder, frame_interval, plot_execution
+
+def _drive(args: argparse.Namespace, world, waypoints, label: str, plan: dict, outdir: Path):
+    """Drive the waypoints; write the picture, the full report and (``--video``) the GIF."""
     from mnhs_sim.execution import execute_path, ideal_time
-
-    warning = margin_warning(world, waypoints)  # said before driving: the robot may touch
-    if warning:
-        print(f"mnhs sim: warning: {warning}", file=sys.stderr, flush=True)
-    if body_note:
-        plan["body"] = body_note
+    from mnhs_sim.render import GifRecorder, frame_interval, plot_execution
 
     recorder = GifRecorder() if args.video else None
     frame_s = frame_interval(ideal_time(waypoints), recorder.max_frames) if recorder else None
@@ -129,23 +103,57 @@ def run(args: argparse.Namespace) -> int:
     files = {"png": str(png), "report": str(full)}
     if recorder is not None and frame_s is not None:
         files["video"] = str(recorder.save(outdir / f"{stem}.gif", frame_s / 4.0))
+    return report, files
 
+
+def _report_rows(world, plan: dict, report, files: dict) -> list[tuple[str, str]]:
+    fc = report.first_contact
+    mc = report.min_clearance
+    rows = [("world", world.name), ("plan", ", ".join(f"{k} {v}" for k, v in plan.items() if v not in
+                                                      (None, ""))),
+            ("reached", str(report.reached)), ("contacts", f"{report.contacts} steps, "
+                                                           f"{report.contact_events} events"),
+            ("first_contact", "none" if fc is None else
+             f"({fc.x:.3f}, {fc.y:.3f}) at t={fc.t:.2f} s, obstacle {fc.obstacle}"),
+            ("min_clearance", "n/a" if mc is None else f"{mc:.3f} m"),
+            ("max_deviation", f"{report.max_deviation:.3f} m"),
+            ("sim_time_s", f"{report.sim_time_s:.2f}"), ("status", report.status + (
+                f" ({report.message})" if report.message else ""))]
+    return rows + [(k, v) for k, v in files.items()]
+
+
+def run(args: argparse.Namespace) -> int:
+    from mnhs_ompl.errors import MnhsError
+    from mnhs_ompl.registry import planner_key
+    from mnhs_ompl.worlds import load_world
+
+    if not args.path:
+        planner_key(args.planner)
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise MnhsError(f"--time-limit must be positive, got {args.time_limit}")
+    if args.max_time is not None and not args.max_time > 0:
+        raise MnhsError(f"--max-time must be positive, got {args.max_time}")
+    from mnhs_sim.body import driven_world
+    from mnhs_sim.margin import margin_warning
+
+    # a point robot (Moving AI, radius 0) is driven, and planned for, as the default body
+    world, body_note = driven_world(load_world(args.world, query=args.query))
+    outdir = Path(args.output)
+    if outdir.exists() and not outdir.is_dir():
+        raise MnhsError(f"-o/--output must be a directory, got the file {args.output!r}")
+    got = _waypoints(args, world)
+    if got is None:
+        return 1
+    waypoints, label, plan = got
+    warning = margin_warning(world, waypoints)  # said before driving: the robot may touch
+    if warning:
+        print(f"mnhs sim: warning: {warning}", file=sys.stderr, flush=True)
+    if body_note:
+        plan["body"] = body_note
+    report, files = _drive(args, world, waypoints, label, plan, outdir)
     if args.json:
         print(json.dumps({"world": world.name, "plan": plan, **report.to_json(trajectory=False),
                           "files": files}))
     else:
-        fc = report.first_contact
-        mc = report.min_clearance
-        rows = [("world", world.name), ("plan", ", ".join(f"{k} {v}" for k, v in plan.items() if v not in
-                                                          (None, ""))),
-                ("reached", str(report.reached)), ("contacts", f"{report.contacts} steps, "
-                                                               f"{report.contact_events} events"),
-                ("first_contact", "none" if fc is None else
-                 f"({fc.x:.3f}, {fc.y:.3f}) at t={fc.t:.2f} s, obstacle {fc.obstacle}"),
-                ("min_clearance", "n/a" if mc is None else f"{mc:.3f} m"),
-                ("max_deviation", f"{report.max_deviation:.3f} m"),
-                ("sim_time_s", f"{report.sim_time_s:.2f}"), ("status", report.status + (
-                    f" ({report.message})" if report.message else ""))]
-        rows += [(k, v) for k, v in files.items()]
-        print(_table(rows))
+        print(_table(_report_rows(world, plan, report, files)))
     return 0 if report.ok else 1

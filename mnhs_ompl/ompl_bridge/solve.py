@@ -147,12 +147,21 @@ def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = 
         if status == "timeout" and not outcome.message:
             outcome.message = f"no path within {time_limit:g} s"
         return outcome
+    _add_path(outcome, ss, world, checker, key, time_limit if simplify else None)
+    return outcome
+
+
+def _add_path(outcome: PlanOutcome, ss: Any, world: Any, checker: FclChecker, key: str,
+              simplify_limit: float | None) -> None:
+    """The solution path into ``outcome``: simplified (exact sampling-planner paths, when
+    ``simplify_limit`` is given), its lengths and goal gap, and the fcl segment check of an exact path."""
+    status, extra = outcome.status, outcome.extra
     path = ss.getSolutionPath()
     poses = _poses(path)
     outcome.raw_length = planar_length(poses)
-    if simplify and key in SAMPLING and status == "exact":
+    if simplify_limit is not None and key in SAMPLING and status == "exact":
         t1 = time.perf_counter()
-        simplify_path(si, path, min(1.0, max(0.1, 0.2 * time_limit)))
+        simplify_path(ss.getSpaceInformation(), path, min(1.0, max(0.1, 0.2 * simplify_limit)))
         extra["simplify_s"] = time.perf_counter() - t1
         poses = _poses(path)
     outcome.waypoints = waypoints_along_travel(poses)
@@ -165,4 +174,3 @@ def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = 
     if status == "exact" and not checker.path_valid(poses):
         outcome.status = "approximate"
         outcome.message = "OMPL accepted the path but the fcl segment check rejects part of it"
-    return outcome
