@@ -10,7 +10,7 @@ import yaml
 
 from mnhs_ompl.cli import main
 from mnhs_ompl.worlds import load_world
-from mnhs_sim.run import MAX_SIM_TIME_S, execute_path
+from sim.execution import MAX_SIM_TIME_S, execute_path
 
 
 def _err(capsys, *args):

@@ -107,7 +107,8 @@ AttemptCallback = Callable[[TaskReport, AttemptResult, bool], None]
 def task_spec(task: Task, attempt: int) -> dict[str, Any]:
     """What ``mnhs_ompl.bench.task`` needs besides the world: plain JSON values."""
     p = task.planner
-    return {"task": task.name, "attempt": attempt, "planner": p.planner, "settings": dict(p.settings),
+    return {"task": task.name, "attempt": attempt, "planner": p.planner, "factory": p.factory,
+            "settings": dict(p.settings),
             "name": p.name, "runs": task.runs, "time_limit": task.time_limit, "memory_mb": task.memory_mb,
             "simplify": task.simplify, "seed": task.seed}
 
@@ -208,7 +209,7 @@ def run_campaign(campaign: Campaign, out_dir: str | Path, pool: Pool, *,
     setup = experiment_setup(database) if database else {}
     pngs: list[Path] = []
     if plots and summaries:
-        from mnhs_ompl.bench.plots import box_plots
+        from mnhs_ompl.bench.boxplots import box_plots
 
         limit = max(t.time_limit for t in tasks)
         pngs = [box_plots(w, s, out / f"{w}.png", limit) for w, s in summaries.items()]
