@@ -298,17 +298,66 @@ def polyline_free(blocked, pts):
 
 
 @njit(cache=True)
-def shortcut(blocked, pts, keep):
-    """Greedy line-of-sight shortening: from each kept point jump to the farthest visible point."""
+def _visible(blocked, pts, i, j):
+    return segment_free(blocked, pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1])
+
+
+@njit(cache=True)
+def _last_visible(blocked, pts, i, lo, hi):
+    """Binary search for a visible point in (lo, hi), lo visible from i and hi hidden."""
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if _visible(blocked, pts, i, mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def shortcut(blocked, pts, keep, samples):
+    """Greedy line-of-sight shortening: from each kept point i jump to the farthest visible point j.
+
+    The end when visible; else the end of the first visible run (galloping i+2, i+4, ... then a binary
+    search), and then the points beyond it from the far end down: every one when at most ``samples``
+    remain (the exact farthest visible point, as a full scan finds it), else ``samples`` evenly spaced
+    ones, the farthest visible one refined by binary search against its hidden neighbour sample. So a
+    kept point costs O(samples + log n) segment tests, where the full scan cost O(n) (seconds on the
+    10^4-point paths of long maze routes), and a detour that comes back into view is still cut.
+    Consecutive points are assumed visible (the input is a free polyline).
+    """
     n = pts.shape[0]
     k = 0
     i = 0
     keep[k] = 0
     k += 1
     while i < n - 1:
-        j = n - 1
-        while j > i + 1 and not segment_free(blocked, pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1]):
-            j -= 1
+        if _visible(blocked, pts, i, n - 1):
+            j = n - 1
+        else:
+            lo = i + 1  # visible
+            step = 1
+            hi = n - 1  # hidden
+            while True:
+                t = i + 2 * step
+                if t >= hi:
+                    break
+                if _visible(blocked, pts, i, t):
+                    lo = t
+                    step *= 2
+                else:
+                    hi = t
+                    break
+            j = _last_visible(blocked, pts, i, lo, hi)
+            stride = max(1, (n - 2 - j) // samples) if n - 2 - j > samples else 1
+            above = n - 1  # hidden
+            t = n - 2
+            while t > j:
+                if _visible(blocked, pts, i, t):
+                    j = t if stride == 1 else _last_visible(blocked, pts, i, t, above)
+                    break
+                above = t
+                t -= stride
         keep[k] = j
         k += 1
         i = j

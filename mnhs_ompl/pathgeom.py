@@ -25,6 +25,11 @@ from mnhs_ompl import _pathgeom as K
 from mnhs_ompl.cells import CellMap
 
 
+#: points beyond the first visible run that ``shorten`` tests from each kept point (all of them when
+#: fewer remain); bounds its cost on very long paths (see ``_pathgeom.shortcut``)
+SHORTCUT_SAMPLES = 64
+
+
 def segment_lengths(pts) -> np.ndarray:
     """Length of each segment of a polyline (k points -> k - 1 lengths)."""
     p = np.asarray(pts, dtype=float)
@@ -146,7 +151,7 @@ def shorten(blocked: np.ndarray, pts) -> np.ndarray:
     if p.shape[0] <= 2:
         return p.copy()
     keep = np.empty(p.shape[0], np.int64)
-    k = K.shortcut(np.ascontiguousarray(blocked, dtype=np.bool_), p, keep)
+    k = K.shortcut(np.ascontiguousarray(blocked, dtype=np.bool_), p, keep, SHORTCUT_SAMPLES)
     return p[keep[:k]].copy()
 
 
@@ -166,20 +171,24 @@ def geometric_path(cmap: CellMap, cells, start, goal, *, shorten_los: bool = Tru
     """
     blocked = cmap.grid.blocked
     raw = raw_path(cmap, cells, start, goal)
-    candidates = []
     taut = funnel(start, goal, portals(cmap, cells))
-    if shorten_los:
-        short = shorten(blocked, taut)
-        candidates.append(tighten(blocked, short))
-        candidates.append(short)
-    candidates.append(taut)
-    if shorten_los:
-        candidates.append(shorten(blocked, raw))
-    candidates.append(raw)
-    for c in candidates:
+    for c in _candidates(blocked, raw, taut, shorten_los):
         if polyline_free(blocked, c):
             return raw, c, True
     return raw, raw, False
+
+
+def _candidates(blocked, raw, taut, shorten_los: bool):
+    """Best first, each computed only when the ones before it failed the exact test (shortening the raw
+    path of a long maze route costs seconds, and it is needed only when the taut path fails)."""
+    if shorten_los:
+        short = shorten(blocked, taut)
+        yield tighten(blocked, short)
+        yield short
+    yield taut
+    if shorten_los:
+        yield shorten(blocked, raw)
+    yield raw
 
 
 def yaw_along(pts) -> np.ndarray:
