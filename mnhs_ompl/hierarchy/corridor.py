@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from typing import TYPE_CHECKING, Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -34,13 +34,11 @@ from mnhs_ompl.cells.components import ComponentMap, component_map
 from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.hierarchy import _anyangle as A
-from mnhs_ompl.hierarchy.trace import GenerationTrace
+from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
 from mnhs_ompl.pathgeom import polyline_free, polyline_length, segment_free, tighten
 from mnhs_ompl.search import _corridor as K
 from mnhs_ompl.search._openlist import LEVELS, sl_to_array
 
-if TYPE_CHECKING:
-    from mnhs_ompl.hierarchy.generations import HMNHSParams, PlanResult
 
 _MODES = {"distance": 0, "log": 1, "literal": 2}
 
@@ -134,12 +132,10 @@ def _cell_of(grid: CSpaceGrid, uv) -> tuple[int, int]:
     return min(int(uv[0]), grid.nx - 1), min(int(uv[1]), grid.ny - 1)
 
 
-def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[float, float], p: HMNHSParams,
+def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[float, float], p: Any,
                     stop: Callable[[], bool] | None, on_generation: Callable[[GenerationTrace], None] | None,
                     t0: float, fmax: float) -> PlanResult:
-    """The component engine behind ``hmnhs`` (endpoints already validated)."""
-    from mnhs_ompl.hierarchy.generations import PlanResult
-
+    """The component engine behind ``hmnhs`` (endpoints already validated; ``p`` is its HMNHSParams)."""
     if p.direct_check and segment_free(grid.blocked, start, goal):
         # the straight segment is free: it is the shortest path, no generation can improve on it
         seg = np.array([start, goal], float)
@@ -152,7 +148,7 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             on_generation(tr)
         return PlanResult(path_uv=seg, raw_uv=seg, length=tr.length, raw_length=tr.length, certain=True,
                           stopped=False, cells=np.empty((0, 2), np.int64), generations=[tr], expanded=0,
-                          time_s=now - t0, time_to_first_s=now - t0, cellmap=None)
+                          time_s=now - t0, time_to_first_s=now - t0, cellmap=None, time_to_first_free_s=now - t0)
     cm = component_map(grid, p.chunk, cache=p.keep_map)
     nx = grid.nx
     ncells = grid.nx * grid.ny
@@ -271,7 +267,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         on_generation(tr2)
     return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
                       certain=certain, stopped=False, cells=cells_xy, generations=traces, expanded=exp1 + exp2,
-                      time_s=now - t0, time_to_first_s=now - t0, cellmap=None)
+                      time_s=now - t0, time_to_first_s=now - t0, cellmap=None,
+                      time_to_first_free_s=(now - t0) if certain else None)
 
 
 def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray, do_shorten: bool,
@@ -325,7 +322,7 @@ def _comp_rects(cm: ComponentMap, comps: np.ndarray) -> np.ndarray:
     return np.stack([x0, y0, w, h], 1)
 
 
-def _fitness(cost: float, grey: float, p: HMNHSParams, fmax: float) -> float:
+def _fitness(cost: float, grey: float, p: Any, fmax: float) -> float:
     if p.fitness == "log":
         fn = 1.0 - math.exp(-cost / p.scale)
     else:

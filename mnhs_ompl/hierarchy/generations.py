@@ -42,7 +42,7 @@ from mnhs_ompl.cells import CellMap
 from mnhs_ompl.cspace import CSpaceGrid, check_endpoints
 from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.hierarchy.fitness import path_fitness
-from mnhs_ompl.hierarchy.trace import GenerationTrace
+from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
 from mnhs_ompl.hierarchy.transfer import reduced_graph_set, select_beta, traced_cells
 from mnhs_ompl.pathgeom import geometric_path, polyline_length, raw_path
 from mnhs_ompl.search.mnhs import SearchResult, SearchState, Transfer, fitness_bound
@@ -167,24 +167,6 @@ class HMNHSParams:
         return t
 
 
-@dataclass
-class PlanResult:
-    """The answer of ``hmnhs``: geometry in grid units plus the per-generation trace."""
-
-    path_uv: np.ndarray  # final path (shortened when certain), grid units
-    raw_uv: np.ndarray  # path through portal midpoints of the last generation's cells
-    length: float
-    raw_length: float
-    certain: bool  # every cell of the path is free and the polyline passed the exact grid check
-    stopped: bool  # the stop callback (or max_generations) ended the run before the path was final
-    cells: np.ndarray  # leaf ids of the last path
-    generations: list[GenerationTrace] = field(default_factory=list)
-    expanded: int = 0
-    time_s: float = 0.0
-    time_to_first_s: float = 0.0
-    cellmap: CellMap | None = field(default=None, repr=False)
-
-
 def _decomposable(cmap: CellMap, cells: np.ndarray, p: HMNHSParams) -> np.ndarray:
     w = cmap.w[cells]
     h = cmap.h[cells]
@@ -286,10 +268,11 @@ def _result(run: _Run, stopped: bool) -> PlanResult:
     else:
         raw, path, certain = geometric_path(run.cmap, run.best_cells, run.start, run.goal,
                                             shorten_los=run.p.shorten)
+    t_end = time.perf_counter() - run.t0
     return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
                       certain=certain, stopped=stopped, cells=run.best_cells, generations=run.traces,
-                      expanded=run.expanded, time_s=time.perf_counter() - run.t0, time_to_first_s=run.t_first,
-                      cellmap=run.cmap)
+                      expanded=run.expanded, time_s=t_end, time_to_first_s=run.t_first, cellmap=run.cmap,
+                      time_to_first_free_s=t_end if certain else None)
 
 
 def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None, *,

@@ -1,9 +1,14 @@
-"""What each generation records (issue 3, part 5): the data behind the paper's figures 9-28."""
+"""What each generation records (issue 3, part 5): the data behind the paper's figures 9-28; the result of
+``hmnhs`` (``PlanResult``), which both engines build."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from mnhs_ompl.cells import CellMap
 
 
 @dataclass
@@ -33,3 +38,23 @@ class GenerationTrace:
                 "fitness": self.fitness, "grayness": self.grayness, "leaves": self.leaves,
                 "passed": self.passed, "expanded": self.expanded, "local_expanded": self.local_expanded,
                 "time_s": self.time_s}
+
+
+@dataclass
+class PlanResult:
+    """The answer of ``hmnhs``: geometry in grid units plus the per-generation trace."""
+
+    path_uv: np.ndarray  # final path (shortened when certain), grid units
+    raw_uv: np.ndarray  # path through portal midpoints of the last generation's cells
+    length: float
+    raw_length: float
+    certain: bool  # every cell of the path is free and the polyline passed the exact grid check
+    stopped: bool  # the stop callback (or max_generations) ended the run before the path was final
+    cells: np.ndarray  # leaf ids of the last path (components engine: the (k, 2) unit cells ix, iy)
+    generations: list[GenerationTrace] = field(default_factory=list)
+    expanded: int = 0
+    time_s: float = 0.0
+    time_to_first_s: float = 0.0
+    cellmap: CellMap | None = field(default=None, repr=False)  # the leaf engine's refined map
+    #: when the first verified collision-free path was ready (s since the call; None: never before the end)
+    time_to_first_free_s: float | None = None
