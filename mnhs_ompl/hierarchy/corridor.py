@@ -66,6 +66,7 @@ class _RouteSpace:
         self.buf = np.empty(n, np.int32)
         self.hc = np.empty(n)
         self.exit_box = np.empty((n, 4))
+        self.succ = np.empty(n, np.int32)
         self.hrest = np.empty(n)
         self.dkey = np.empty(0)
         self.hp = np.empty(0)
@@ -236,7 +237,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
                                rs.hp, rs.toward, rs.dkey, rs.dnode)
         elif guided == 1:
             K.route_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, cm.pmx, cm.pmy, cm.cx, cm.cy, rs.cmark,
-                              rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.dkey, rs.dnode)
+                              rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.succ, rs.dkey,
+                              rs.dnode)
         stamp = cs.next_stamp()
         cs.ctr[0] = 0
         found = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,

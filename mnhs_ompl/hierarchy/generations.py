@@ -29,6 +29,21 @@ Deliberate deviations from the paper (the default; ``HMNHSParams.paper_literal()
   mixed descendants are split until each is fully free, fully blocked or a unit cell (a region quadtree
   of the cell). The paper splits once per generation (``refine_depth=1``); on mazes that took 200-670
   generations and 1-80 s per query on the Moving AI maze512 map, against 7-15 generations and 0.1-3 s.
+
+Deviations of the components engine (each a setting; ``engine="leaves"`` turns them all off):
+- *Cells are (chunk, free component) pairs* joined through real crossings, not gray squares joined by
+  touching (``engine``); their grayness is the component's share of its chunk (eq. 3 per component).
+- *Two generations*: all components of the reduced graph set are decomposed to unit cells at once (the
+  leaf engine's ``refine_depth=None`` taken to the end), since no refinement can refute their path.
+- *The reduced graph set is widened* by the neighbours of its components (``corridor_ring``), so the
+  unit search can leave a coarse route that centroid distances chose badly (clutter).
+- *Weighted heuristics*: generation 1's MNHS uses ``route_weight`` x h, the unit-resolution local A*
+  ``corridor_weight`` x octile (``corridor_heuristic="route"``/``"portals"``: guided by the generation-1
+  route) and does not re-open closed cells; any-angle shortening follows.
+- *The straight segment is tried first* (``direct_check``) and short final paths are tightened
+  (``tighten_max_vertices``).
+- *The labelled component map is kept per grid* (``keep_map``, bounded by
+  ``cells.components.CACHE_BYTES``): it depends on the map only.
 """
 from __future__ import annotations
 

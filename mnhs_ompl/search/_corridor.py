@@ -196,12 +196,13 @@ def mark_corridor(route, nroute, indptr, nbr, ring, cmark, stamp, touched):
 
 @njit(cache=True)
 def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, t, gx, gy, hc, exit_box, hrest,
-                    hkey, hnode):
+                    succ, hkey, hnode):
     """Cost-to-goal of every marked component over the marked components (Dijkstra from the goal's).
 
     ``hc[c]``: from c's centroid (the goal for the goal's component) to the goal along the coarse graph;
-    ``exit_box[c]`` = (x0, y0, x1, y1): the portal through which that route leaves c (the goal point for
-    the goal's component), ``hrest[c]``: the cost from its midpoint on. The unit search then estimates a
+    ``succ[c]``: the next component of that route, ``exit_box[c]`` = (x0, y0, x1, y1): the bounding box
+    of the portals from c to ``succ[c]`` (the goal point for the goal's component), ``hrest[c]``: the
+    cost on from the midpoint of the portal the route crosses. The unit search then estimates a
     cell's cost-to-goal as octile(cell, nearest point of the exit portal) + hrest:
     the generation-1 route guides the generation-2 search (section 4: the reduced graph set and the
     information of the previous generation tell the next search where to go).
@@ -262,10 +263,7 @@ def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, 
             hm = math.hypot(cx[m] - mpx, cy[m] - mpy) + rest
             if hm < hc[m]:
                 hc[m] = hm
-                exit_box[m, 0] = portals[p, 2]
-                exit_box[m, 1] = portals[p, 3]
-                exit_box[m, 2] = portals[p, 4]
-                exit_box[m, 3] = portals[p, 5]
+                succ[m] = c
                 hrest[m] = rest
                 if size >= hkey.shape[0]:
                     continue  # cannot happen: one entry per portal side
@@ -281,6 +279,29 @@ def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, 
                         break
                 hkey[i] = hm
                 hnode[i] = m
+    # the exit of a component is its whole shared border with the next component towards the goal (all
+    # portals between the two, not only the one the costs went through): in clutter a border is broken
+    # into many short portals and a single one would pull the path sideways
+    for c in range(hc.shape[0]):
+        if cmark[c] != cstamp or c == t or hc[c] == np.inf:
+            continue
+        nx_ = succ[c]
+        x0 = np.inf
+        y0 = np.inf
+        x1 = -np.inf
+        y1 = -np.inf
+        for e in range(indptr[c], indptr[c + 1]):
+            if nbr[e] != nx_:
+                continue
+            p = pid[e]
+            x0 = min(x0, portals[p, 2])
+            y0 = min(y0, portals[p, 3])
+            x1 = max(x1, portals[p, 4])
+            y1 = max(y1, portals[p, 5])
+        exit_box[c, 0] = x0
+        exit_box[c, 1] = y0
+        exit_box[c, 2] = x1
+        exit_box[c, 3] = y1
 
 
 @njit(cache=True)
