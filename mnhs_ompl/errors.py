@@ -5,8 +5,13 @@ exits non-zero. Search failures are typed too (``NoPathError``, ``SearchStopped`
 """
 from __future__ import annotations
 
+import reprlib
 from pathlib import Path
 from typing import Any
+
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxtuple, _SHORT.maxdict = 3, 8, 8, 6
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlong = 80, 80, 40
 
 
 class MnhsError(Exception):
@@ -24,7 +29,7 @@ class FileFieldError(MnhsError, ValueError):
         self.value = value
         self.problem = problem
         where = self.file if field is None else f"{self.file}: field '{field}'"
-        shown = repr(value)
+        shown = _SHORT.repr(value)  # bounded: a nested or alias-expanded YAML value is never printed whole
         if len(shown) > 80:
             shown = shown[:77] + "..."
         super().__init__(f"{where}: {problem} (value: {shown})")

@@ -10,6 +10,12 @@ from __future__ import annotations
 
 from mnhs_ompl.errors import MnhsError
 
+#: OMPL seeds: ``ompl::RNG::setSeed`` takes a ``std::uint_fast32_t`` (32 bits on some platforms) and
+#: replaces 0 by 1 with a warning, so the portable range is 1 .. 2**32 - 1 (command line and campaigns)
+SEED_MIN, SEED_MAX = 1, 2**32 - 1
+#: the longest time limit accepted, in seconds (about 11.6 days): OMPL turns it into a std::chrono deadline
+MAX_SECONDS = 1e6
+
 #: command-line name -> what it is
 GRID_PLANNERS: dict[str, str] = {
     "hmnhs": "hierarchical MNHS (paper sections 3-5)",

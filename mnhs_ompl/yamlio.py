@@ -15,6 +15,14 @@ import yaml
 
 from mnhs_ompl.errors import FileFieldError
 
+def _as_float(x: Any) -> float:
+    """``float(x)`` of an int or float; a YAML integer too large for a float becomes ``inf``."""
+    try:
+        return float(x)
+    except OverflowError:
+        return math.inf if x > 0 else -math.inf
+
+
 #: ``default=REQUIRED`` (the default of every ``FieldReader`` accessor): the field must be present
 REQUIRED: Any = ...
 
@@ -29,6 +37,9 @@ def read_yaml(path: Path, error: type[FileFieldError]) -> tuple[str, Any]:
         raise error(path, None, str(path), f"cannot read file: {e.strerror or e}") from None
     try:
         return text, yaml.safe_load(text)
+    except RecursionError:
+        # the parser and composer recurse once per nesting level: a file nested thousands deep
+        raise error(path, None, str(path), "malformed YAML: nested too deeply") from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         if mark is None:
@@ -47,9 +58,16 @@ class FieldReader:
     ``null``, gives ``default``; with ``default=REQUIRED`` it is an error ("missing required field").
     """
 
-    def __init__(self, file: str | Path | None, error: type[FileFieldError]):
+    def __init__(self, file: str | Path | None, error: type[FileFieldError], *, max_abs: float | None = None):
         self.file = str(file) if file is not None else None
         self.error = error
+        #: every number read (``number``, ``vector``, ``numbers``) must lie in [-max_abs, max_abs]
+        self.max_abs = max_abs
+
+    def _bounded(self, field: str, v: float) -> float:
+        if self.max_abs is not None and abs(v) > self.max_abs:
+            raise self.err(field, v, f"too large: at most {self.max_abs:g} in absolute value")
+        return v
 
     def err(self, field: str | None, value: Any, problem: str) -> FileFieldError:
         return self.error(self.file, field, value, problem)
@@ -78,9 +96,10 @@ class FieldReader:
             return default
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise self.err(field, v, "expected a number")
-        v = float(v)
+        v = _as_float(v)
         if not math.isfinite(v):
             raise self.err(field, v, "expected a finite number")
+        self._bounded(field, v)
         if positive and v <= 0:
             raise self.err(field, v, "must be positive")
         if nonneg and v < 0:
@@ -90,8 +109,8 @@ class FieldReader:
         return v
 
     def integer(self, obj: dict, key: str, field: str, *, default: Any = REQUIRED,
-                minimum: int | None = None) -> Any:
-        """An integer (``true`` and ``2.5`` are not), optionally >= ``minimum``."""
+                minimum: int | None = None, maximum: int | None = None) -> Any:
+        """An integer (``true`` and ``2.5`` are not), optionally >= ``minimum`` and <= ``maximum``."""
         v = self._get(obj, key, field, default)
         if v is None:
             return default
@@ -99,6 +118,8 @@ class FieldReader:
             raise self.err(field, v, "expected an integer")
         if minimum is not None and v < minimum:
             raise self.err(field, v, f"must be >= {minimum}")
+        if maximum is not None and v > maximum:
+            raise self.err(field, v, f"must be <= {maximum}")
         return v
 
     def text(self, obj: dict, key: str, field: str, *, default: Any = REQUIRED,
@@ -117,12 +138,16 @@ class FieldReader:
         v = self._get(obj, key, field, default)
         if v is None:
             return default
+        return self.numbers(v, field, n)
+
+    def numbers(self, v: Any, field: str, n: int | tuple[int, ...]) -> list[float]:
+        """The value ``v`` itself, checked to be a list of ``n`` (or any of ``n``) finite numbers."""
         sizes = (n,) if isinstance(n, int) else n
         if not isinstance(v, (list, tuple)) or len(v) not in sizes:
             raise self.err(field, v, f"expected a list of {' or '.join(map(str, sizes))} numbers")
         out = []
         for i, x in enumerate(v):
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(float(x)):
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(_as_float(x)):
                 raise self.err(f"{field}[{i}]", x, "expected a finite number")
-            out.append(float(x))
+            out.append(self._bounded(f"{field}[{i}]", float(x)))
         return out

@@ -169,7 +169,7 @@ def test_bad_polygons():
     d = _with("obstacles", [{"type": "polygon", "points": [[0, 0], [1, 1]]}])
     _expect_error(d, "obstacles[0].points", [[0, 0], [1, 1]])
     d = _with("obstacles", [{"type": "polygon", "points": [[0, 0], [1, "x"], [1, 0]]}])
-    _expect_error(d, "obstacles[0].points[1]", [1, "x"])
+    _expect_error(d, "obstacles[0].points[1][1]", "x")  # the coordinate itself is named
     d = _with("obstacles", [{"type": "circle", "center": [1, 1], "radius": 0.5, "size": [1, 1]}])
     _expect_error(d, "obstacles[0].size", [1, 1])
 

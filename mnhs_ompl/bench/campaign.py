@@ -32,7 +32,6 @@ The unit of work is a ``Task``: one (world, planner configuration), i.e. one OMP
 from __future__ import annotations
 
 import os
-import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -42,11 +41,15 @@ import yaml
 
 from mnhs_ompl.yamlio import FieldReader, read_yaml
 from mnhs_ompl.errors import CampaignError, MnhsError, WorldError
+from mnhs_ompl.filenames import safe_stem
+from mnhs_ompl.registry import MAX_SECONDS, SEED_MAX, SEED_MIN
 
 TOP_FIELDS = {"name", "description", "worlds", "planners", "runs", "time_limit", "memory_mb", "simplify",
               "seed", "retries", "task_timeout"}
 PLANNER_FIELDS = {"planner", "name", "settings", "runs", "time_limit"}
 WORLD_FIELDS = {"world", "query"}
+#: upper bounds of the numbers of a campaign (a typo such as 1e9 runs is an error, not a week of work)
+MAX_RUNS, MAX_RETRIES, MAX_MEMORY_MB = 100_000, 100, 1e7
 #: environment variable that admits the test-only planners of ``_test_planners`` in a campaign
 TEST_PLANNERS_ENV = "MNHS_BENCH_TEST_PLANNERS"
 
@@ -109,7 +112,7 @@ class Task:
     @property
     def slug(self) -> str:
         """A file name for the task's log: its index and name with unsafe characters replaced."""
-        return f"{self.index:03d}-" + re.sub(r"[^A-Za-z0-9.=,_-]+", "_", self.name.replace("/", "--"))
+        return f"{self.index:03d}-{safe_stem(self.world.name)}--{safe_stem(self.planner.label, 'planner')}"
 
 
 @dataclass
@@ -206,17 +209,21 @@ def parse_campaign(data: Any, file: str | Path = "<campaign>", *, base_dir: str 
             raise rd.err(key, None, "missing (required)")
     name = rd.text(top, "name", "name", default=default_name, nonempty=True)
     description = rd.text(top, "description", "description", default="")
-    runs = rd.integer(top, "runs", "runs", default=10, minimum=1)
-    time_limit = rd.number(top, "time_limit", "time_limit", default=5.0, positive=True)
-    memory = rd.number(top, "memory_mb", "memory_mb", default=4096.0, positive=True)
+    runs = rd.integer(top, "runs", "runs", default=10, minimum=1, maximum=MAX_RUNS)
+    time_limit = rd.number(top, "time_limit", "time_limit", default=5.0, positive=True, hi=MAX_SECONDS)
+    memory = rd.number(top, "memory_mb", "memory_mb", default=4096.0, positive=True, hi=MAX_MEMORY_MB)
     simplify = top.get("simplify", False)
     if not isinstance(simplify, bool):
         raise rd.err("simplify", simplify, "must be true or false")
-    seed = rd.integer(top, "seed", "seed", default=None, minimum=1)  # OMPL ignores seed 0
-    retries = rd.integer(top, "retries", "retries", default=1, minimum=0)
-    task_timeout = rd.number(top, "task_timeout", "task_timeout", default=None, positive=True)
+    seed = rd.integer(top, "seed", "seed", default=None, minimum=SEED_MIN, maximum=SEED_MAX)
+    retries = rd.integer(top, "retries", "retries", default=1, minimum=0, maximum=MAX_RETRIES)
+    task_timeout = rd.number(top, "task_timeout", "task_timeout", default=None, positive=True,
+                             hi=100 * MAX_SECONDS)
     worlds = _worlds(rd, top["worlds"], Path(base_dir) if base_dir is not None else None)
     planners = _planners(rd, top["planners"])
+    n_tasks = len(worlds) * len(planners)
+    if seed is not None and seed + n_tasks - 1 > SEED_MAX:  # task i uses seed + i
+        raise rd.err("seed", seed, f"task {n_tasks - 1} would use seed {seed + n_tasks - 1}, above {SEED_MAX}")
     return Campaign(name=name, worlds=worlds, planners=planners, runs=runs, time_limit=time_limit,
                     memory_mb=memory, simplify=simplify, seed=seed, retries=retries,
                     task_timeout=task_timeout,
@@ -310,8 +317,8 @@ def _planners(rd: FieldReader, items: Any) -> list[PlannerEntry]:
             if not isinstance(v, (bool, int, float, str)):
                 raise rd.err(f"{fld}.settings.{k}", v, "must be a number, a string or true/false")
         label = rd.text(obj, "name", f"{fld}.name", default=None, nonempty=True)
-        runs = rd.integer(obj, "runs", f"{fld}.runs", default=None, minimum=1)
-        tl = rd.number(obj, "time_limit", f"{fld}.time_limit", default=None, positive=True)
+        runs = rd.integer(obj, "runs", f"{fld}.runs", default=None, minimum=1, maximum=MAX_RUNS)
+        tl = rd.number(obj, "time_limit", f"{fld}.time_limit", default=None, positive=True, hi=MAX_SECONDS)
         test_only = _test_planners.is_test_planner(raw)
         if test_only and not allow_test_planners():
             raise rd.err(f"{fld}.planner", raw, f"test-only planner (set {TEST_PLANNERS_ENV}=1 to use it)")

@@ -41,6 +41,7 @@ from mnhs_ompl.bench.stats import (
     read_summaries,
 )
 from mnhs_ompl.errors import MnhsError
+from mnhs_ompl.filenames import safe_stem
 
 
 class Pool(Protocol):
@@ -211,7 +212,7 @@ def run_campaign(campaign: Campaign, out_dir: str | Path, pool: Pool, *,
         from mnhs_ompl.bench.boxplots import box_plots
 
         limit = max(t.time_limit for t in tasks)
-        pngs = [box_plots(w, s, out / f"{w}.png", limit) for w, s in summaries.items()]
+        pngs = [box_plots(w, s, out / f"{safe_stem(w)}.png", limit) for w, s in summaries.items()]
     return CampaignResult(campaign, out, database, [reports[t.index] for t in tasks], summaries, setup, pngs,
                           time.perf_counter() - t0, described)
 

@@ -30,6 +30,7 @@ from mnhs_ompl.bench.stats import PlannerSummary, logs_to_database, read_summari
 from mnhs_ompl.ompl_bridge.baselines import GRID, check_planner_name, make_planner
 from mnhs_ompl.ompl_bridge.spaces import make_problem
 from mnhs_ompl.collision import FclChecker
+from mnhs_ompl.filenames import safe_stem
 
 
 @dataclass
@@ -141,7 +142,7 @@ def run_benchmark(worlds: Sequence[Any], planners: Sequence[str], *, runs: int =
     logs: list[Path] = []
     setup: dict[str, dict[str, Any]] = {}
     for world in worlds:
-        log = out / f"{world.name}.log"
+        log = out / f"{safe_stem(world.name)}.log"
         setup[world.name] = benchmark_experiment(
             world, [(k, settings.get(k, {}), None) for k in keys], log, runs=runs, time_limit=time_limit,
             memory_mb=memory_mb, simplify=simplify, on_run=on_run)

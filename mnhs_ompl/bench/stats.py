@@ -121,9 +121,13 @@ def read_summaries(database: str | Path) -> dict[str, list[PlannerSummary]]:
     con = sqlite3.connect(str(database))
     try:
         enums = dict(con.execute("SELECT value, description FROM enums WHERE name = 'status'").fetchall())
+        # OMPL's script makes a column per property some run reported: when no run found a solution
+        # there is no approximate_solution, correct_solution or solution_length column at all
+        have = {d[1] for d in con.execute("PRAGMA table_info(runs)")}
+        sel = ", ".join(f"r.{c}" if c in have else "NULL" for c in
+                        ("status", "approximate_solution", "correct_solution", "time", "solution_length"))
         rows = con.execute(
-            "SELECT e.name, p.name, r.status, r.approximate_solution, r.correct_solution, r.time, "
-            "r.solution_length, r.id FROM runs r JOIN experiments e ON r.experimentid = e.id "
+            f"SELECT e.name, p.name, {sel}, r.id FROM runs r JOIN experiments e ON r.experimentid = e.id "
             "JOIN plannerConfigs p ON r.plannerid = p.id ORDER BY e.id, p.id, r.id").fetchall()
         cols = {d[1] for d in con.execute("PRAGMA table_info(progress)")}
         first: dict[int, float] = {}
@@ -139,7 +143,7 @@ def read_summaries(database: str | Path) -> dict[str, list[PlannerSummary]]:
         s.runs += 1
         key = enums.get(status, str(status))
         s.statuses[key] = s.statuses.get(key, 0) + 1
-        if status == EXACT and not approx and correct:
+        if status == EXACT and not approx and correct and t is not None:
             s.successes += 1
             s.times.append(float(t))
             s.first_times.append(min(float(first.get(run_id, t)), float(t)))

@@ -2,7 +2,9 @@
 
 Each subcommand is a module of this package with ``add_parser(subparsers)`` and ``run(args) -> int``;
 it is listed in ``COMMANDS``. Heavy imports happen inside ``run`` so ``mnhs --help`` stays fast.
-Errors the user caused (``MnhsError``) print one line on stderr and exit with status 2.
+Exit status: 0 success, 1 the command ran but the plan or the drive failed, 2 bad input (``MnhsError``,
+a bad option, an output path that cannot be written: one line on stderr), 3 an internal error (a bug:
+one line asking for a report; the traceback with ``--debug`` or ``MNHS_DEBUG=1``), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -10,10 +12,21 @@ import argparse
 import importlib
 import os
 import sys
+import traceback
 
 from mnhs_ompl.errors import MnhsError
 
 COMMANDS = ["worlds", "show", "plan", "movingai", "bench", "sim", "demo"]
+#: exit status of an internal error (a bug), distinct from 1 ("ran, but the plan failed") and 2 (bad input)
+INTERNAL_ERROR = 3
+DEBUG_ENV = "MNHS_DEBUG"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the one-line error of every other bad input (usage stays in ``--help``)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
 def _modules():
@@ -22,7 +35,10 @@ def _modules():
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="mnhs", description="Hierarchical MNHS path planning (OMPL, pybullet).")
+    p = _Parser(prog="mnhs", description="Hierarchical MNHS path planning (OMPL, pybullet).",
+                epilog="exit status: 0 success, 1 the plan or the drive failed, 2 bad input, 3 internal error")
+    p.add_argument("--debug", action="store_true", help=f"print the traceback of an internal error (or set "
+                   f"{DEBUG_ENV}=1)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for mod in _modules():
@@ -40,6 +56,19 @@ def _exit(code: int) -> None:
     raise SystemExit(code)
 
 
+def _internal(args: argparse.Namespace, e: BaseException) -> int:
+    """One line for a bug (exit 3); the traceback only when asked for."""
+    if getattr(args, "debug", False) or os.environ.get(DEBUG_ENV, "") not in ("", "0"):
+        traceback.print_exception(e, file=sys.stderr)
+    what = " ".join(str(e).split())
+    if len(what) > 200:
+        what = what[:197] + "..."
+    print(f"mnhs {args.command}: internal error: {type(e).__name__}: {what} (a bug: please report it with "
+          f"the command line; run with --debug or {DEBUG_ENV}=1 for the traceback)",
+          file=sys.stderr)
+    return INTERNAL_ERROR
+
+
 def main(argv: list[str] | None = None) -> int:
     # commands only write picture files: never open a window, whatever backend the user has configured
     os.environ.setdefault("MPLBACKEND", "Agg")
@@ -55,6 +84,16 @@ def main(argv: list[str] | None = None) -> int:
         code = 130
     except BrokenPipeError:
         code = 0
+    except OSError as e:
+        if e.filename is None:
+            code = _internal(args, e)
+        else:
+            # the environment, not the input: a full disk, a read-only or vanished directory
+            print(f"mnhs {args.command}: error: cannot write or read {e.filename}: {e.strerror or e}",
+                  file=sys.stderr)
+            code = 2
+    except Exception as e:  # noqa: BLE001 - the last line of defence of a command-line program
+        code = _internal(args, e)
     if argv is not None:
         return code
     _exit(code)

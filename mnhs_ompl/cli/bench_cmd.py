@@ -19,6 +19,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from mnhs_ompl.cli.options import SEED_HELP, check_output_dir, seconds_type, seed_type
 from mnhs_ompl.registry import DEFAULT_BENCH_PLANNERS, planner_names
 
 DEFAULT = ",".join(DEFAULT_BENCH_PLANNERS)
@@ -32,7 +33,7 @@ def add_parser(sub) -> None:
     p.add_argument("--planners", help=f"comma-separated planner names (default {DEFAULT}; known: "
                    f"{', '.join(planner_names())})")
     p.add_argument("--runs", type=int, help="runs per planner and world (default 10; overrides the campaign)")
-    p.add_argument("--time-limit", type=float, help="seconds per run (default 5; overrides the campaign)")
+    p.add_argument("--time-limit", type=seconds_type, help="seconds per run (default 5; overrides the campaign)")
     p.add_argument("-o", "--output", default="bench", help="output directory (default ./bench)")
     p.add_argument("--workers", type=int, help="run N tasks at once in local processes (default 1: serial); "
                    "with --ray and no ADDRESS: the CPUs of the local Ray cluster")
@@ -42,7 +43,7 @@ def add_parser(sub) -> None:
     p.add_argument("--memory", type=float, help="memory limit per run in MB (default 4096)")
     p.add_argument("--simplify", action="store_true", help="let OMPL simplify each solution (recorded "
                    "separately as simplified_* columns)")
-    p.add_argument("--seed", type=int, help="OMPL random seed; task i uses seed + i")
+    p.add_argument("--seed", type=seed_type, help=f"{SEED_HELP}; task i uses seed + i")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG box plots")
     p.set_defaults(func=run)
 
@@ -205,6 +206,7 @@ def run(args: argparse.Namespace) -> int:
     from rich.markup import escape
 
     _check_pool_args(args)
+    check_output_dir(args.output)
     campaign = _campaign(args)
     # a pipe or file gets a width that fits the tables instead of rich's default 80 columns
     console = Console(width=None if sys.stdout.isatty() else 150)

@@ -3,14 +3,16 @@ from __future__ import annotations
 
 import argparse
 
+from mnhs_ompl.cli.options import SEED_HELP, check_output_dir, seconds_type, seed_type
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser("demo", help="plan a bundled world with HMNHS and RRT*, drive both in pybullet, "
                                     "write a report folder of PNGs")
     p.add_argument("--world", default="scalability", help="bundled world or world file (default scalability)")
     p.add_argument("-o", "--output", default="report", help="report folder (default ./report)")
-    p.add_argument("--rrt-time", type=float, default=2.0, help="RRT* time budget in seconds (default 2)")
-    p.add_argument("--seed", type=int, default=1, help="OMPL random seed (default 1)")
+    p.add_argument("--rrt-time", type=seconds_type, default=2.0, help="RRT* time budget in seconds (default 2)")
+    p.add_argument("--seed", type=seed_type, default=1, help=f"{SEED_HELP} (default 1)")
     p.add_argument("--no-sim", action="store_true", help="skip the pybullet runs")
     p.set_defaults(func=run)
 
@@ -23,6 +25,7 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.rrt_time > 0:
         raise MnhsError(f"--rrt-time must be positive, got {args.rrt_time}")
+    check_output_dir(args.output)
     from mnhs_sim.demo import run_demo
 
     console = Console()

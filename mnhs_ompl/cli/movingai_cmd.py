@@ -10,7 +10,7 @@ import argparse
 import json
 import statistics
 
-from mnhs_ompl.cli.options import add_hmnhs_arguments, add_planner_argument, hmnhs_params
+from mnhs_ompl.cli.options import add_hmnhs_arguments, add_planner_argument, hmnhs_params, seconds_type
 
 #: 512-cell Moving AI maps: a smaller first chunk than HMNHSParams' default suits their corridors
 MOVINGAI_CHUNK = 32
@@ -22,7 +22,7 @@ def add_parser(sub) -> None:
     add_planner_argument(p)
     p.add_argument("--limit", type=int, default=None, help="run only the first N queries")
     add_hmnhs_arguments(p, chunk=MOVINGAI_CHUNK)
-    p.add_argument("--time-limit", type=float, default=10.0, help="seconds per query (default 10)")
+    p.add_argument("--time-limit", type=seconds_type, default=10.0, help="seconds per query (default 10)")
     p.add_argument("--json", action="store_true", help="one JSON object per query, then a summary object")
     p.set_defaults(func=run)
 

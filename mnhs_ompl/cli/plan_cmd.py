@@ -5,7 +5,8 @@ import argparse
 import json
 import math
 
-from mnhs_ompl.cli.options import add_hmnhs_arguments, add_planner_argument, hmnhs_params
+from mnhs_ompl.cli.options import (SEED_HELP, add_hmnhs_arguments, add_planner_argument, check_output_file,
+                                   hmnhs_params, seconds_type, seed_type)
 
 
 def add_parser(sub) -> None:
@@ -13,10 +14,10 @@ def add_parser(sub) -> None:
     p.add_argument("world", help="bundled world name or world file")
     add_planner_argument(p)
     add_hmnhs_arguments(p)
-    p.add_argument("--time-limit", type=float, default=10.0, help="seconds (default 10)")
+    p.add_argument("--time-limit", type=seconds_type, default=10.0, help="seconds (default 10)")
     p.add_argument("--literal", action="store_true", help="the paper-literal variant (refine to unit cells, f/f_max)")
     p.add_argument("--query", type=int, default=0, help="Moving AI scenario query for start/goal")
-    p.add_argument("--seed", type=int, default=None, help="random seed for OMPL planners")
+    p.add_argument("--seed", type=seed_type, default=None, help=f"{SEED_HELP} (OMPL planners only)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", help="PNG: the map and the paths of all generations")
     p.set_defaults(func=run)
@@ -34,6 +35,8 @@ def run(args: argparse.Namespace) -> int:
         raise MnhsError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
     if args.output and not args.output.lower().endswith(".png"):
         raise MnhsError(f"-o/--output must name a .png file, got {args.output!r}")
+    if args.output:
+        check_output_file(args.output)
     world = load_world(args.world, query=args.query)
     out = plan_world(world, args.planner, time_limit=args.time_limit, seed=args.seed,
                      params=params if grid else None)

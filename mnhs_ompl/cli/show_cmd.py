@@ -16,6 +16,7 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from mnhs_ompl.cells import CellMap
+    from mnhs_ompl.cli.options import check_output_file
     from mnhs_ompl.errors import MnhsError
     from mnhs_ompl.draw import save, world_figure
     from mnhs_ompl.worlds import load_world
@@ -24,6 +25,7 @@ def run(args: argparse.Namespace) -> int:
         raise MnhsError(f"--cells must be a positive chunk size, got {args.cells}")
     if not args.output.lower().endswith(".png"):
         raise MnhsError(f"-o/--output must name a .png file, got {args.output!r}")
+    check_output_file(args.output)
     world = load_world(args.world, query=args.query)
     cells = CellMap(world.cspace, args.cells) if args.cells else None
     title = f"{world.name}: {world.nx}x{world.ny} cells, {len(world.obstacles)} obstacles"

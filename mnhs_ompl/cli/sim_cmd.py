@@ -15,14 +15,14 @@ import json
 import sys
 from pathlib import Path
 
-from mnhs_ompl.cli.options import add_planner_argument
+from mnhs_ompl.cli.options import add_planner_argument, check_output_dir, seconds_type
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("sim", help="plan, then drive the path with a differential-drive robot in pybullet")
     p.add_argument("world", help="bundled world name or world file")
     add_planner_argument(p)
-    p.add_argument("--time-limit", type=float, default=5.0, metavar="S",
+    p.add_argument("--time-limit", type=seconds_type, default=5.0, metavar="S",
                    help="planning time limit in seconds (default: 5)")
     p.add_argument("--path", metavar="FILE.json", help="drive the waypoints in this file instead of planning")
     p.add_argument("--max-time", type=float, metavar="S",
@@ -69,6 +69,7 @@ def _table(rows: list[tuple[str, str]]) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from mnhs_ompl.errors import MnhsError
+    from mnhs_ompl.filenames import safe_stem
     from mnhs_ompl.worlds import load_world
 
     from mnhs_ompl.registry import planner_key
@@ -84,8 +85,7 @@ def run(args: argparse.Namespace) -> int:
     # a point robot (Moving AI, radius 0) is driven, and planned for, as the default body
     world, body_note = driven_world(load_world(args.world, query=args.query))
     outdir = Path(args.output)
-    if outdir.exists() and not outdir.is_dir():
-        raise MnhsError(f"-o/--output must be a directory, got the file {args.output!r}")
+    check_output_dir(args.output)
 
     plan: dict = {}
     if args.path:
@@ -122,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
     frame_s = frame_interval(ideal_time(waypoints), recorder.max_frames) if recorder else None
     report = execute_path(world, waypoints, max_time=args.max_time, gui=args.gui,
                           frame_every=frame_s, on_frame=recorder.frame if recorder else None)
-    stem = f"{world.name}-{label}-sim"
+    stem = f"{safe_stem(world.name)}-{safe_stem(label, 'path')}-sim"  # a name never leaves outdir
     png = plot_execution(world, report, outdir / f"{stem}.png", title=f"{world.name}, {label}")
     full = outdir / f"{stem}.json"
     full.write_text(json.dumps({"plan": plan, **report.to_json()}) + "\n")

@@ -16,11 +16,34 @@ from mnhs_ompl.yamlio import FieldReader
 ROBOT_FIELDS = {"radius", "clearance", "length", "width", "height"}
 #: the most cells per side of a grid, in every format (YAML workspace, image, ROS map, Moving AI map)
 MAX_CELLS_PER_SIDE = 20000
+#: the most cells of a grid in all (8000 x 8000): the C-space grid, its summed-area table and the planners'
+#: per-cell arrays stay within a few GB, and Pillow's decompression-bomb warning (89 M pixels) never fires
+MAX_CELLS = 64_000_000
+#: every coordinate, length, angle and height of a world file lies in [-MAX_COORD, MAX_COORD] (metres, or
+#: radians): the largest UTM coordinate is below 1e7 m, and nothing overflows a float or an int
+MAX_COORD = 1e7
+#: the range of a grid resolution (metres per cell)
+MIN_RESOLUTION, MAX_RESOLUTION = 1e-6, 1e3
 
 
 def world_reader(file: str | Path | None) -> FieldReader:
-    """A ``FieldReader`` raising ``WorldError`` for ``file``."""
-    return FieldReader(file if file is not None else "<world>", WorldError)
+    """A ``FieldReader`` raising ``WorldError`` for ``file``; every number it reads is within ``MAX_COORD``."""
+    return FieldReader(file if file is not None else "<world>", WorldError, max_abs=MAX_COORD)
+
+
+def parse_resolution(rd: FieldReader, data: dict, key: str, field: str) -> float:
+    """A required resolution in [MIN_RESOLUTION, MAX_RESOLUTION] metres per cell."""
+    return rd.number(data, key, field, positive=True, lo=MIN_RESOLUTION, hi=MAX_RESOLUTION)
+
+
+def check_grid_size(file: str | Path | None, field: str | None, nx: int, ny: int, what: str = "cells") -> None:
+    """``WorldError`` when a grid of ``nx`` x ``ny`` cells exceeds ``MAX_CELLS_PER_SIDE`` or ``MAX_CELLS``
+    (the same caps for YAML workspaces, images, ROS maps and Moving AI maps)."""
+    f = str(file) if file is not None else "<world>"
+    if max(nx, ny) > MAX_CELLS_PER_SIDE:
+        raise WorldError(f, field, f"{nx}x{ny}", f"more than {MAX_CELLS_PER_SIDE} {what} per side is not supported")
+    if nx * ny > MAX_CELLS:
+        raise WorldError(f, field, f"{nx}x{ny}", f"more than {MAX_CELLS:,} {what} in all is not supported")
 
 
 def parse_pose(rd: FieldReader, data: dict, key: str) -> Pose:

@@ -19,7 +19,7 @@ from typing import Literal
 import numpy as np
 
 from mnhs_ompl.errors import WorldError
-from mnhs_ompl.worlds.fields import check_inside, world_reader
+from mnhs_ompl.worlds.fields import MAX_COORD, check_inside, world_reader
 from mnhs_ompl.worlds.merge import merge_cells
 from mnhs_ompl.worlds.model import Pose, Robot, World
 from mnhs_ompl.worlds.obstacle import DEFAULT_OBSTACLE_HEIGHT
@@ -74,6 +74,9 @@ def make_grid_world(
     if nx == 0 or ny == 0:
         raise WorldError(source, None, list(blocked.shape), "the occupancy grid is empty")
     ox, oy = float(origin[0]), float(origin[1])
+    for i, v in enumerate((ox, oy)):
+        if not (math.isfinite(v) and abs(v) <= MAX_COORD):
+            raise WorldError(source, f"origin[{i}]", v, f"must be a finite number in [{-MAX_COORD:g}, {MAX_COORD:g}]")
     bounds = (ox, oy, ox + nx * resolution, oy + ny * resolution)
     for field, p in (("start", start), ("goal", goal)):
         if p is not None:

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from mnhs_ompl.errors import WorldError
-from mnhs_ompl.worlds.fields import MAX_CELLS_PER_SIDE, pose_arg, robot_arg
+from mnhs_ompl.worlds.fields import MAX_RESOLUTION, MIN_RESOLUTION, check_grid_size, pose_arg, robot_arg
 from mnhs_ompl.worlds.gridworld import make_grid_world
 from mnhs_ompl.worlds.model import Pose, Robot, World
 
@@ -36,25 +36,22 @@ def read_image(path: str | Path, *, file: str | Path | None = None, field: str =
     where = str(file if file is not None else path)
     try:
         img = Image.open(path)
+        # the size is in the header: refuse a huge picture before decoding it
+        w, h = img.size
+        if w == 0 or h == 0:
+            raise WorldError(where, field, str(path), f"image has no pixels ({w}x{h})")
+        check_grid_size(where, field, w, h, what="pixels")
         img.load()
     except FileNotFoundError:
         raise WorldError(where, field, str(path), "image file not found") from None
     except IsADirectoryError:
         raise WorldError(where, field, str(path), "is a directory, not an image") from None
-    except (OSError, ValueError, SyntaxError, Image.DecompressionBombError) as e:
+    except (OSError, ValueError, SyntaxError, EOFError, MemoryError, Image.DecompressionBombError) as e:
+        if isinstance(e, WorldError):
+            raise
         # Pillow reports unknown formats as UnidentifiedImageError (an OSError), truncated data as
-        # OSError, bad PGM headers as ValueError/SyntaxError
+        # OSError or EOFError, bad PGM headers as ValueError/SyntaxError
         raise WorldError(where, field, str(path), f"cannot read image: {e}") from None
-    w, h = img.size
-    if w == 0 or h == 0:
-        raise WorldError(where, field, str(path), f"image has no pixels ({w}x{h})")
-    if max(w, h) > MAX_CELLS_PER_SIDE:
-        raise WorldError(
-            where,
-            field,
-            str(path),
-            f"{w}x{h} pixels: more than {MAX_CELLS_PER_SIDE} per side is not supported",
-        )
     return img
 
 
@@ -121,6 +118,8 @@ def load_image_world(
         raise WorldError(file, "resolution", resolution, "expected a finite number (metres per pixel)")
     if resolution <= 0:
         raise WorldError(file, "resolution", resolution, "must be positive")
+    if not MIN_RESOLUTION <= resolution <= MAX_RESOLUTION:
+        raise WorldError(file, "resolution", resolution, f"must be in [{MIN_RESOLUTION:g}, {MAX_RESOLUTION:g}]")
     rob = robot_arg(robot, file)
     sp = pose_arg(start, file, "start")
     gp = pose_arg(goal, file, "goal")

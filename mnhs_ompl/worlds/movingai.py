@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from mnhs_ompl.errors import WorldError
-from mnhs_ompl.worlds.fields import MAX_CELLS_PER_SIDE
+from mnhs_ompl.worlds.fields import MAX_CELLS_PER_SIDE, check_grid_size
 from mnhs_ompl.worlds.gridworld import make_grid_world
 from mnhs_ompl.worlds.model import Pose, Robot, World
 
@@ -102,6 +102,7 @@ def read_map(path: str | Path) -> np.ndarray:
             raise WorldError(path, key, v, f"expected a whole number in 1..{MAX_CELLS_PER_SIDE}")
         dims[key] = v
     h, w = dims["height"], dims["width"]
+    check_grid_size(path, "height x width", w, h)
     rows = lines[i : i + h]
     if len(rows) < h:
         raise WorldError(path, "height", h, f"the file has only {len(rows)} map rows")

@@ -110,7 +110,8 @@ def dilate_cells(blocked: np.ndarray, inflation_cells: float) -> np.ndarray:
     if r <= 0.0:
         return blocked.copy()
     ny, nx = blocked.shape
-    R = int(math.ceil(r)) + 1
+    # offsets beyond the grid cannot reach a cell: a robot larger than the map stays O(area * ny)
+    R = min(int(math.ceil(r)) + 1, ny)
     out = blocked.copy()
     b = blocked.astype(np.int32)
     for dy in range(-R, R + 1):
@@ -123,6 +124,7 @@ def dilate_cells(blocked: np.ndarray, inflation_cells: float) -> np.ndarray:
         k = int(math.floor(math.sqrt(max(r * r - ey * ey, 0.0)))) + 1
         while k > 0 and math.hypot(max(k - 1, 0), ey) >= r:
             k -= 1
+        k = min(k, nx)  # a window of +-nx already covers the whole row
         # shift rows by dy
         src = np.zeros_like(b)
         if dy >= 0:

@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from mnhs_ompl.worlds.fields import parse_pose, parse_robot, world_reader
+from mnhs_ompl.worlds.fields import parse_pose, parse_resolution, parse_robot, world_reader
 from mnhs_ompl.worlds.gridworld import make_grid_world
 from mnhs_ompl.worlds.image_world import image_channels, read_image
 from mnhs_ompl.worlds.model import World
@@ -104,7 +104,7 @@ def load_ros_map(path: str | Path, data: Any) -> World:
     image = data.get("image")
     if not isinstance(image, str) or not image:
         raise rd.err("image", image, "expected the image file name (relative to the YAML file)")
-    res = rd.number(data, "resolution", "resolution", positive=True)
+    res = parse_resolution(rd, data, "resolution", "resolution")
     origin = rd.vector(data, "origin", "origin", 3)  # [x, y, yaw]; the yaw is ignored (module docstring)
     occ_th, free_th = (rd.number(data, k, k, default=DEFAULTS[k], lo=0.0, hi=1.0)
                        for k in ("occupied_thresh", "free_thresh"))

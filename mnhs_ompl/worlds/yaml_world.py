@@ -13,7 +13,8 @@ import yaml
 from shapely import affinity
 
 from mnhs_ompl.errors import WorldError
-from mnhs_ompl.worlds.fields import MAX_CELLS_PER_SIDE, check_inside, parse_pose, parse_robot, world_reader
+from mnhs_ompl.worlds.fields import (MAX_CELLS_PER_SIDE, check_grid_size, check_inside, parse_pose,
+                                     parse_resolution, parse_robot, world_reader)
 from mnhs_ompl.worlds.model import Obstacle, World
 from mnhs_ompl.worlds.obstacle import DEFAULT_OBSTACLE_HEIGHT
 from mnhs_ompl.yamlio import FieldReader
@@ -57,10 +58,8 @@ def _obstacle(rd: FieldReader, obj: Any, i: int) -> Obstacle:
         raise rd.err(f"{field}.points", pts_raw, "expected a list of at least 3 [x, y] points")
     pts = []
     for j, p in enumerate(pts_raw):
-        if (not isinstance(p, (list, tuple)) or len(p) != 2
-                or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in p)):
-            raise rd.err(f"{field}.points[{j}]", p, "expected [x, y]")
-        pts.append((float(p[0]), float(p[1])))
+        x, y = rd.numbers(p, f"{field}.points[{j}]", 2)
+        pts.append((x, y))
     g = shapely.Polygon(pts)
     if not g.is_valid or g.area <= 0:
         raise rd.err(f"{field}.points", pts_raw, "not a simple polygon with positive area")
@@ -76,15 +75,18 @@ def parse_world(data: Any, file: str | Path = "<world>", name: str | None = None
         raise rd.err("workspace", None, "missing required field")
     width = rd.number(ws, "width", "workspace.width", positive=True)
     height = rd.number(ws, "height", "workspace.height", positive=True)
-    res = rd.number(ws, "resolution", "workspace.resolution", positive=True)
+    res = parse_resolution(rd, ws, "resolution", "workspace.resolution")
     origin = rd.vector(ws, "origin", "workspace.origin", 2, default=[0.0, 0.0])
+    cells = []
     for key, extent in (("width", width), ("height", height)):
-        n = extent / res
-        if abs(n - round(n)) > 1e-6 * max(1.0, n):
-            raise rd.err(f"workspace.{key}", extent, f"is not a whole number of cells of {res} m")
-        if round(n) > MAX_CELLS_PER_SIDE:
+        n = extent / res  # both bounded (fields.MAX_COORD, MIN_RESOLUTION): finite
+        if n > MAX_CELLS_PER_SIDE:
             raise rd.err(f"workspace.{key}", extent,
-                         f"more than {MAX_CELLS_PER_SIDE} cells per side is not supported")
+                         f"more than {MAX_CELLS_PER_SIDE} cells of {res:g} m per side is not supported")
+        if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 1:
+            raise rd.err(f"workspace.{key}", extent, f"is not a whole number of cells of {res:g} m")
+        cells.append(round(n))
+    check_grid_size(rd.file, "workspace", cells[0], cells[1])
     robot = parse_robot(rd, data)
     start = parse_pose(rd, data, "start")
     goal = parse_pose(rd, data, "goal")

@@ -1,0 +1,20 @@
+"""File names derived from input (a world's ``name``, a planner label, a campaign task): one rule, so that
+whatever a world file says, the files written for it stay inside the output directory the user chose.
+"""
+from __future__ import annotations
+
+import re
+
+#: characters kept in a derived file name; everything else (path separators, "..", spaces, control
+#: characters, quotes) becomes "_"
+_UNSAFE = re.compile(r"[^A-Za-z0-9._=,+-]+")
+MAX_STEM = 100
+
+
+def safe_stem(text: str, fallback: str = "world") -> str:
+    """``text`` as one path component: no separator, never ``.``/``..`` or hidden, at most ``MAX_STEM``
+    characters; ``fallback`` when nothing usable is left. ``"../../escaped"`` -> ``"_escaped"``."""
+    s = _UNSAFE.sub("_", str(text))
+    s = re.sub(r"_+", "_", re.sub(r"\.{2,}", "_", s))  # no ".." anywhere
+    s = s[:MAX_STEM].strip(".")  # not hidden, no trailing dot (Windows)
+    return s if s.strip("_") else fallback
