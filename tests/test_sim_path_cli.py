@@ -9,8 +9,8 @@ from PIL import Image
 
 from mnhs_ompl.cli import main
 from mnhs_ompl.worlds.model import Obstacle, Pose, Robot, World
-from mnhs_sim import execute_path
-from mnhs_sim.render import plot_execution
+from sim import execute_path
+from sim.render import plot_execution
 
 
 def _write(tmp_path, name, data):
@@ -62,7 +62,7 @@ def test_bad_path_files_are_one_line_errors(tmp_path, capsys):
     cases = {
         "missing.json": None,
         "notjson.json": "not json",
-        "short.json": json.dumps([[0.5, 0.5]]),
+        "empty.json": json.dumps([]),
         "badpoint.json": json.dumps([[0.5, 0.5], ["a", 1]]),
         "nowaypoints.json": json.dumps({"status": "exact"}),
     }

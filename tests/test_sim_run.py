@@ -11,9 +11,9 @@ import shapely
 
 from mnhs_ompl.errors import MnhsError
 from mnhs_ompl.worlds import load_world
-from mnhs_sim import Limits, execute_path
-from mnhs_sim._pb import p
-from mnhs_sim.world import build_world
+from sim import Limits, execute_path
+from sim._pb import p
+from sim.world import build_world
 
 # small world: box [1,2]x[1.2,1.8], rotated box at (3.5,1.5), circle (1.6,3.5) r 0.45, L polygon at
 # x 2.6-3.8 / y 2.4-3.8; start (0.5,0.5), goal (4.5,4.5). Along the bottom, then up the right side:
@@ -140,7 +140,7 @@ def _ground_contacts_of_a_resting_robot(sim) -> int:
     import tempfile
     from pathlib import Path
 
-    from mnhs_sim.robot import DiffDriveRobot, RobotSpec
+    from sim.robot import DiffDriveRobot, RobotSpec
 
     with tempfile.TemporaryDirectory() as tmp:
         robot = DiffDriveRobot(sim.client, RobotSpec(), 2.0, 2.0, 0.0, Path(tmp))
@@ -173,7 +173,14 @@ def test_time_limit_gives_timeout():
 
 def test_bad_waypoints_are_a_clear_error():
     world = load_world("free")
-    with pytest.raises(MnhsError, match="at least 2 waypoints"):
-        execute_path(world, [(1.0, 1.0, 0.0)])
+    with pytest.raises(MnhsError, match="at least 1 waypoint"):
+        execute_path(world, [])
+    with pytest.raises(MnhsError,
+                       match=r"waypoint 1 \(1e\+09, 1\) is outside the workspace \[0, 50\] x \[0, 50\]"):
+        execute_path(world, [(1.0, 1.0, 0.0), (1e9, 1.0, 0.0)])
+    with pytest.raises(MnhsError, match="outside the workspace"):
+        execute_path(world, [(1.0, 1.0), (1.0, -0.01)])
+    with pytest.raises(MnhsError, match="max_time must be positive and at most 14400 s"):
+        execute_path(world, [(1.0, 1.0), (2.0, 1.0)], max_time=float("inf"))
     with pytest.raises(MnhsError, match="waypoint 1"):
         execute_path(world, [(1.0, 1.0, 0.0), (2.0, float("nan"), 0.0)])

@@ -13,6 +13,7 @@ A picture carries no start or goal: unless given, they are chosen by the rule of
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -35,13 +36,17 @@ def read_image(path: str | Path, *, file: str | Path | None = None, field: str =
     path = Path(path)
     where = str(file if file is not None else path)
     try:
-        img = Image.open(path)
-        # the size is in the header: refuse a huge picture before decoding it
-        w, h = img.size
-        if w == 0 or h == 0:
-            raise WorldError(where, field, str(path), f"image has no pixels ({w}x{h})")
-        check_grid_size(where, field, w, h, what="pixels")
-        img.load()
+        with warnings.catch_warnings():
+            # Pillow warns (on stderr) above 89 Mpx and refuses above 179 Mpx; the refusal stays an
+            # error below, the warning is noise on a run that succeeds (our own caps: fields.check_grid_size)
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            img = Image.open(path)
+            # the size is in the header: refuse a huge picture before decoding it
+            w, h = img.size
+            if w == 0 or h == 0:
+                raise WorldError(where, field, str(path), f"image has no pixels ({w}x{h})")
+            check_grid_size(where, field, w, h, what="pixels")
+            img.load()
     except FileNotFoundError:
         raise WorldError(where, field, str(path), "image file not found") from None
     except IsADirectoryError:
