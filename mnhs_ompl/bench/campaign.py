@@ -254,7 +254,7 @@ def _worlds(rd: FieldReader, items: Any, base: Path | None) -> list[WorldEntry]:
         elif Path(spec).exists():
             spec = str(Path(spec).resolve())
         try:
-            world = load_world(spec, query=query)
+            world = load_world(spec, query=query or None)  # 0: the default, also for non-Moving-AI worlds
         except WorldError as e:
             raise rd.err(fld, item, f"cannot load the world: {e}") from None
         out.append(WorldEntry(spec, query, world.name))

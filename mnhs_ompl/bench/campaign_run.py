@@ -119,7 +119,8 @@ def world_blobs(campaign: Campaign) -> dict[tuple[str, int], bytes]:
     neighbours, e.g. a ROS map's image or a Moving AI scenario's map)."""
     from mnhs_ompl.worlds import load_world
 
-    return {(w.spec, w.query): pickle.dumps(load_world(w.spec, query=w.query)) for w in campaign.worlds}
+    # query 0 is the default entry; only a Moving AI world takes a query (load_world refuses it elsewhere)
+    return {(w.spec, w.query): pickle.dumps(load_world(w.spec, query=w.query or None)) for w in campaign.worlds}
 
 
 def _fresh(out: Path) -> tuple[Path, Path, Path]:
