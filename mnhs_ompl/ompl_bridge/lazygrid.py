@@ -1,33 +1,33 @@
-"""LazyValidityGrid: a C-space grid read from any OMPL state validity checker (issue 4, cell map source b).
+"""LazyValidityGrid: a C-space grid read on demand from any OMPL state validity checker (issue 12).
 
 This is what lets a user who has only a ``SpaceInformation`` (their own checker, no ``World``) drop the
-grid planners in. The grid covers the R2 bounds of the SE2 space with square unit cells of side
-``resolution`` (given, or the longest side divided by ``max_cells``).
+grid planners in. The grid covers the planar bounds of the space with square unit cells of side
+``resolution``. A unit cell is *known* once the user's checker has been asked about the state at its
+centre (yaw 0, or every yaw in ``yaws``); it is then free or blocked. Nothing is evaluated up front.
 
-What "exact at unit resolution" means here: a unit cell is free iff the user's checker accepts the
-state at the cell centre (yaw 0, or every yaw in ``yaws``) and the centre satisfies the bounds. For a
-point or disc robot (yaw-independent) this *is* the checker sampled on the unit lattice; it is an
-approximation of the continuous free space in two ways: an obstacle thinner than a cell can fall
-between centres, and a free centre does not make the whole cell free. The planners therefore never
-trust the grid for the final answer: a path is EXACT only after ``si.checkMotion`` accepted every
-segment of it.
+The paper's hierarchy (sections 3.1-3.3) needs two things from the map: the grayness (eq. 3, free
+fraction) of coarse cells, and exact unit cells where the path runs. The grid serves both lazily:
 
-Grayness of a coarse block (paper eq. 3, the free fraction of its unit cells) is *estimated* until the
-block is known: ``samples`` unit cells drawn stratified (one per cell of a sqrt(samples)^2 lattice over
-the block, seeded by the block so results are reproducible) are checked and the estimate is
-``(free + 0.5) / (samples + 1)``. N = 36 (6 x 6 strata): the standard error of the estimate is at most
-0.5 / 6 = 0.083, which is enough to rank cells in the fitness C(n), at 36 checks instead of 2500 for a
-50 x 50 chunk; the +0.5 / +1 keeps estimates strictly between 0 and 1 so that no block is ever declared
-certainly free or certainly blocked from samples alone -- only exact evaluation gives 0 or 1. Blocks of
-at most ``samples`` cells, unit cells in particular, are evaluated exactly. Every check is cached per
-unit cell, so nothing is checked twice.
+- ``grayness(block)`` is exact when the block is fully known or has at most ``samples`` unit cells;
+  otherwise it is an *estimate*: ``samples`` unit cells drawn stratified over the block (one per cell of
+  a sqrt(samples)^2 lattice, seeded by the block, so estimates are reproducible and cached per unit cell)
+  give the free fraction p = (free + 0.5) / (n + 1) of the unknown part; known cells count exactly. The
+  +0.5 / +1 keeps an estimate strictly between 0 and 1: only exact evaluation says 0 or 1.
+- ``blocked`` and ``sat`` (what the numba kernels read) are the current knowledge, *optimistic*: an
+  unknown cell reads as free. A block the search decomposes therefore gets the grayness of what is known
+  in it (blocked samples included), and a search on this grid may route through unknown cells; the
+  planner then evaluates the unit cells along the path (``ensure_path``) and searches again, until the
+  path lies on known free cells (``mnhs_ompl.ompl_bridge.lazysearch``). A query evaluates the corridor,
+  not the map.
+- ``mark_blocked(x, y)``: the planner found an invalid state inside a cell whose centre is valid (a thin
+  obstacle caught by ``si.checkMotion``); the cell is blocked from then on (conservative).
 
-What is lazy and what is not (measured in the module's test and the report): the current core reads
-``blocked`` and the summed-area table ``sat`` directly (numba kernels of ``CellMap``); they are
-properties here that evaluate every still-unknown cell on first access, in tiles of ``tile`` x ``tile``
-cells. A core that calls ``ensure(x0, y0, w, h)`` for a region before reading ``blocked``/``sat`` there
-(``CSpaceGrid.ensure`` would be a no-op) gets true laziness: the arrays are exact wherever ``ensure`` was
-called, because a summed-area-table difference over a block only depends on the cells of that block.
+The grid never proves anything about the continuous space (a centre sample misses thin obstacles and a
+free centre does not make the cell free): the planners verify every final path with ``si.checkMotion``.
+
+``stop`` (set by the planner during a solve) is polled every ``poll`` checks; when it fires, evaluation
+raises ``SearchStopped`` with everything evaluated so far kept, so no solve exceeds its time limit
+because of the map.
 """
 from __future__ import annotations
 
@@ -37,21 +37,28 @@ from typing import Any
 
 import numpy as np
 
+from mnhs_ompl.errors import MnhsError
 from mnhs_ompl.grid import CSpaceGrid, summed_area_table
 
-DEFAULT_SAMPLES = 36
+DEFAULT_SAMPLES = 16
+#: unit cells of the largest grid the planner builds (memory: ~13 bytes per cell)
+MAX_GRID_CELLS = 2048 * 2048
+
+
+class SearchStopped(MnhsError):
+    """The stop condition fired before the search (or the map work it needed) was done."""
 
 
 class LazyValidityGrid(CSpaceGrid):
-    """A ``CSpaceGrid`` whose cells are evaluated on demand with a user's validity function.
+    """A ``CSpaceGrid`` whose unit cells are evaluated on demand with a user's validity function.
 
     ``valid(x, y, yaw) -> bool`` is the only thing it needs; ``from_space_information(si)`` wraps an OMPL
-    ``SpaceInformation`` (its checker and its bounds).
+    ``SpaceInformation`` (its checker and its bounds; SE2 or a 2-D real vector space).
     """
 
     def __init__(self, valid: Callable[[float, float, float], bool], bounds: Sequence[float], *,
                  resolution: float | None = None, max_cells: int = 1000, samples: int = DEFAULT_SAMPLES,
-                 yaws: Sequence[float] = (0.0,), tile: int = 64):
+                 yaws: Sequence[float] = (0.0,), tile: int = 64, poll: int = 256):
         x0, y0, x1, y1 = (float(b) for b in bounds)
         if not (x1 > x0 and y1 > y0):
             raise ValueError(f"bounds must satisfy x0 < x1 and y0 < y1, got {tuple(bounds)}")
@@ -70,34 +77,44 @@ class LazyValidityGrid(CSpaceGrid):
         self.inflation = 0.0  # the user's checker already contains the robot's footprint
         self._nx = max(1, math.ceil((x1 - x0) / resolution - 1e-9))
         self._ny = max(1, math.ceil((y1 - y0) / resolution - 1e-9))
+        if self._nx * self._ny > MAX_GRID_CELLS:
+            raise MnhsError(f"a {self._nx} x {self._ny} grid (resolution {resolution:g}) is larger than "
+                            f"{MAX_GRID_CELLS} cells")
         self.samples = int(samples)
         self.yaws = tuple(float(a) for a in yaws)
         self.tile = int(tile)
+        self.poll = int(poll)
         self._blocked = np.zeros((self._ny, self._nx), dtype=bool)
         self._known = np.zeros((self._ny, self._nx), dtype=bool)
         self._sat: np.ndarray | None = None
+        self._estimates: dict[tuple[int, int, int, int], tuple[np.ndarray, np.ndarray]] = {}
         #: number of calls of the user's checker so far
         self.checks = 0
+        #: cells blocked by ``mark_blocked`` (their centre was valid)
+        self.marked = 0
+        #: polled during evaluation; raise SearchStopped when it returns True (set by the planner)
+        self.stop: Callable[[], bool] | None = None
 
     @classmethod
     def from_space_information(cls, si: Any, **kw: Any) -> LazyValidityGrid:
-        """Grid over the R2 bounds of an SE2 ``SpaceInformation``, checked with ``si.isValid``."""
+        """Grid over the planar bounds of ``si``'s space (SE2 or R^2), checked with ``si.isValid``."""
+        from mnhs_ompl.ompl_bridge.spaces import planar_bounds, state_setter
+
         space = si.getStateSpace()
-        b = space.getBounds()
         state = space.allocState()
+        put = state_setter(space)
 
         def valid(x: float, y: float, yaw: float) -> bool:
-            state.setXY(x, y)
-            state.setYaw(yaw)
+            put(state, x, y, yaw)
             return bool(si.satisfiesBounds(state) and si.isValid(state))
 
-        return cls(valid, (b.low[0], b.low[1], b.high[0], b.high[1]), **kw)
+        return cls(valid, planar_bounds(space), **kw)
 
     def __repr__(self) -> str:
         return (f"LazyValidityGrid({self._nx}x{self._ny} cells of {self.resolution:g}, "
-                f"{100 * self.known_fraction:.1f}% evaluated, {self.checks} checks)")
+                f"{100 * self.known_fraction:.2f}% evaluated, {self.checks} checks)")
 
-    # -- shape (without touching the lazy arrays) ---------------------------------------------------
+    # -- shape ----------------------------------------------------------------------------------------
     @property
     def shape(self) -> tuple[int, int]:
         return (self._ny, self._nx)
@@ -111,43 +128,63 @@ class LazyValidityGrid(CSpaceGrid):
         return self._ny
 
     @property
+    def known(self) -> np.ndarray:
+        """``known[iy, ix]``: the checker has been asked about this cell (read-only view)."""
+        v = self._known.view()
+        v.flags.writeable = False
+        return v
+
+    @property
+    def known_count(self) -> int:
+        return int(self._known.sum())
+
+    @property
     def known_fraction(self) -> float:
         return float(self._known.mean())
 
-    # -- evaluation ---------------------------------------------------------------------------------
+    # -- evaluation -----------------------------------------------------------------------------------
     def _evaluate(self, ix: np.ndarray, iy: np.ndarray) -> None:
-        """Evaluate the unit cells (ix[k], iy[k]) that are not known yet."""
+        """Evaluate the unit cells (ix[k], iy[k]) that are not known yet, polling ``stop``."""
+        ix = np.asarray(ix, dtype=np.int64).ravel()
+        iy = np.asarray(iy, dtype=np.int64).ravel()
         todo = ~self._known[iy, ix]
         ix, iy = ix[todo], iy[todo]
         if ix.size == 0:
             return
         ox, oy = self.origin
         res = self.resolution
-        xs = ox + (ix + 0.5) * res
-        ys = oy + (iy + 0.5) * res
         valid = self._valid
         yaws = self.yaws
-        out = np.empty(ix.size, dtype=bool)
-        calls = 0
-        for k in range(ix.size):
-            x = float(xs[k])
-            y = float(ys[k])
-            free = True
-            for a in yaws:
-                calls += 1
-                if not valid(x, y, a):
-                    free = False
-                    break
-            out[k] = not free
-        self.checks += calls
-        self._blocked[iy, ix] = out
-        self._known[iy, ix] = True
-        self._sat = None
+        stop = self.stop
+        poll = self.poll
+        for s in range(0, ix.size, poll):
+            if stop is not None and stop():
+                raise SearchStopped("stopped while evaluating the cell map")
+            bx, by = ix[s:s + poll], iy[s:s + poll]
+            out = np.empty(bx.size, dtype=bool)
+            calls = 0
+            for k in range(bx.size):
+                x = ox + (float(bx[k]) + 0.5) * res
+                y = oy + (float(by[k]) + 0.5) * res
+                free = True
+                for a in yaws:
+                    calls += 1
+                    if not valid(x, y, a):
+                        free = False
+                        break
+                out[k] = not free
+            self.checks += calls
+            self._blocked[by, bx] = out
+            self._known[by, bx] = True
+            if out.any():
+                self._sat = None
 
-    def ensure(self, x0: int, y0: int, w: int, h: int) -> None:
-        """Evaluate every unit cell of the block [x0, x0+w) x [y0, y0+h), tile by tile."""
+    def ensure(self, x0: int, y0: int, w: int, h: int) -> int:
+        """Evaluate every unit cell of the block [x0, x0+w) x [y0, y0+h); returns the cells evaluated."""
         x0, y0 = max(int(x0), 0), max(int(y0), 0)
         x1, y1 = min(x0 + int(w), self._nx), min(y0 + int(h), self._ny)
+        before = self.checks
+        n = 0
         t = self.tile
         for ty in range(y0, y1, t):
             for tx in range(x0, x1, t):
@@ -155,18 +192,54 @@ class LazyValidityGrid(CSpaceGrid):
                 if sub.all():
                     continue
                 jy, jx = np.nonzero(~sub)
+                n += jx.size
                 self._evaluate(jx + tx, jy + ty)
+        del before
+        return n
+
+    def ensure_cells(self, ix: np.ndarray, iy: np.ndarray) -> int:
+        """Evaluate the given unit cells (clipped to the grid); returns how many were unknown."""
+        ix = np.clip(np.asarray(ix, dtype=np.int64).ravel(), 0, self._nx - 1)
+        iy = np.clip(np.asarray(iy, dtype=np.int64).ravel(), 0, self._ny - 1)
+        n = int((~self._known[iy, ix]).sum())
+        if n:
+            self._evaluate(ix, iy)
+        return n
+
+    def ensure_path(self, pts_uv: np.ndarray, margin: int = 1) -> int:
+        """Evaluate the unit cells a polyline (grid units) passes through, grown by ``margin`` cells.
+
+        Returns how many of them were unknown. When it returns 0, every cell within ``margin`` of the
+        polyline is known (and the search's verdict along it is exact on the grid).
+        """
+        ix, iy = cells_along(np.asarray(pts_uv, dtype=float).reshape(-1, 2), margin)
+        return self.ensure_cells(ix, iy)
+
+    def mark_blocked(self, x: float, y: float) -> bool:
+        """Block the cell holding world point (x, y): an invalid state was found there (thin obstacle).
+
+        Returns False when the cell was already blocked (nothing learned)."""
+        c = self.cell_of(x, y)
+        if c is None:
+            return False
+        ix, iy = c
+        if self._known[iy, ix] and self._blocked[iy, ix]:
+            return False
+        self._known[iy, ix] = True
+        self._blocked[iy, ix] = True
+        self._sat = None
+        self.marked += 1
+        return True
 
     def materialize(self) -> CSpaceGrid:
         """Evaluate every cell and return a plain ``CSpaceGrid`` with the same cells."""
         self.ensure(0, 0, self._nx, self._ny)
         return CSpaceGrid(self._blocked.copy(), self.resolution, self.origin, 0.0)
 
-    # -- the CSpaceGrid interface -------------------------------------------------------------------
+    # -- the CSpaceGrid interface (current knowledge; unknown reads as free) --------------------------
     @property
     def blocked(self) -> np.ndarray:  # type: ignore[override]
-        """Full boolean grid; evaluates every unknown cell on first access (see the module docstring)."""
-        self.ensure(0, 0, self._nx, self._ny)
+        """Blocked unit cells as known so far; an unknown cell reads as free (see the module docstring)."""
         return self._blocked
 
     @blocked.setter
@@ -175,23 +248,17 @@ class LazyValidityGrid(CSpaceGrid):
 
     @property
     def sat(self) -> np.ndarray:  # type: ignore[override]
-        self.ensure(0, 0, self._nx, self._ny)
-        return self._table()
+        if self._sat is None:
+            self._sat = summed_area_table(self._blocked)
+        return self._sat
 
     @sat.setter
     def sat(self, value: np.ndarray) -> None:
         raise AttributeError("LazyValidityGrid.sat is computed from the validity checker")
 
-    def _table(self) -> np.ndarray:
-        if self._sat is None:
-            self._sat = summed_area_table(self._blocked)
-        return self._sat
-
     def blocked_count(self, x0, y0, w, h):
-        """Exact blocked unit cells of block(s); evaluates those blocks first."""
-        for a, b, c, d in np.broadcast(np.asarray(x0), np.asarray(y0), np.asarray(w), np.asarray(h)):
-            self.ensure(int(a), int(b), int(c), int(d))
-        s = self._table()
+        """Known blocked unit cells of block(s) (unknown cells count as free)."""
+        s = self.sat
         return s[y0 + h, x0 + w] - s[y0, x0 + w] - s[y0 + h, x0] + s[y0, x0]
 
     def grayness(self, x0, y0, w, h):
@@ -202,23 +269,38 @@ class LazyValidityGrid(CSpaceGrid):
             out[k] = self._block_gray(int(X0[k]), int(Y0[k]), int(W[k]), int(H[k]))
         return out if out.ndim else float(out)
 
+    def _samples_of(self, x0: int, y0: int, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
+        key = (x0, y0, w, h)
+        got = self._estimates.get(key)
+        if got is None:
+            m = max(1, int(round(math.sqrt(self.samples))))
+            rng = np.random.default_rng(key)
+            ex = np.linspace(0, w, min(m, w) + 1).astype(np.int64)
+            ey = np.linspace(0, h, min(m, h) + 1).astype(np.int64)
+            gx, gy = np.meshgrid(np.arange(len(ex) - 1), np.arange(len(ey) - 1))
+            lo_x, hi_x = ex[gx.ravel()], ex[gx.ravel() + 1]
+            lo_y, hi_y = ey[gy.ravel()], ey[gy.ravel() + 1]
+            ix = x0 + lo_x + (rng.random(lo_x.size) * (hi_x - lo_x)).astype(np.int64)
+            iy = y0 + lo_y + (rng.random(lo_y.size) * (hi_y - lo_y)).astype(np.int64)
+            got = (ix, iy)
+            self._estimates[key] = got
+        return got
+
     def _block_gray(self, x0: int, y0: int, w: int, h: int) -> float:
+        area = w * h
         known = self._known[y0:y0 + h, x0:x0 + w]
-        if w * h <= self.samples or known.all():
+        n_known = int(known.sum())
+        if area <= self.samples or n_known == area:
             self.ensure(x0, y0, w, h)
-            return 1.0 - float(self._blocked[y0:y0 + h, x0:x0 + w].sum()) / (w * h)
-        m = max(1, int(round(math.sqrt(self.samples))))
-        rng = np.random.default_rng((x0, y0, w, h))
-        ex = np.linspace(0, w, min(m, w) + 1).astype(np.int64)
-        ey = np.linspace(0, h, min(m, h) + 1).astype(np.int64)
-        gx, gy = np.meshgrid(np.arange(len(ex) - 1), np.arange(len(ey) - 1))
-        lo_x, hi_x = ex[gx.ravel()], ex[gx.ravel() + 1]
-        lo_y, hi_y = ey[gy.ravel()], ey[gy.ravel() + 1]
-        ix = x0 + lo_x + (rng.random(lo_x.size) * (hi_x - lo_x)).astype(np.int64)
-        iy = y0 + lo_y + (rng.random(lo_y.size) * (hi_y - lo_y)).astype(np.int64)
+            return 1.0 - float(self._blocked[y0:y0 + h, x0:x0 + w].sum()) / area
+        ix, iy = self._samples_of(x0, y0, w, h)
         self._evaluate(ix, iy)
-        free = int((~self._blocked[iy, ix]).sum())
-        return (free + 0.5) / (ix.size + 1.0)
+        free_s = int((~self._blocked[iy, ix]).sum())
+        p = (free_s + 0.5) / (ix.size + 1.0)
+        known = self._known[y0:y0 + h, x0:x0 + w]
+        n_known = int(known.sum())
+        known_free = n_known - int((self._blocked[y0:y0 + h, x0:x0 + w] & known).sum())
+        return (known_free + p * (area - n_known)) / area
 
     def is_free_point(self, x: float, y: float) -> bool:
         c = self.cell_of(x, y)
@@ -226,3 +308,23 @@ class LazyValidityGrid(CSpaceGrid):
             return False
         self.ensure(c[0], c[1], 1, 1)
         return not bool(self._blocked[c[1], c[0]])
+
+
+def cells_along(pts: np.ndarray, margin: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Unit cells (ix, iy) within ``margin`` cells (Chebyshev) of a polyline in grid units.
+
+    Each segment is sampled every 0.25 cell, so every cell the segment passes through is included."""
+    if pts.shape[0] == 0:
+        return np.empty(0, np.int64), np.empty(0, np.int64)
+    parts = [pts[:1]]
+    for a, b in zip(pts, pts[1:]):
+        n = max(1, int(math.ceil(4.0 * float(np.hypot(*(b - a))))))
+        t = np.linspace(0.0, 1.0, n + 1)[1:, None]
+        parts.append(a + t * (b - a))
+    p = np.floor(np.vstack(parts)).astype(np.int64)
+    if margin > 0:
+        d = np.arange(-margin, margin + 1)
+        dx, dy = np.meshgrid(d, d)
+        p = (p[:, None, :] + np.stack([dx.ravel(), dy.ravel()], 1)[None, :, :]).reshape(-1, 2)
+    p = np.unique(p, axis=0)
+    return p[:, 0], p[:, 1]
