@@ -77,11 +77,11 @@ def test_planner_data_of_the_last_solve(small):
     assert planner.planner_data().numVertices() == 0
     assert ss.solve(5.0).getStatus() == S.EXACT_SOLUTION
     pd = planner.planner_data()
-    n = len(planner.last_result.path_uv)
-    assert pd.numVertices() == n and pd.numEdges() == n - 1
+    n = len(planner.last_result.path_uv)  # a flat search: the path's points, plus start and goal vertices
+    assert pd.numVertices() == n + 2 and pd.numEdges() == n + 1
     assert pd.numStartVertices() == 1 and pd.numGoalVertices() == 1
     ss.clear()
-    assert pd.numVertices() == n  # decoupled: it owns its states
+    assert pd.numVertices() == n + 2  # decoupled: it owns its states
 
 
 def test_repeated_solves_with_clear_do_not_crash(small):
@@ -133,11 +133,19 @@ def test_timeout_when_the_condition_fires_before_any_path(small):
     assert ss.solve(0.05).getStatus() == S.TIMEOUT
 
 
-def test_unverified_path_is_approximate_and_a_verified_uncertain_one_exact(small):
-    ss, planner = _setup(small, straight_line(certain=False))  # the diagonal crosses the L polygon
-    assert ss.solve(1.0).getStatus() == S.APPROXIMATE_SOLUTION
+def test_a_path_checkMotion_rejects_is_never_returned_as_such(small):
+    """The straight 'search' proposes a diagonal through the L polygon: the planner refines (halves the
+    resolution, blocks the cells of invalid states) until the time is up and returns a *valid* prefix
+    ending nearest to the goal, with its true goal distance as the difference."""
+    ss, planner = _setup(small, straight_line(certain=False))
+    st = ss.solve(0.5)
+    assert st.getStatus() == S.APPROXIMATE_SOLUTION
     assert ss.haveSolutionPath() and not ss.haveExactSolutionPath()
-    assert "checkMotion" in planner.last_info["message"]
+    _assert_motions_valid(ss)
+    end = _poses(ss)[-1]
+    gap = math.hypot(end[0] - small.goal.x, end[1] - small.goal.y)
+    assert gap > 0.1
+    assert ss.getProblemDefinition().getSolutionDifference() == pytest.approx(gap, rel=1e-6)
     # a straight, uncertain path that is in fact collision-free is verified, hence exact
     space = ss.getSpaceInformation().getStateSpace()
     ss.clear()
@@ -191,9 +199,13 @@ def test_a_sampleable_goal_region(small):
     goal = DiscGoal(si, 4.4, 4.4, 0.2)
     ss.setGoal(goal)
     assert ss.solve(5.0).getStatus() == S.EXACT_SOLUTION
+    _assert_motions_valid(ss)
+    path = ss.getSolutionPath()
+    # aimed at the sample (4.5, 4.35), cut where the path first enters the region (threshold honoured)
+    assert goal.isSatisfied(path.getState(path.getStateCount() - 1))
+    assert not any(goal.isSatisfied(path.getState(i)) for i in range(path.getStateCount() - 1))
     end = _poses(ss)[-1]
-    assert end == pytest.approx((4.5, 4.35, 1.0))
-    assert goal.isSatisfied(ss.getSolutionPath().getState(ss.getSolutionPath().getStateCount() - 1))
+    assert 0.3 < math.hypot(end[0] - 4.4, end[1] - 4.4) < 0.4 + 1e-9
 
 
 def test_start_in_a_conservatively_blocked_cell_is_snapped(small):
@@ -243,8 +255,8 @@ def test_planner_names_carry_the_settings(small):
     assert HMNHS(si, resolution=0.1).getName() == "HMNHS[a5,b10,c50,r0.1]"
     with pytest.raises(ValueError, match="differs from the world"):
         HMNHS(si, resolution=0.1, world=small)
-    with pytest.raises(TypeError, match="SE2StateSpace"):
-        GridPlanner(ob.SpaceInformation(ob.RealVectorStateSpace(2)), bfs_search)
+    with pytest.raises(TypeError, match=r"SE2StateSpace or ob.RealVectorStateSpace\(2\); got RealVectorStateSpace of dimension 3"):
+        GridPlanner(ob.SpaceInformation(ob.RealVectorStateSpace(3)), bfs_search)
 
 
 # -- cell map source (b): a validity checker that is not ours ------------------------------------------
@@ -279,21 +291,24 @@ def test_lazy_grid_from_a_foreign_validity_checker_plans_around_the_disc():
     assert all(math.hypot(x - 0.5, y - 0.5) > 0.2 for x, y, _ in poses)
     grid = planner.cell_source()
     assert isinstance(grid, LazyValidityGrid) and grid.shape == (100, 100)
-    assert grid.checks == 100 * 100  # every cell once (the BFS reads the whole grid), cached
-    # blocked cells are exactly those whose centre is inside the disc
+    # the BFS reads the whole (optimistic) grid, but only cells near its proposed paths were checked
+    assert grid.checks == grid.known_count < 100 * 100
+    # every known cell is blocked exactly when its centre is inside the disc
     ix, iy = np.meshgrid(np.arange(100), np.arange(100))
     inside = (ix * 0.01 + 0.005 - 0.5) ** 2 + (iy * 0.01 + 0.005 - 0.5) ** 2 <= 0.04
-    assert np.array_equal(grid.blocked, inside)
+    known = grid.known
+    assert np.array_equal(grid.blocked[known], inside[known])
+    assert not grid.blocked[~known].any()  # unknown reads as free (optimistic)
     before = calls[0]
-    ss.clear()
-    assert ss.solve(5.0).getStatus() == S.EXACT_SOLUTION
-    assert grid.checks == 100 * 100  # the grid survives clear(): nothing is re-checked
-    assert calls[0] > before  # only checkMotion of the new path called the checker
+    assert ss.solve(5.0).getStatus() == S.EXACT_SOLUTION  # without clear(): the path found is kept
+    assert calls[0] - before < 50
+    ss.clear()  # clear() drops the map learned from the checker: the next solve does the same work
+    assert planner.cell_source() is not grid
 
 
 def test_lazy_grid_grayness_is_sampled_for_coarse_blocks_and_exact_for_unit_cells():
     ss, _ = _unit_square_problem()
-    grid = LazyValidityGrid.from_space_information(ss.getSpaceInformation(), max_cells=200)
+    grid = LazyValidityGrid.from_space_information(ss.getSpaceInformation(), max_cells=200, samples=36)
     assert grid.resolution == pytest.approx(0.005) and grid.shape == (200, 200)
     est = grid.grayness(np.array([0, 50, 0]), np.array([0, 50, 150]), np.array([50, 100, 50]),
                         np.array([50, 100, 50]))
@@ -310,8 +325,10 @@ def test_lazy_grid_grayness_is_sampled_for_coarse_blocks_and_exact_for_unit_cell
     assert exact == pytest.approx(1 - math.pi * 0.04 / 0.25, abs=0.01)
     assert abs(est[1] - exact) < 0.25
     assert 0.0 < grid.known_fraction < 0.3
-    assert grid.blocked.shape == (200, 200) and grid.known_fraction == 1.0  # full on first access
-    assert grid.checks == 200 * 200
+    # reading the arrays evaluates nothing: unknown cells read as free
+    checks = grid.checks
+    assert grid.blocked.shape == (200, 200) and grid.sat[-1, -1] == grid.blocked.sum()
+    assert grid.checks == checks and grid.known_fraction < 0.3
 
 
 def test_benchmark_runs_a_python_planner_more_than_once(tmp_path):

@@ -8,17 +8,18 @@ centre (yaw 0, or every yaw in ``yaws``); it is then free or blocked. Nothing is
 The paper's hierarchy (sections 3.1-3.3) needs two things from the map: the grayness (eq. 3, free
 fraction) of coarse cells, and exact unit cells where the path runs. The grid serves both lazily:
 
-- ``grayness(block)`` is exact when the block is fully known or has at most ``samples`` unit cells;
-  otherwise it is an *estimate*: ``samples`` unit cells drawn stratified over the block (one per cell of
-  a sqrt(samples)^2 lattice, seeded by the block, so estimates are reproducible and cached per unit cell)
-  give the free fraction p = (free + 0.5) / (n + 1) of the unknown part; known cells count exactly. The
-  +0.5 / +1 keeps an estimate strictly between 0 and 1: only exact evaluation says 0 or 1.
-- ``blocked`` and ``sat`` (what the numba kernels read) are the current knowledge, *optimistic*: an
-  unknown cell reads as free. A block the search decomposes therefore gets the grayness of what is known
-  in it (blocked samples included), and a search on this grid may route through unknown cells; the
-  planner then evaluates the unit cells along the path (``ensure_path``) and searches again, until the
-  path lies on known free cells (``mnhs_ompl.ompl_bridge.lazysearch``). A query evaluates the corridor,
-  not the map.
+- ``grayness(block)`` (what ``CellMap`` asks for its initial chunks) is exact for a fully known block or
+  one of at most ``samples`` cells; otherwise an *estimate*: ``samples`` unit cells drawn stratified over
+  the block (one per cell of a sqrt(samples)^2 lattice, seeded by the block, so estimates are
+  reproducible; every check is cached per unit cell) give the free fraction p = (free + 0.5) / (n + 1)
+  of the block's unknown part, its known part counts exactly. The +0.5 / +1 keeps an estimate strictly
+  between 0 and 1: only exact evaluation says 0 or 1.
+- ``blocked`` and ``sat`` (what the numba kernels read, e.g. to give the children of a decomposed cell
+  their grayness) are the current knowledge, *optimistic*: an unknown cell reads as free. A search on this
+  grid may therefore route through unknown cells; the planner then evaluates the unit cells along the
+  proposed path (``ensure_path``), traces the outline of every obstacle found there near the path
+  (``trace_obstacles``), and searches again, until the path lies on known free cells. A query evaluates
+  the corridor and the obstacles it meets, not the map.
 - ``mark_blocked(x, y)``: the planner found an invalid state inside a cell whose centre is valid (a thin
   obstacle caught by ``si.checkMotion``); the cell is blocked from then on (conservative).
 
@@ -37,16 +38,12 @@ from typing import Any
 
 import numpy as np
 
-from mnhs_ompl.errors import MnhsError
-from mnhs_ompl.grid import CSpaceGrid, summed_area_table
+from mnhs_ompl.errors import MnhsError, SearchStopped
+from mnhs_ompl.grid import CSpaceGrid
 
 DEFAULT_SAMPLES = 16
 #: unit cells of the largest grid the planner builds (memory: ~13 bytes per cell)
 MAX_GRID_CELLS = 2048 * 2048
-
-
-class SearchStopped(MnhsError):
-    """The stop condition fired before the search (or the map work it needed) was done."""
 
 
 class LazyValidityGrid(CSpaceGrid):
@@ -86,8 +83,9 @@ class LazyValidityGrid(CSpaceGrid):
         self.poll = int(poll)
         self._blocked = np.zeros((self._ny, self._nx), dtype=bool)
         self._known = np.zeros((self._ny, self._nx), dtype=bool)
-        self._sat: np.ndarray | None = None
-        self._estimates: dict[tuple[int, int, int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self._sat = np.zeros((self._ny + 1, self._nx + 1), dtype=np.int64)
+        self._dirty = self._ny  # first row of ``blocked`` whose summed-area rows are stale
+        self._samples: dict[tuple[int, int, int, int], tuple[np.ndarray, np.ndarray]] = {}
         #: number of calls of the user's checker so far
         self.checks = 0
         #: cells blocked by ``mark_blocked`` (their centre was valid)
@@ -151,6 +149,9 @@ class LazyValidityGrid(CSpaceGrid):
         ix, iy = ix[todo], iy[todo]
         if ix.size == 0:
             return
+        if ix.size > 1:  # each cell once (clipped or overlapping requests repeat cells)
+            flat = np.unique(iy * self._nx + ix)
+            iy, ix = np.divmod(flat, self._nx)
         ox, oy = self.origin
         res = self.resolution
         valid = self._valid
@@ -177,13 +178,12 @@ class LazyValidityGrid(CSpaceGrid):
             self._blocked[by, bx] = out
             self._known[by, bx] = True
             if out.any():
-                self._sat = None
+                self._dirty = min(self._dirty, int(by[out].min()))
 
     def ensure(self, x0: int, y0: int, w: int, h: int) -> int:
         """Evaluate every unit cell of the block [x0, x0+w) x [y0, y0+h); returns the cells evaluated."""
         x0, y0 = max(int(x0), 0), max(int(y0), 0)
         x1, y1 = min(x0 + int(w), self._nx), min(y0 + int(h), self._ny)
-        before = self.checks
         n = 0
         t = self.tile
         for ty in range(y0, y1, t):
@@ -194,17 +194,19 @@ class LazyValidityGrid(CSpaceGrid):
                 jy, jx = np.nonzero(~sub)
                 n += jx.size
                 self._evaluate(jx + tx, jy + ty)
-        del before
         return n
 
     def ensure_cells(self, ix: np.ndarray, iy: np.ndarray) -> int:
         """Evaluate the given unit cells (clipped to the grid); returns how many were unknown."""
         ix = np.clip(np.asarray(ix, dtype=np.int64).ravel(), 0, self._nx - 1)
         iy = np.clip(np.asarray(iy, dtype=np.int64).ravel(), 0, self._ny - 1)
-        n = int((~self._known[iy, ix]).sum())
-        if n:
-            self._evaluate(ix, iy)
-        return n
+        todo = ~self._known[iy, ix]
+        if not todo.any():
+            return 0
+        flat = np.unique(iy[todo] * self._nx + ix[todo])
+        iy, ix = np.divmod(flat, self._nx)
+        self._evaluate(ix, iy)
+        return int(flat.size)
 
     def ensure_path(self, pts_uv: np.ndarray, margin: int = 1) -> int:
         """Evaluate the unit cells a polyline (grid units) passes through, grown by ``margin`` cells.
@@ -214,6 +216,25 @@ class LazyValidityGrid(CSpaceGrid):
         """
         ix, iy = cells_along(np.asarray(pts_uv, dtype=float).reshape(-1, 2), margin)
         return self.ensure_cells(ix, iy)
+
+    def ensure_corridor(self, pts_uv: np.ndarray, margin: int = 1, trace_radius: int = 0) -> int:
+        """``ensure_path``, then ``trace_obstacles`` from every blocked cell it found (see both).
+
+        Returns the unit cells evaluated (0: the corridor was already known)."""
+        ix, iy = cells_along(np.asarray(pts_uv, dtype=float).reshape(-1, 2), margin)
+        ix = np.clip(ix, 0, self._nx - 1)
+        iy = np.clip(iy, 0, self._ny - 1)
+        todo = ~self._known[iy, ix]
+        if not todo.any():
+            return 0
+        flat = np.unique(iy[todo] * self._nx + ix[todo])
+        iy, ix = np.divmod(flat, self._nx)
+        self._evaluate(ix, iy)
+        n = int(flat.size)
+        if trace_radius > 0:
+            hit = self._blocked[iy, ix]
+            n += self.trace_obstacles(ix[hit], iy[hit], trace_radius)
+        return n
 
     def mark_blocked(self, x: float, y: float) -> bool:
         """Block the cell holding world point (x, y): an invalid state was found there (thin obstacle).
@@ -227,9 +248,19 @@ class LazyValidityGrid(CSpaceGrid):
             return False
         self._known[iy, ix] = True
         self._blocked[iy, ix] = True
-        self._sat = None
+        self._dirty = min(self._dirty, iy)
         self.marked += 1
         return True
+
+    def copy(self) -> LazyValidityGrid:
+        """An independent grid with the same knowledge (and the same checker)."""
+        new = object.__new__(LazyValidityGrid)
+        new.__dict__.update(self.__dict__)
+        for name in ("_blocked", "_known", "_sat"):
+            setattr(new, name, getattr(self, name).copy())
+        new._samples = dict(self._samples)
+        new.stop = None
+        return new
 
     def materialize(self) -> CSpaceGrid:
         """Evaluate every cell and return a plain ``CSpaceGrid`` with the same cells."""
@@ -248,8 +279,13 @@ class LazyValidityGrid(CSpaceGrid):
 
     @property
     def sat(self) -> np.ndarray:  # type: ignore[override]
-        if self._sat is None:
-            self._sat = summed_area_table(self._blocked)
+        """Summed-area table of the known blocked cells, brought up to date from the first changed row."""
+        y0 = self._dirty
+        if y0 < self._ny:
+            rows = np.cumsum(self._blocked[y0:], axis=1, dtype=np.int64)
+            np.cumsum(rows, axis=0, out=rows)
+            self._sat[y0 + 1:, 1:] = self._sat[y0, 1:] + rows
+            self._dirty = self._ny
         return self._sat
 
     @sat.setter
@@ -271,7 +307,7 @@ class LazyValidityGrid(CSpaceGrid):
 
     def _samples_of(self, x0: int, y0: int, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
         key = (x0, y0, w, h)
-        got = self._estimates.get(key)
+        got = self._samples.get(key)
         if got is None:
             m = max(1, int(round(math.sqrt(self.samples))))
             rng = np.random.default_rng(key)
@@ -283,7 +319,7 @@ class LazyValidityGrid(CSpaceGrid):
             ix = x0 + lo_x + (rng.random(lo_x.size) * (hi_x - lo_x)).astype(np.int64)
             iy = y0 + lo_y + (rng.random(lo_y.size) * (hi_y - lo_y)).astype(np.int64)
             got = (ix, iy)
-            self._estimates[key] = got
+            self._samples[key] = got
         return got
 
     def _block_gray(self, x0: int, y0: int, w: int, h: int) -> float:
@@ -295,12 +331,54 @@ class LazyValidityGrid(CSpaceGrid):
             return 1.0 - float(self._blocked[y0:y0 + h, x0:x0 + w].sum()) / area
         ix, iy = self._samples_of(x0, y0, w, h)
         self._evaluate(ix, iy)
-        free_s = int((~self._blocked[iy, ix]).sum())
-        p = (free_s + 0.5) / (ix.size + 1.0)
+        p = (int((~self._blocked[iy, ix]).sum()) + 0.5) / (ix.size + 1.0)
         known = self._known[y0:y0 + h, x0:x0 + w]
         n_known = int(known.sum())
-        known_free = n_known - int((self._blocked[y0:y0 + h, x0:x0 + w] & known).sum())
+        known_free = n_known - int(self._blocked[y0:y0 + h, x0:x0 + w].sum())
         return (known_free + p * (area - n_known)) / area
+
+    def trace_obstacles(self, ix: np.ndarray, iy: np.ndarray, radius: int) -> int:
+        """Evaluate the outline of the blocked regions holding the blocked cells (ix, iy), within
+        ``radius`` cells (Chebyshev) of one of them; returns the cells evaluated.
+
+        A blocked cell with a known free 8-neighbour is on an outline; its unknown 8-neighbours are
+        evaluated and the outline cells among them expand in turn, so the cost is a band about three
+        cells wide along the outline, not the obstacle's area. After it, a search no longer tries to
+        slip through the part of the obstacle it just ran into."""
+        ix = np.asarray(ix, dtype=np.int64).ravel()
+        iy = np.asarray(iy, dtype=np.int64).ravel()
+        keep = self._blocked[iy, ix]
+        ix, iy = ix[keep], iy[keep]
+        if ix.size == 0:
+            return 0
+        nx, ny = self._nx, self._ny
+        allowed = np.zeros((ny, nx), dtype=bool)
+        for x, y in zip(ix.tolist(), iy.tolist()):
+            allowed[max(y - radius, 0):y + radius + 1, max(x - radius, 0):x + radius + 1] = True
+        done = np.zeros((ny, nx), dtype=bool)
+        d = np.array([(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)], dtype=np.int64)
+        before = self.known_count
+        fx, fy = ix, iy
+        while fx.size:
+            done[fy, fx] = True
+            nbx = np.clip(fx[:, None] + d[None, :, 0], 0, nx - 1).ravel()
+            nby = np.clip(fy[:, None] + d[None, :, 1], 0, ny - 1).ravel()
+            ok = allowed[nby, nbx]
+            nbx, nby = nbx[ok], nby[ok]
+            self.ensure_cells(nbx, nby)
+            cand = self._blocked[nby, nbx] & ~done[nby, nbx]
+            cx, cy = nbx[cand], nby[cand]
+            if cx.size == 0:
+                break
+            flat = np.unique(cy * nx + cx)
+            cy, cx = np.divmod(flat, nx)
+            # outline cells: a known free 8-neighbour
+            ax = np.clip(cx[:, None] + d[None, :, 0], 0, nx - 1)
+            ay = np.clip(cy[:, None] + d[None, :, 1], 0, ny - 1)
+            edge = (self._known[ay, ax] & ~self._blocked[ay, ax]).any(axis=1)
+            done[cy[~edge], cx[~edge]] = True
+            fx, fy = cx[edge], cy[edge]
+        return self.known_count - before
 
     def is_free_point(self, x: float, y: float) -> bool:
         c = self.cell_of(x, y)
@@ -326,5 +404,4 @@ def cells_along(pts: np.ndarray, margin: int = 0) -> tuple[np.ndarray, np.ndarra
         d = np.arange(-margin, margin + 1)
         dx, dy = np.meshgrid(d, d)
         p = (p[:, None, :] + np.stack([dx.ravel(), dy.ravel()], 1)[None, :, :]).reshape(-1, 2)
-    p = np.unique(p, axis=0)
     return p[:, 0], p[:, 1]

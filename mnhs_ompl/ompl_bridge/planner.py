@@ -1,42 +1,43 @@
-"""Grid planners (HMNHS, flat MNHS, grid A*) as OMPL planners over SE2 (issue 4, "The planner").
+"""Grid planners (HMNHS, flat MNHS, grid A*) as OMPL planners (issues 4 and 12, docs/ompl-bridge.md).
 
-``GridPlanner(ob.Planner)`` adapts a pure grid search function to OMPL: it reads every start and the goal
-(a state, a set of states, or any region it can sample) from the problem definition, converts them to
-grid units, runs the search on the cell map source, and adds an ``og.PathGeometric`` of SE2 states whose
-yaw follows the direction of travel (turn in place, then drive). The search contract::
+``GridPlanner(ob.Planner)`` adapts a pure grid search function to OMPL, for ``ob.SE2StateSpace`` and
+``ob.RealVectorStateSpace(2)``. The search contract::
 
     search(grid: CSpaceGrid, start_uv: (u, v), goal_uv: (u, v), stop: () -> bool) -> result
         result.path_uv  k x 2 float array in grid units, start to goal
                         (or result.cells, k x 2 int (ix, iy), read as cell centres)
-        result.certain  True when the core verified it collision-free on the C-space grid
-        optional: result.generations (list of dicts, per generation), result.length
-    raises mnhs_ompl.errors.NoPathError                  proved: no path at the unit resolution
+        optional: result.generations, result.length, result.cellmap (for ``planner_data``)
+    raises mnhs_ompl.errors.NoPathError                  no path on this grid
            mnhs_ompl.errors.InvalidEndpointError(which)  which in {"start", "goal"}
            SearchStopped                                 ``stop()`` fired before any path was found
 
-``stop`` is the OMPL termination condition as a zero-argument callable; the search checks it between
-expansions and, when it fires with a path in hand, returns that best-so-far path (``certain=False``).
+What a solve does (the OMPL contract of issue 12):
 
-Statuses: EXACT_SOLUTION only when ``si.checkMotion`` accepts every segment of the path;
-APPROXIMATE_SOLUTION (with an OMPL warning in the log) for a path that did not pass that check;
-INVALID_START / INVALID_GOAL when no start / goal is valid (OMPL checker, bounds, or the core's
-verdict on the grid); TIMEOUT when the condition fired before any path; INFEASIBLE only when the search
-proved that no path exists for every start/goal pair; CRASH (with an OMPL error) when the search raised
-anything else (a bug).
+- *Time.* Every phase polls the termination condition: the search (between rounds), the lazy map
+  (every 256 checker calls), the verification of a proposed path (one ``checkMotion`` per segment).
+  ``solve(1.0)`` (a float, as in OMPL's demos) and ``solve(ptc)`` both work.
+- *Map.* ``world=``: the world's rasterised C-space grid (built in ``setup()``); ``grid=``: that grid;
+  otherwise a ``LazyValidityGrid`` read from ``si``'s own checker at resolution ``resolution`` (default:
+  the larger of OMPL's validity step and the longest side / ``max_cells``). Coarse-cell grayness is
+  sampled in ``setup()``; the unit cells along each proposed path are evaluated under the time limit
+  and the search repeated until the path lies on known cells (``lazygrid``). Only the corridor is read.
+- *Statuses* (``verify``): EXACT only when every segment passes ``si.checkMotion`` and the last state
+  satisfies the goal (the path is cut at the first state inside a goal threshold); APPROXIMATE: a valid
+  prefix ending at its state nearest to the goal, difference = its ``distanceGoal``; TIMEOUT when no valid
+  path was found; INVALID_START / INVALID_GOAL; INFEASIBLE only with a proof (``proof``: a ``World``'s
+  certainly-blocked cells separate start and goal) -- never from a grid read from a sampled checker.
+- *Adaptive resolution.* A motion that ``checkMotion`` rejects on a path of known-free cells blocks the
+  cell of the invalid state (a thin obstacle) and the search runs again; when the search exhausts the
+  grid (or a world grid's path cannot be repaired), the resolution is halved and the search goes on.
+- *Anytime.* Knowledge of the map and the best paths survive between ``solve`` calls; ``clear()`` drops
+  both (so every Benchmark run does the same work).
 
-Cell map source: (a) ``world=`` -> ``world.cspace``; (b) ``grid=`` -> that grid; (c) otherwise a
-``LazyValidityGrid`` read from the space information's own validity checker. The grid is made in
-``setup()`` and kept across ``clear()``: ``world.cspace`` is rasterised there, outside the timed solve;
-a lazy grid evaluates cells when the search first reads them, i.e. inside the first solve (under
-Benchmark: in the first run only; 1000 x 1000 cells cost about 1 s through a plain Python checker,
-``benchmarks/lazy_grid_cost.py``).
-
-Deliberate choices where the issue is silent: several start/goal pairs are searched in order of
-straight-line distance and the first verified path is kept; a start or goal that is valid for OMPL but
-lies in a blocked cell of the (conservative) C-space grid is moved to the nearest free cell centre within
-``snap_cells`` cells that ``si.checkMotion`` connects to it, and that connecting segment is part of the
-path. OMPL's ``getPlannerData`` cannot be overridden from Python with these bindings (see ``spaces``);
-``planner_data()`` returns the same information as an ``ob.PlannerData`` built in Python.
+Several start/goal pairs are searched in order of straight-line distance and the first verified path is
+kept; a start or goal that is valid for OMPL but lies in a blocked cell of the grid is moved to the
+nearest free cell centre within ``snap_cells`` cells that ``si.checkMotion`` connects to it, and that
+connecting segment is part of the path. OMPL's ``getPlannerData`` cannot be overridden from Python with
+these bindings (docs/ompl-bridge.md); ``planner_data()`` returns the final leaf graph as an
+``ob.PlannerData``.
 """
 from __future__ import annotations
 
@@ -51,8 +52,16 @@ import ompl.util as ou
 
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, SearchStopped
 from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
-from mnhs_ompl.ompl_bridge.lazygrid import DEFAULT_SAMPLES, LazyValidityGrid
-from mnhs_ompl.ompl_bridge.spaces import pin, se2_state, start_states
+from mnhs_ompl.ompl_bridge.goals import goal_targets
+from mnhs_ompl.ompl_bridge.lazygrid import DEFAULT_SAMPLES, MAX_GRID_CELLS, LazyValidityGrid
+from mnhs_ompl.ompl_bridge.spaces import (
+    check_planar,
+    new_state,
+    planar_bounds,
+    planner_start_states,
+    validity_step,
+)
+from mnhs_ompl.ompl_bridge.verify import PathVerifier, planar_length
 from mnhs_ompl.search.astar import grid_astar
 from mnhs_ompl.search.mnhs import mnhs_grid
 
@@ -61,10 +70,61 @@ Pose3 = tuple[float, float, float]
 
 _S = ob.PlannerStatus
 
+#: what the grid planners do, in the words of OMPL's ``PlannerSpecs`` (which the 2.0.1 bindings do not
+#: expose to Python: ``getSpecs()`` raises TypeError, so OMPL's own printout keeps its defaults)
+SPECS = {
+    "recognizedGoal": "GOAL_REGION (states, sampleable regions, and any region through distanceGoal)",
+    "multithreaded": False,
+    "approximateSolutions": True,
+    "optimizingPaths": False,
+    "directed": False,
+    "provingSolutionNonExistence": True,  # only with world= (proof.py)
+    "canReportIntermediateSolutions": False,
+}
+
 
 def _status(kind: Any) -> ob.PlannerStatus:
     # a bare enum raises std::bad_cast in SimpleSetup.solve (STACK-NOTES)
     return ob.PlannerStatus(kind)
+
+
+_warm = {"lazy": False}
+
+
+def _warm_up_lazy() -> None:
+    """Load the kernels' float64 summed-area-table variants (the lazy grid's beliefs), once per process."""
+    if _warm["lazy"]:
+        return
+    g = LazyValidityGrid(lambda x, y, a: not (10.0 <= x <= 14.0 and y <= 18.0), (0.0, 0.0, 24.0, 24.0),
+                         resolution=1.0, samples=4)
+    for _ in range(3):
+        try:
+            res = hmnhs(g, (1.5, 1.5), (22.5, 1.5), HMNHSParams(chunk=6, alpha=2, beta=3))
+        except NoPathError:
+            break
+        if g.ensure_path(path_uv_of(res), margin=1) == 0:
+            break
+    _warm["lazy"] = True
+
+
+class _Stop:
+    """The termination condition as ``stop()``; remembers when it first said stop (for ``last_info``)."""
+
+    def __init__(self, ptc: Any):
+        self.ptc = ptc
+        self.at: float | None = None
+
+    def __call__(self) -> bool:
+        if self.at is not None:
+            return True
+        if self.ptc():
+            self.at = time.perf_counter()
+            return True
+        return False
+
+
+class _Exhausted(MnhsError):
+    """No start/goal pair has a path on the current grid (or a broken path could not be repaired)."""
 
 
 def drop_collinear(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -107,27 +167,45 @@ class GridPlanner(ob.Planner):
 
     def __init__(self, si: ob.SpaceInformation, search: SearchFn | None = None, *, name: str = "GridPlanner",
                  world: Any = None, grid: Any = None, resolution: float | None = None, max_cells: int = 1000,
-                 samples: int = DEFAULT_SAMPLES, max_goal_samples: int = 8, snap_cells: int = 3):
+                 samples: int = DEFAULT_SAMPLES, max_goal_samples: int = 8, snap_cells: int = 3,
+                 chunk: int = 50):
+        check_planar(si.getStateSpace(), name)
         super().__init__(si, name)
-        space = si.getStateSpace()
-        if not isinstance(space, ob.SE2StateSpace):
-            raise TypeError(f"{name} plans over ob.SE2StateSpace, got {type(space).__name__}")
         if world is not None and resolution is not None and abs(resolution - world.resolution) > 1e-12:
             raise ValueError(f"resolution {resolution} differs from the world's {world.resolution}; "
                              "the world-backed grid has the world's resolution")
         self._si = si
         self._search = search
         self.world = world
-        self._grid = grid
+        self._given_grid = grid
         self.resolution = resolution
         self.max_cells = max_cells
         self.samples = samples
         self.max_goal_samples = max_goal_samples
         self.snap_cells = snap_cells
+        self.chunk = int(chunk)
+        #: obstacles met along a proposed path are outlined this far (cells) around the hits
+        self.trace_radius = 4 * int(chunk)
+        #: what the planner does (OMPL's PlannerSpecs are not reachable from Python, see SPECS)
+        self.specs = dict(SPECS)
+        self._grid: Any = None
+        self._primed: Any = None  # the lazy grid as setup() left it (clear() goes back to it)
+        self._is_setup = False
+        self._reset()
+
+    def _reset(self) -> None:
         #: the last search result (``None`` before the first solve or after ``clear``)
         self.last_result: Any = None
-        #: what the last solve did: status, message, times, search calls
+        #: what the last solve did: status, message, time, searches, checker calls, resolution
         self.last_info: dict[str, Any] = {}
+        self._best: list[Pose3] | None = None  # the exact path found so far (kept until clear())
+        self._approx: list[Pose3] | None = None  # the valid prefix nearest to the goal so far
+        self._approx_d = math.inf
+        self._grid_checks = 0  # checker calls of grids dropped by halving
+        if self._given_grid is None and self.world is None:
+            # what a query learned from the checker is dropped; setup()'s map work is kept, so that every
+            # Benchmark run (clear() before each) does the same work
+            self._grid = self._primed.copy() if self._primed is not None else None
 
     # -- overridable ---------------------------------------------------------------------------------
     def run_search(self, grid: Any, start_uv: tuple[float, float], goal_uv: tuple[float, float],
@@ -140,56 +218,238 @@ class GridPlanner(ob.Planner):
     # -- OMPL interface ------------------------------------------------------------------------------
     def setup(self) -> None:
         super().setup()
-        self.cell_source()
+        self._check_objective()
+        grid = self.cell_source()
         from mnhs_ompl.hierarchy import warm_up
 
         warm_up()  # SimpleSetup runs setup() before it starts the time limit: compiling is not planning
+        if isinstance(grid, LazyValidityGrid):
+            _warm_up_lazy()
+            self._prime(grid)
+            self._primed = grid.copy()
+        self._is_setup = True
 
     def clear(self) -> None:
         super().clear()
-        self.last_result = None
-        self.last_info = {}
+        self._reset()
+
+    def _safe_setup(self) -> None:
+        try:
+            self.setup()
+        except Exception as e:  # reported again by solve: the objective check raises there too
+            ou.OMPL_ERROR(f"{self.getName()}: setup failed: {e}")
+
+    def _check_objective(self) -> None:
+        pdef = self.getProblemDefinition()
+        if pdef is None or not pdef.hasOptimizationObjective():
+            return
+        obj = pdef.getOptimizationObjective()
+        if not isinstance(obj, ob.PathLengthOptimizationObjective):
+            msg = (f"{self.getName()} minimises path length only; the problem's optimization objective is "
+                   f"{type(obj).__name__} (use ob.PathLengthOptimizationObjective or another planner)")
+            ou.OMPL_ERROR(msg)
+            raise ValueError(msg)
+
+    def default_resolution(self) -> float:
+        """Unit cell side of a grid read from the checker: OMPL's validity step, at most max_cells a side."""
+        x0, y0, x1, y1 = planar_bounds(self._si.getStateSpace())
+        return max(validity_step(self._si), max(x1 - x0, y1 - y0) / self.max_cells)
 
     def cell_source(self) -> Any:
-        """The grid the search runs on (built once; kept across ``clear``)."""
+        """The grid the search runs on (see the module docstring)."""
         if self._grid is None:
-            if self.world is not None:
+            if self._given_grid is not None:
+                self._grid = self._given_grid
+            elif self.world is not None:
                 self._grid = self.world.cspace
             else:
                 self._grid = LazyValidityGrid.from_space_information(
-                    self._si, resolution=self.resolution, max_cells=self.max_cells, samples=self.samples)
+                    self._si, resolution=self.resolution or self.default_resolution(), samples=self.samples)
         return self._grid
 
-    def solve(self, ptc: ob.PlannerTerminationCondition) -> ob.PlannerStatus:
+    def _prime(self, grid: LazyValidityGrid) -> None:
+        """Sample the grayness of the initial chunks (map work, not query work: done in setup())."""
+        c = self.chunk
+        xs = np.arange(0, grid.nx, c)
+        ys = np.arange(0, grid.ny, c)
+        X, Y = np.meshgrid(xs, ys)
+        grid.grayness(X.ravel(), Y.ravel(), np.minimum(c, grid.nx - X.ravel()), np.minimum(c, grid.ny - Y.ravel()))
+
+    def solve(self, ptc: Any = None, *rest: Any) -> ob.PlannerStatus:
+        """``solve(seconds)`` or ``solve(ptc)`` (an ``ob.PlannerTerminationCondition`` or a callable)."""
+        if isinstance(ptc, (int, float)) and not isinstance(ptc, bool):
+            if not self._is_setup:
+                self._safe_setup()  # before the time limit starts, as SimpleSetup.solve does
+            ptc = ob.timedPlannerTerminationCondition(float(ptc))
+        elif ptc is None or not callable(ptc):
+            ou.OMPL_ERROR(f"{self.getName()}: solve() takes a time in seconds or a termination condition, "
+                          f"got {type(ptc).__name__}")
+            return _status(_S.ABORT)
         t0 = time.perf_counter()
         try:
             kind, msg = self._solve(ptc)
         except Exception as e:  # never let a Python exception cross into OMPL's C++ (it would abort)
             kind, msg = _S.CRASH, f"{type(e).__name__}: {e}"
             ou.OMPL_ERROR(f"{self.getName()}: {msg}")
-        self.last_info.update(status=getattr(kind, "name", str(kind)), message=msg,
-                              time_s=time.perf_counter() - t0)
+        finally:
+            g = self._grid
+            if isinstance(g, LazyValidityGrid):
+                g.stop = None
+        t1 = time.perf_counter()
+        self.last_info.update(status=getattr(kind, "name", str(kind)), message=msg, time_s=t1 - t0)
+        st = getattr(self, "_stop_obj", None)
+        if st is not None and st.at is not None:
+            #: seconds from the first time the termination condition said stop to the return
+            self.last_info["stop_latency_s"] = t1 - st.at
+        self._stop_obj = None
         return _status(kind)
 
     # -- implementation -------------------------------------------------------------------------------
-    def _valid(self, pose: Pose3) -> bool:
-        s = se2_state(self._si.getStateSpace(), *pose)
-        return bool(self._si.satisfiesBounds(s) and self._si.isValid(s))
+    def _solve(self, ptc: Any) -> tuple[Any, str]:
+        pdef = self.getProblemDefinition()
+        name = self.getName()
+        self.last_info = {"searches": 0, "rounds": 0}
+        if pdef is None:
+            return _S.ABORT, "no problem definition"
+        self._check_objective()
+        self._verifier = PathVerifier(self._si)
+        self._checks0 = self._grid_total()
 
-    def _goal_poses(self, goal: Any) -> list[Pose3] | None:
-        if isinstance(goal, ob.GoalStates):
-            return [_pose(pin(goal.getState(i))) for i in range(goal.getStateCount())]
-        if isinstance(goal, ob.GoalState):
-            return [_pose(pin(goal.getState()))]
-        if isinstance(goal, ob.GoalSampleableRegion):
-            n = min(int(goal.maxSampleCount()), self.max_goal_samples)
-            st = self._si.getStateSpace().allocState()
-            out = []
-            for _ in range(max(n, 0)):
-                goal.sampleGoal(st)
-                out.append(_pose(st))
-            return out
-        return None
+        stop = _Stop(ptc)
+        self._stop_obj = stop
+
+        starts = planner_start_states(self)  # OMPL has validated them (and logged the invalid ones)
+        if not starts:
+            ou.OMPL_ERROR(f"{name}: no valid start state")
+            return _S.INVALID_START, "no valid start state"
+        goal = pdef.getGoal()
+        goals = goal_targets(self._si, goal, starts[0], max_samples=self.max_goal_samples, stop=stop)
+        if goals is None:
+            ou.OMPL_ERROR(f"{name}: the goal is not a goal region")
+            return _S.UNRECOGNIZED_GOAL_TYPE, "unrecognized goal type"
+        if not goals:
+            ou.OMPL_ERROR(f"{name}: no valid goal state")
+            return _S.INVALID_GOAL, "no valid goal state"
+        if self._best is not None:  # a previous solve finished the search: nothing left to improve
+            return self._add(self._best, False, 0.0)
+        pairs = sorted(((s, g) for s in starts for g in goals),
+                       key=lambda sg: math.hypot(sg[0][0] - sg[1][0], sg[0][1] - sg[1][1]))
+        why = "stopped before any valid path was found"
+        try:
+            while True:
+                if stop():
+                    break
+                grid = self.cell_source()
+                if isinstance(grid, LazyValidityGrid):
+                    grid.stop = stop
+                try:
+                    poses = self._attempt(grid, pairs, goal, stop)
+                except _Exhausted as e:
+                    if self.world is not None and grid is self.world.cspace:
+                        from mnhs_ompl.ompl_bridge.proof import proved_disconnected
+
+                        if all(proved_disconnected(self.world, s, g) for s, g in pairs):
+                            return _S.INFEASIBLE, f"proved: no path exists ({e})"
+                    if not self._halve(grid):
+                        why = f"{e}; no finer grid fits in {MAX_GRID_CELLS} cells"
+                        break
+                    continue
+                self._best = poses
+                return self._add(poses, False, 0.0)
+        except SearchStopped:
+            pass
+        finally:
+            self._record_grid()
+        if self._approx is not None:
+            poses, d = self._verifier.nearest_to_goal(self._approx, goal)
+            if len(poses) >= 2 and planar_length(poses) > 0.0:
+                ou.OMPL_WARN(f"{name}: approximate solution: a valid path that ends {d:.3g} from the goal")
+                return self._add(poses, True, d, kind=_S.APPROXIMATE_SOLUTION,
+                                 msg=f"valid path ending {d:.3g} from the goal")
+        return _S.TIMEOUT, why
+
+    def _add(self, poses: list[Pose3], approximate: bool, difference: float, kind: Any = _S.EXACT_SOLUTION,
+             msg: str = "") -> tuple[Any, str]:
+        self.getProblemDefinition().addSolutionPath(self._path_geometric(poses), approximate, float(difference),
+                                                    self.getName())
+        self.last_info["length"] = planar_length(poses)
+        return kind, msg
+
+    def _grid_total(self) -> int:
+        g = self._grid
+        return self._grid_checks + (g.checks if isinstance(g, LazyValidityGrid) else 0)
+
+    def _record_grid(self) -> None:
+        g = self._grid
+        if isinstance(g, LazyValidityGrid):
+            #: grid_checks: checker calls of the map so far (setup's samples included); solve_checks: this
+            #: solve's share; known_fraction: unit cells evaluated / cells of the current grid
+            self.last_info.update(grid_checks=self._grid_total(), solve_checks=self._grid_total() - self._checks0,
+                                  known_fraction=g.known_fraction, cells=g.nx * g.ny, resolution=g.resolution)
+        elif g is not None:
+            self.last_info.update(resolution=getattr(g, "resolution", None))
+
+    def _halve(self, grid: Any) -> bool:
+        """Replace the grid by a lazy one at half its resolution; False when it would be too large."""
+        r = float(grid.resolution) / 2.0
+        x0, y0, x1, y1 = planar_bounds(self._si.getStateSpace())
+        if math.ceil((x1 - x0) / r) * math.ceil((y1 - y0) / r) > MAX_GRID_CELLS:
+            return False
+        if isinstance(grid, LazyValidityGrid):
+            self._grid_checks += grid.checks
+            grid.stop = None
+        self._grid = LazyValidityGrid.from_space_information(self._si, resolution=r, samples=self.samples)
+        self.last_info["halvings"] = self.last_info.get("halvings", 0) + 1
+        return True
+
+    def _attempt(self, grid: Any, pairs: list[tuple[Pose3, Pose3]], goal: Any,
+                 stop: Callable[[], bool]) -> list[Pose3]:
+        """An exact path for the first pair that has one on this grid; _Exhausted when none has."""
+        fails = []
+        for s, g in pairs:
+            if stop():
+                raise SearchStopped("stopped")
+            try:
+                return self._plan_pair(grid, s, g, goal, stop)
+            except (NoPathError, InvalidEndpointError, _Exhausted) as e:
+                fails.append(str(e))
+        raise _Exhausted("; ".join(sorted(set(fails)))[:300] or "no start/goal pair")
+
+    def _plan_pair(self, grid: Any, s: Pose3, g: Pose3, goal: Any, stop: Callable[[], bool]) -> list[Pose3]:
+        lazy = isinstance(grid, LazyValidityGrid)
+        V = self._verifier
+        while True:
+            if stop():
+                raise SearchStopped("stopped")
+            s_uv, s_snap = self._snap(grid, s)
+            g_uv, g_snap = self._snap(grid, g)
+            self.last_info["searches"] += 1
+            res = self.run_search(grid, s_uv, g_uv, stop)
+            self.last_result = res
+            self.last_info["rounds"] += 1
+            if lazy and grid.ensure_corridor(path_uv_of(res), margin=0, trace_radius=self.trace_radius) > 0:
+                continue  # the path crossed unknown cells: they are known now, search again
+            poses = self._poses(grid, res, s, g, s_snap, g_snap)
+            pre = V.valid_prefix(poses)
+            self._offer(pre.poses, goal)
+            if pre.broken_segment is None:
+                cut = V.cut_at_goal(poses, goal)
+                return cut if cut is not None else poses
+            if not lazy:
+                raise _Exhausted(f"si.checkMotion rejects segment {pre.broken_segment} of the grid path")
+            a, b = poses[pre.broken_segment], poses[pre.broken_segment + 1]
+            bad = pre.invalid_pose or (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), a[2])
+            if not grid.mark_blocked(bad[0], bad[1]):
+                raise _Exhausted("a motion the grid allows is rejected by si.checkMotion at a blocked cell")
+            self.last_info["marked"] = self.last_info.get("marked", 0) + 1
+
+    def _offer(self, prefix: list[Pose3], goal: Any) -> None:
+        """Keep the valid prefix whose end is nearest to the goal (refined densely only at the end)."""
+        if len(prefix) < 2:
+            return
+        d = min(goal.distanceGoal(self._verifier.state(p)) for p in prefix)
+        if d < self._approx_d:
+            self._approx, self._approx_d = list(prefix), float(d)
 
     def _snap(self, grid: Any, pose: Pose3) -> tuple[tuple[float, float], Pose3 | None]:
         """Grid point to search from, and the free cell centre it was moved to (None if not moved)."""
@@ -198,8 +458,6 @@ class GridPlanner(ob.Planner):
         if grid.is_free_point(x, y) or self.snap_cells <= 0:
             return uv, None
         ci, cj = int(math.floor(uv[0])), int(math.floor(uv[1]))
-        space = self._si.getStateSpace()
-        here = se2_state(space, *pose)
         for r in range(1, self.snap_cells + 1):
             ring = [(ci + dx, cj + dy) for dx in range(-r, r + 1) for dy in range(-r, r + 1)
                     if max(abs(dx), abs(dy)) == r and 0 <= ci + dx < grid.nx and 0 <= cj + dy < grid.ny]
@@ -208,86 +466,12 @@ class GridPlanner(ob.Planner):
                 cx, cy = (float(a) for a in grid.from_units(i + 0.5, j + 0.5))
                 if not grid.is_free_point(cx, cy):
                     continue
-                if self._si.checkMotion(here, se2_state(space, cx, cy, pose[2])):
+                if self._verifier.motion(pose, (cx, cy, pose[2])):
                     return (i + 0.5, j + 0.5), (cx, cy, pose[2])
         return uv, None
 
-    def _solve(self, ptc: ob.PlannerTerminationCondition) -> tuple[Any, str]:
-        pdef = self.getProblemDefinition()
-        name = self.getName()
-        self.last_result = None
-        self.last_info = {"searches": 0}
-        starts = [p for p in start_states(pdef) if self._valid(p)]
-        if not starts:
-            ou.OMPL_ERROR(f"{name}: no valid start state")
-            return _S.INVALID_START, "no valid start state"
-        goals_all = self._goal_poses(pdef.getGoal())
-        if goals_all is None:
-            ou.OMPL_ERROR(f"{name}: the goal is neither a state, a set of states nor a sampleable region")
-            return _S.UNRECOGNIZED_GOAL_TYPE, "unrecognized goal type"
-        goals = [g for g in goals_all if self._valid(g)]
-        if not goals:
-            ou.OMPL_ERROR(f"{name}: no valid goal state")
-            return _S.INVALID_GOAL, "no valid goal state"
-        grid = self.cell_source()
-
-        def stop() -> bool:
-            return bool(ptc())
-
-        pairs = sorted(((s, g) for s in starts for g in goals),
-                       key=lambda sg: math.hypot(sg[0][0] - sg[1][0], sg[0][1] - sg[1][1]))
-        fails = {"nopath": 0, "start": 0, "goal": 0}
-        stopped = False
-        best: tuple[bool, float, list[Pose3], Any, str] | None = None
-        for s, g in pairs:
-            if stop():
-                stopped = True
-                break
-            s_uv, s_snap = self._snap(grid, s)
-            g_uv, g_snap = self._snap(grid, g)
-            self.last_info["searches"] += 1
-            try:
-                res = self.run_search(grid, s_uv, g_uv, stop)
-            except NoPathError:
-                fails["nopath"] += 1
-                continue
-            except InvalidEndpointError as e:
-                fails["goal" if getattr(e, "which", "start") == "goal" else "start"] += 1
-                continue
-            except SearchStopped:
-                stopped = True
-                break
-            poses, verified, why = self._path(grid, res, s, g, s_snap, g_snap)
-            length = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(poses, poses[1:]))
-            if best is None or (verified, -length) > (best[0], -best[1]):
-                best = (verified, length, poses, res, why)
-            if verified:
-                break
-        if best is None:
-            if stopped:
-                return _S.TIMEOUT, "stopped before any path was found"
-            if fails["nopath"] == len(pairs):
-                return _S.INFEASIBLE, "the search proved that no path exists"
-            if fails["start"] and not fails["goal"]:
-                ou.OMPL_ERROR(f"{name}: the start lies in a blocked cell of the C-space grid")
-                return _S.INVALID_START, "start is blocked on the C-space grid"
-            if fails["goal"] and not fails["start"]:
-                ou.OMPL_ERROR(f"{name}: the goal lies in a blocked cell of the C-space grid")
-                return _S.INVALID_GOAL, "goal is blocked on the C-space grid"
-            return _S.INFEASIBLE, "no start/goal pair has a path"
-        verified, length, poses, res, why = best
-        self.last_result = res
-        path = self._path_geometric(poses)
-        if verified:
-            pdef.addSolutionPath(path, False, 0.0, name)
-            return _S.EXACT_SOLUTION, ""
-        ou.OMPL_WARN(f"{name}: approximate solution: the best path so far is not verified collision-free "
-                     f"({why})")
-        pdef.addSolutionPath(path, True, 0.0, name)
-        return _S.APPROXIMATE_SOLUTION, why
-
-    def _path(self, grid: Any, res: Any, s: Pose3, g: Pose3, s_snap: Pose3 | None,
-              g_snap: Pose3 | None) -> tuple[list[Pose3], bool, str]:
+    def _poses(self, grid: Any, res: Any, s: Pose3, g: Pose3, s_snap: Pose3 | None,
+               g_snap: Pose3 | None) -> list[Pose3]:
         uv = path_uv_of(res)
         if uv.shape[0] == 0:
             raise MnhsError("the search returned an empty path")
@@ -300,50 +484,51 @@ class GridPlanner(ob.Planner):
             pts.insert(0, s[:2])
         if g_snap is not None:
             pts.append(g[:2])
-        poses = turn_and_drive(drop_collinear(pts), s[2], g[2])
-        space = self._si.getStateSpace()
-        states = [se2_state(space, *p) for p in poses]
-        for i, (a, b) in enumerate(zip(states, states[1:])):
-            if not self._si.checkMotion(a, b):
-                return poses, False, f"si.checkMotion rejects segment {i} of {len(states) - 1}"
-        if not getattr(res, "certain", True):
-            return poses, True, "not certain on the grid, but every segment passes si.checkMotion"
-        return poses, True, ""
+        return turn_and_drive(drop_collinear(pts), s[2], g[2])
 
     def planner_data(self) -> ob.PlannerData:
-        """The last solve's graph as an ``ob.PlannerData`` that owns its states.
+        """The last solve's final leaf graph as an ``ob.PlannerData`` that owns its states.
 
-        OMPL's ``getPlannerData`` cannot be overridden from Python with these bindings (see ``spaces``), so
-        this is a separate method. Vertices and edges are the final leaf graph when the search result has
-        ``leaf_graph = (centres_uv (n x 2), edges (m x 2 int))``, else the solution path; states are at
-        the cells' centres (yaw 0); for a path the first vertex is marked as start and the last as goal.
+        OMPL's ``getPlannerData`` cannot be overridden from Python with these bindings (docs), so this is a
+        separate method. Vertices are the leaf cells of the last search's cell map (states at their
+        centres) and edges join adjacent leaves; without a cell map (flat searches) the vertices and edges
+        are the solution path's. The path's first and last states are the start and goal vertices.
         """
         pd = ob.PlannerData(self._si)
         res = self.last_result
         if res is None:
             return pd
         grid = self.cell_source()
-        graph = getattr(res, "leaf_graph", None)
-        if graph is not None:
-            nodes = np.asarray(graph[0], dtype=float).reshape(-1, 2)
-            edges = np.asarray(graph[1], dtype=np.int64).reshape(-1, 2)
-        else:
-            nodes = np.asarray(res.path_uv, dtype=float).reshape(-1, 2)
-            edges = np.c_[np.arange(len(nodes) - 1), np.arange(1, len(nodes))]
         space = self._si.getStateSpace()
+        cmap = getattr(res, "cellmap", None)
+        uv = path_uv_of(res)
+        if cmap is not None:
+            ids = cmap.leaf_ids()
+            cx = cmap.x0[ids] + 0.5 * cmap.w[ids]
+            cy = cmap.y0[ids] + 0.5 * cmap.h[ids]
+            index = {int(c): k for k, c in enumerate(ids)}
+            edges = [(index[int(a)], index[int(b)]) for a in ids for b in cmap.neighbors(int(a))
+                     if int(b) in index and int(a) < int(b)]
+            nodes = np.c_[cx, cy]
+        else:
+            nodes = uv
+            edges = [(k, k + 1) for k in range(len(nodes) - 1)]
         xs, ys = grid.from_units(nodes[:, 0], nodes[:, 1])
-        states = [se2_state(space, float(x), float(y)) for x, y in zip(np.atleast_1d(xs), np.atleast_1d(ys))]
-        ids = []
-        for i, st in enumerate(states):
-            v = ob.PlannerDataVertex(st)
-            if graph is None and i == 0:
-                ids.append(pd.addStartVertex(v))
-            elif graph is None and i == len(states) - 1:
-                ids.append(pd.addGoalVertex(v))
-            else:
-                ids.append(pd.addVertex(v))
+        # a PlannerDataVertex points at its state until decoupleFromPlanner() copies it: keep them alive
+        states = [new_state(space, float(x), float(y)) for x, y in zip(np.atleast_1d(xs), np.atleast_1d(ys))]
+        vid = [pd.addVertex(ob.PlannerDataVertex(st)) for st in states]
         for a, b in edges:
-            pd.addEdge(ids[int(a)], ids[int(b)])
+            pd.addEdge(vid[a], vid[b])
+        (sx, sy), (gx, gy) = grid.from_units(uv[0, 0], uv[0, 1]), grid.from_units(uv[-1, 0], uv[-1, 1])
+        ends = [new_state(space, float(sx), float(sy)), new_state(space, float(gx), float(gy))]
+        s_id = pd.addStartVertex(ob.PlannerDataVertex(ends[0]))
+        g_id = pd.addGoalVertex(ob.PlannerDataVertex(ends[1]))
+        if cmap is not None:
+            pd.addEdge(s_id, vid[index[int(cmap.leaf_at(float(uv[0, 0]), float(uv[0, 1])))]])
+            pd.addEdge(vid[index[int(cmap.leaf_at(float(uv[-1, 0]), float(uv[-1, 1])))]], g_id)
+        else:
+            pd.addEdge(s_id, vid[0])
+            pd.addEdge(vid[-1], g_id)
         pd.decoupleFromPlanner()  # PlannerData copies the states: ours may be freed now
         return pd
 
@@ -353,7 +538,7 @@ class GridPlanner(ob.Planner):
         path = og.PathGeometric(self._si)
         space = self._si.getStateSpace()
         for p in poses:
-            path.append(se2_state(space, *p))
+            path.append(new_state(space, *p))
         return path
 
 
@@ -364,10 +549,6 @@ def path_uv_of(res: Any) -> np.ndarray:
     if getattr(res, "cells", None) is not None:
         return np.asarray(res.cells, dtype=float).reshape(-1, 2) + 0.5
     raise MnhsError(f"search result {type(res).__name__} has neither path_uv nor cells")
-
-
-def _pose(state: Any) -> Pose3:
-    return (float(state.getX()), float(state.getY()), float(state.getYaw()))
 
 
 def _res_tag(resolution: float | None) -> str:
@@ -384,6 +565,7 @@ class HMNHS(GridPlanner):
                                                                     chunk=int(chunk))
         self.alpha, self.beta, self.chunk = self.params.alpha, self.params.beta, self.params.chunk
         kw.setdefault("name", f"HMNHS[{self.params.tag()}{_res_tag(resolution)}]")
+        kw.setdefault("chunk", self.params.chunk)
         super().__init__(si, resolution=resolution, world=world, **kw)
 
     def run_search(self, grid, start_uv, goal_uv, stop):

@@ -42,7 +42,10 @@ _pinned: set[int] = set()
 
 
 def pin(obj: Any) -> Any:
-    """Make a binding wrapper immortal so that it never frees the C++ object it points at (see above)."""
+    """Make a binding wrapper immortal so that it never frees the C++ object it points at (see above).
+
+    Pinned wrappers are reported by nanobind as leaks at interpreter exit: the planners read start states
+    with ``planner_start_states`` instead, which needs no pin."""
     if id(obj) not in _pinned:
         ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
         _pinned.add(id(obj))
@@ -56,6 +59,89 @@ def start_states(pdef: ob.ProblemDefinition) -> list[tuple[float, float, float]]
         s = pin(pdef.getStartState(i))
         out.append((s.getX(), s.getY(), s.getYaw()))
     return out
+
+
+def planner_start_states(planner: ob.Planner) -> list[tuple[float, float, float]]:
+    """(x, y, yaw) of every *valid* start state of the planner's problem, read safely.
+
+    ``Planner.getPlannerInputStates().nextStart()`` is bound with ``rv_policy::reference_internal``: its
+    wrapper does not own the state, so nothing needs pinning (unlike ``pdef.getStartState(i)``) and
+    nothing is left for nanobind to report at exit. Like OMPL's own planners it skips (and logs) start
+    states that are out of bounds or invalid."""
+    pis = planner.getPlannerInputStates()
+    pis.update()
+    pis.restart()
+    get = pose_getter(planner.getSpaceInformation().getStateSpace())
+    out = []
+    while True:
+        s = pis.nextStart()
+        if s is None:
+            break
+        out.append(get(s))
+    pis.restart()
+    return out
+
+
+SUPPORTED_SPACES = "ob.SE2StateSpace or ob.RealVectorStateSpace(2)"
+
+
+def check_planar(space: Any, who: str) -> None:
+    """TypeError naming the supported spaces unless ``space`` is SE2 or a 2-D real vector space."""
+    if isinstance(space, ob.SE2StateSpace):
+        return
+    if isinstance(space, ob.RealVectorStateSpace) and space.getDimension() == 2:
+        return
+    dim = f" of dimension {space.getDimension()}" if hasattr(space, "getDimension") else ""
+    raise TypeError(f"{who} plans in {SUPPORTED_SPACES}; got {type(space).__name__}{dim}")
+
+
+def is_se2(space: Any) -> bool:
+    return isinstance(space, ob.SE2StateSpace)
+
+
+def planar_bounds(space: Any) -> tuple[float, float, float, float]:
+    """(x0, y0, x1, y1) of an SE2 or 2-D real vector space."""
+    b = space.getBounds()
+    return (float(b.low[0]), float(b.low[1]), float(b.high[0]), float(b.high[1]))
+
+
+def pose_getter(space: Any):
+    """``get(state) -> (x, y, yaw)`` for the space's states (yaw 0 in R^2)."""
+    if is_se2(space):
+        return lambda s: (float(s.getX()), float(s.getY()), float(s.getYaw()))
+    return lambda s: (float(s[0]), float(s[1]), 0.0)
+
+
+def state_setter(space: Any):
+    """``put(state, x, y, yaw)`` for the space's states (yaw ignored in R^2)."""
+    if is_se2(space):
+        def put_se2(s: Any, x: float, y: float, yaw: float = 0.0) -> None:
+            s.setXY(float(x), float(y))
+            s.setYaw(float(math.remainder(yaw, 2.0 * math.pi)))
+        return put_se2
+
+    def put_r2(s: Any, x: float, y: float, yaw: float = 0.0) -> None:
+        s[0] = float(x)
+        s[1] = float(y)
+    return put_r2
+
+
+def new_state(space: Any, x: float, y: float, yaw: float = 0.0) -> Any:
+    """A new state of an SE2 or R^2 space, owned by its Python wrapper (OMPL copies it where it stores it)."""
+    s = space.allocState()
+    state_setter(space)(s, x, y, yaw)
+    return s
+
+
+def validity_step(si: ob.SpaceInformation) -> float:
+    """Planar distance between two states ``si.checkMotion`` checks (OMPL's longest valid segment).
+
+    For SE2 OMPL applies the fraction to the R2 component's own extent (see ``set_motion_resolution``)."""
+    space = si.getStateSpace()
+    frac = float(si.getStateValidityCheckingResolution())
+    if is_se2(space):
+        return frac * float(space.getSubspace(0).getMaximumExtent())
+    return frac * float(space.getMaximumExtent())
 
 
 def se2_state(space: ob.StateSpace, x: float, y: float, yaw: float = 0.0) -> Any:

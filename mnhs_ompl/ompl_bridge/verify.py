@@ -1,0 +1,128 @@
+"""What the grid planners promise about a path, checked with the user's own OMPL objects (issue 12).
+
+A grid path is only a proposal: every status the planners return is decided here, with the problem's
+``SpaceInformation`` and goal, never with the grid.
+
+- EXACT: every segment passes ``si.checkMotion`` and the last state satisfies the goal (``isSatisfied``,
+  so a goal threshold is honoured: the path is cut at the first state along it that satisfies the goal).
+- APPROXIMATE: a *valid* path (every segment passes ``si.checkMotion``) that stops at the state of the
+  valid prefix nearest to the goal; its solution difference is ``goal.distanceGoal`` of that state.
+
+Poses are ``(x, y, yaw)``; in R^2 the yaw is ignored. Segments are sampled at OMPL's own validity step
+(``spaces.validity_step``) when a point along them is needed.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import ompl.base as ob
+
+from mnhs_ompl.ompl_bridge.spaces import new_state, pose_getter, validity_step
+
+Pose3 = tuple[float, float, float]
+
+
+@dataclass
+class Prefix:
+    """The valid part of a proposed path: ``poses`` (every motion valid), and where it broke."""
+
+    poses: list[Pose3]
+    broken_segment: int | None = None  # index of the first segment si.checkMotion rejects
+    invalid_pose: Pose3 | None = None  # the first invalid state found along that segment
+
+
+class PathVerifier:
+    """``si.checkMotion`` / goal tests on pose lists (see the module docstring)."""
+
+    def __init__(self, si: ob.SpaceInformation):
+        self.si = si
+        self.space = si.getStateSpace()
+        self.get = pose_getter(self.space)
+        self.step = max(validity_step(si), 1e-9)
+        self._tmp = self.space.allocState()
+
+    def state(self, p: Pose3) -> Any:
+        return new_state(self.space, *p)
+
+    def valid(self, p: Pose3) -> bool:
+        s = self.state(p)
+        return bool(self.si.satisfiesBounds(s) and self.si.isValid(s))
+
+    def motion(self, p: Pose3, q: Pose3) -> bool:
+        return bool(self.si.checkMotion(self.state(p), self.state(q)))
+
+    def along(self, p: Pose3, q: Pose3) -> list[Pose3]:
+        """Poses along the motion p -> q (OMPL's interpolation) every validity step, q included."""
+        a, b = self.state(p), self.state(q)
+        d = math.hypot(q[0] - p[0], q[1] - p[1])
+        n = max(1, math.ceil(d / self.step))
+        out = []
+        for i in range(1, n + 1):
+            self.space.interpolate(a, b, i / n, self._tmp)
+            out.append(self.get(self._tmp))
+        return out
+
+    def first_broken(self, poses: list[Pose3]) -> int | None:
+        """Index of the first segment ``si.checkMotion`` rejects (None: the path is valid)."""
+        for i, (p, q) in enumerate(zip(poses, poses[1:])):
+            if not self.motion(p, q):
+                return i
+        return None
+
+    def valid_prefix(self, poses: list[Pose3]) -> Prefix:
+        """The longest valid beginning of ``poses`` (it may end inside the first broken segment)."""
+        if not poses or not self.valid(poses[0]):
+            return Prefix([])
+        i = self.first_broken(poses)
+        if i is None:
+            return Prefix(list(poses))
+        keep = list(poses[: i + 1])
+        p, q = poses[i], poses[i + 1]
+        pts = self.along(p, q)
+        bad = next((k for k, x in enumerate(pts) if not self.valid(x)), None)
+        invalid = pts[bad] if bad is not None else None
+        last = (bad if bad is not None else len(pts)) - 1
+        # a point before the first invalid sample; checkMotion samples differently, so re-check
+        while last >= 0 and not self.motion(p, pts[last]):
+            last -= 1
+        if last >= 0:
+            keep.append(pts[last])
+        return Prefix(keep, i, invalid)
+
+    def cut_at_goal(self, poses: list[Pose3], goal: Any) -> list[Pose3] | None:
+        """``poses`` up to the first state that satisfies ``goal`` (None when none does)."""
+        if not poses:
+            return None
+        if goal.isSatisfied(self.state(poses[0])):
+            return [poses[0]]
+        for i, (p, q) in enumerate(zip(poses, poses[1:])):
+            for x in self.along(p, q):
+                if goal.isSatisfied(self.state(x)):
+                    if x == q or self.motion(p, x):
+                        return list(poses[: i + 1]) + [x]
+                    return list(poses[: i + 2])
+        return None
+
+    def nearest_to_goal(self, poses: list[Pose3], goal: Any) -> tuple[list[Pose3], float]:
+        """A valid path's beginning that ends at its state nearest to the goal, and that distance."""
+        best = (goal.distanceGoal(self.state(poses[0])), 0, None)
+        for i, (p, q) in enumerate(zip(poses, poses[1:])):
+            for x in self.along(p, q):
+                d = goal.distanceGoal(self.state(x))
+                if d < best[0]:
+                    best = (d, i, x)
+        d, i, x = best
+        if x is None:
+            return [poses[0]], float(d)
+        out = list(poses[: i + 1])
+        if x != poses[i + 1] and not self.motion(poses[i], x):
+            x = poses[i + 1]
+            d = goal.distanceGoal(self.state(x))
+        out.append(x)
+        return out, float(d)
+
+
+def planar_length(poses: list[Pose3]) -> float:
+    return float(sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(poses, poses[1:])))

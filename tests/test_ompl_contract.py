@@ -1,0 +1,350 @@
+"""HMNHS as a drop-in OMPL planner with the user's own validity checker (issue 12): one test per row of the
+issue's table, each with a checker the test writes itself (plain Python or python-fcl, tests/ompl_helpers.py),
+asserting OMPL's contract rather than this project's conventions.
+"""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import ompl.base as ob
+import ompl.geometric as og
+import pytest
+from ompl_helpers import (
+    DOOR,
+    DOOR_BOXES,
+    FENCE,
+    FENCE_BOXES,
+    ROOM,
+    ROOM_BOXES,
+    SERPENT,
+    SERPENT_BOXES,
+    SLALOM,
+    SLALOM_BOXES,
+    FclBoxChecker,
+    PyBoxChecker,
+    path_is_valid,
+    path_xy,
+    user_setup,
+)
+
+from mnhs_ompl.ompl_bridge import HMNHS
+from mnhs_ompl.ompl_bridge.lazygrid import LazyValidityGrid
+
+HERE = Path(__file__).resolve().parent
+S = ob.PlannerStatus
+#: the time-limit contract: a solve returns within its limit plus this
+SLACK = 0.05
+CHECKERS = [PyBoxChecker, FclBoxChecker]
+
+
+def _hmnhs(bounds, boxes, start, goal, checker=PyBoxChecker, delay=0.0, **kw):
+    chk = checker(boxes, 0.25, bounds, delay=delay)
+    ss, state = user_setup(bounds, chk, start, goal, **kw)
+    planner = HMNHS(ss.getSpaceInformation())
+    ss.setPlanner(planner)
+    return ss, planner, chk, state
+
+
+# -- row 1: default settings, own checker, ss.solve(1.0) returns about 1 s later -----------------------
+
+@pytest.mark.parametrize("checker", CHECKERS)
+def test_first_solve_returns_within_its_time_limit_even_with_a_slow_checker(checker):
+    """A checker of 0.2 ms per call: reading the whole 71 x 71 default grid would take 1 s, the 1000 x
+    1000 grid of the old default 200 s. Every solve, the first included, ends within its limit."""
+    ss, planner, chk, _ = _hmnhs(SERPENT, SERPENT_BOXES, (2, 2), (28, 28), checker, delay=2e-4)
+    ss.setup()  # SimpleSetup.solve runs it before starting the clock, as OMPL's planners expect
+    for limit in (0.3, 0.3, 0.5):
+        t = time.perf_counter()
+        st = ss.solve(limit)
+        assert time.perf_counter() - t <= limit + SLACK + 0.02, st.asString()  # + SimpleSetup's own work
+        assert planner.last_info["time_s"] <= limit + SLACK
+        if ss.haveSolutionPath():
+            assert path_is_valid(ss)
+
+
+def test_direct_planner_solve_without_setup_keeps_the_limit():
+    chk = PyBoxChecker(ROOM_BOXES, 0.25, ROOM, delay=2e-4)
+    ss, _ = user_setup(ROOM, chk, (1, 1), (19, 19))
+    si = ss.getSpaceInformation()
+    planner = HMNHS(si)
+    planner.setProblemDefinition(ss.getProblemDefinition())
+    st = planner.solve(0.4)  # setup() runs first, outside the limit (as SimpleSetup.solve does)
+    assert planner.last_info["time_s"] <= 0.4 + SLACK, st.asString()
+
+
+def test_benchmark_first_run_keeps_the_limit(tmp_path):
+    """Under ompl.tools.Benchmark (setup once, clear() before every run) every run, the first included,
+    returns within 50 ms of the moment Benchmark's condition says stop. (Benchmark evaluates its condition
+    in a thread every 0.1 s, so that moment is itself up to 0.1 s late, for every planner.)"""
+    script = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(HERE)!r})
+        import ompl.tools as ot, ompl.util as ou
+        from ompl_helpers import PyBoxChecker, user_setup, SERPENT, SERPENT_BOXES
+        from mnhs_ompl.ompl_bridge import HMNHS
+        ou.setLogLevel(ou.LOG_WARN)
+        chk = PyBoxChecker(SERPENT_BOXES, 0.25, SERPENT, delay=2e-4)
+        ss, _ = user_setup(SERPENT, chk, (2, 2), (28, 28))
+        bm = ot.Benchmark(ss, "serpent")
+        p = HMNHS(ss.getSpaceInformation())
+        lat = []
+        bm.setPostRunEvent(lambda planner, run: lat.append(p.last_info.get("stop_latency_s", 0.0)))
+        bm.addPlanner(p)
+        bm.benchmark(ot.Request(0.3, 1024.0, 3, 0.05, False, False, False))
+        bm.saveResultsToFile({str(tmp_path / 'b.log')!r})
+        print("latency", max(lat), len(lat))
+        del bm
+    """)
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    lines = (tmp_path / "b.log").read_text().splitlines()
+    at = next(i for i, x in enumerate(lines) if x.endswith("properties for each run"))
+    props = lines[at + 1:at + 1 + int(lines[at].split()[0])]
+    col = props.index("time REAL")
+    start = at + 1 + len(props)
+    assert lines[start] == "3 runs"
+    times = [float(row.split(";")[col]) for row in lines[start + 1:start + 4]]
+    assert len(times) == 3 and max(times) <= 0.3 + 0.1 + 0.25, times  # was 1.17 s for 0.5 s
+    lat = proc.stdout.split("latency")[-1].split()
+    assert int(lat[1]) == 3 and float(lat[0]) <= SLACK, proc.stdout
+
+
+# -- row 2: a status that converts to True means a valid path ------------------------------------------
+
+@pytest.mark.parametrize("checker", CHECKERS)
+@pytest.mark.parametrize("problem", ["slalom", "fence", "serpent"])
+@pytest.mark.parametrize("limit", [0.02, 0.1, 0.5])
+def test_every_returned_path_is_valid_and_approximate_reports_its_true_gap(checker, problem, limit):
+    bounds, boxes, start, goal = {
+        "slalom": (SLALOM, SLALOM_BOXES, (1, 2.5), (39, 2.5)),
+        "fence": (FENCE, FENCE_BOXES, (5, 2), (15, 2)),
+        "serpent": (SERPENT, SERPENT_BOXES, (2, 2), (28, 28)),
+    }[problem]
+    ss, planner, chk, state = _hmnhs(bounds, boxes, start, goal, checker)
+    ss.setup()
+    st = ss.solve(limit)
+    if st.getStatus() in (S.EXACT_SOLUTION, S.APPROXIMATE_SOLUTION):
+        assert path_is_valid(ss)
+        end = path_xy(ss)[-1]
+        gap = math.hypot(end[0] - goal[0], end[1] - goal[1])
+        pdef = ss.getProblemDefinition()
+        if st.getStatus() == S.EXACT_SOLUTION:
+            assert pdef.getGoal().isSatisfied(state((*end, 0.0)))
+        else:  # the difference is the goal's own distance of the last state (SE2: yaw included)
+            path = ss.getSolutionPath()
+            d = pdef.getGoal().distanceGoal(path.getState(path.getStateCount() - 1))
+            assert gap > 0 and pdef.getSolutionDifference() == pytest.approx(d, rel=1e-6, abs=1e-9)
+    else:
+        assert st.getStatus() == S.TIMEOUT and not ss.haveSolutionPath()
+
+
+# -- row 3: a door that checkMotion accepts is not INFEASIBLE -------------------------------------------
+
+@pytest.mark.parametrize("checker", CHECKERS)
+def test_a_door_finer_than_the_default_grid_is_found_not_declared_infeasible(checker):
+    ss, planner, chk, state = _hmnhs(DOOR, DOOR_BOXES, (2, 2), (18, 18), checker)
+    si = ss.getSpaceInformation()
+    hand = [state(p) for p in ((2, 2, 0), (10, 10, 0), (18, 18, 0))]
+    assert all(si.checkMotion(a, b) for a, b in zip(hand, hand[1:]))  # the door is passable
+    ss.setup()
+    r0 = planner.cell_source().resolution
+    assert r0 > 0.64 / 4  # the default grid: C-space door 0.14 m, narrower than a cell
+    st = ss.solve(10.0)
+    assert st.getStatus() == S.EXACT_SOLUTION, st.asString()
+    assert path_is_valid(ss)
+    assert planner.last_info.get("halvings", 0) >= 1 and planner.last_info["resolution"] < r0
+
+
+def test_a_closed_wall_is_never_infeasible_from_a_sampled_checker():
+    """No door at all: a grid read from a checker proves nothing, so the planner keeps halving until the
+    limit and answers TIMEOUT (docs/ompl-bridge.md, "When INFEASIBLE")."""
+    ss, planner, _, _ = _hmnhs(DOOR, [(9.8, 0.0, 10.2, 20.0)], (2, 2), (18, 18))
+    ss.setup()
+    st = ss.solve(1.0)
+    assert st.getStatus() == S.TIMEOUT and not ss.haveSolutionPath()
+    assert planner.last_info.get("halvings", 0) >= 1
+
+
+# -- row 4: planner.solve(1.0), the idiom of OMPL's demos ----------------------------------------------
+
+def test_planner_solve_with_a_float_and_with_a_ptc():
+    ss, planner, _, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19))
+    planner.setProblemDefinition(ss.getProblemDefinition())
+    assert planner.solve(1.0).getStatus() == S.EXACT_SOLUTION
+    planner.clear()
+    ss.getProblemDefinition().clearSolutionPaths()
+    assert planner.solve(ob.timedPlannerTerminationCondition(1.0)).getStatus() == S.EXACT_SOLUTION
+    assert path_is_valid(ss)
+
+
+# -- row 5: successive solves continue; clear() resets ----------------------------------------------------
+
+def test_successive_short_solves_continue_where_the_last_one_stopped():
+    """Each solve may call the checker 400 times (a termination condition counting the calls, so the test
+    does not depend on the machine's speed): one solve cannot finish the serpentine; successive ones keep
+    what the previous ones learned (same grid, knowledge only grows) and reach an exact path."""
+    ss, planner, chk, _ = _hmnhs(SERPENT, SERPENT_BOXES, (2, 2), (28, 28))
+    ss.setup()
+
+    def budget(n):
+        end = chk.calls + n
+        return ob.PlannerTerminationCondition(lambda: chk.calls >= end)
+
+    known, statuses, grid = [], [], planner.cell_source()
+    for _ in range(40):
+        st = ss.solve(budget(400))
+        statuses.append(st.getStatus())
+        assert planner.cell_source() is grid
+        known.append(grid.known_count)
+        if st.getStatus() == S.EXACT_SOLUTION:
+            break
+    assert statuses[0] != S.EXACT_SOLUTION  # the budget is too short to finish at once
+    assert statuses[-1] == S.EXACT_SOLUTION and path_is_valid(ss)
+    assert len(statuses) >= 3 and known == sorted(known)
+    n = chk.calls
+    assert ss.solve(budget(400)).getStatus() == S.EXACT_SOLUTION  # finished: the next solve returns it
+    assert chk.calls - n < 400
+    ss.clear()
+    assert planner.cell_source().known_count < known[-1]  # clear(): back to what setup() sampled
+
+
+# -- row 6: RealVectorStateSpace(2), and a clear error for other spaces ----------------------------------
+
+@pytest.mark.parametrize("checker", CHECKERS)
+def test_real_vector_space_2(checker):
+    ss, planner, chk, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19), checker, space="r2")
+    assert isinstance(ss.getSpaceInformation().getStateSpace(), ob.RealVectorStateSpace)
+    assert ss.solve(2.0).getStatus() == S.EXACT_SOLUTION
+    assert path_is_valid(ss)
+    assert path_xy(ss)[-1] == pytest.approx((19, 19))
+
+
+def test_other_spaces_are_refused_naming_the_supported_ones():
+    for space in (ob.SE3StateSpace(), ob.RealVectorStateSpace(3), ob.SO2StateSpace()):
+        with pytest.raises(TypeError, match=r"ob.SE2StateSpace or ob.RealVectorStateSpace\(2\)"):
+            HMNHS(ob.SpaceInformation(space))
+
+
+# -- row 7: a Python GoalRegion that is not sampleable ------------------------------------------------------
+
+def test_a_python_goal_region_that_cannot_be_sampled():
+    ss, planner, chk, state = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19))
+    si = ss.getSpaceInformation()
+
+    class Corner(ob.GoalRegion):  # the top-right 2 m square, known only through distanceGoal
+        def __init__(self, si):
+            super().__init__(si)
+            self.setThreshold(0.0)
+
+        def distanceGoal(self, s):
+            return math.hypot(max(17.0 - s.getX(), 0.0), max(17.0 - s.getY(), 0.0))
+
+        def isSatisfied(self, s, *dist):
+            return s.getX() >= 17.0 and s.getY() >= 17.0
+
+    goal = Corner(si)
+    ss.setGoal(goal)
+    st = ss.solve(2.0)
+    assert st.getStatus() == S.EXACT_SOLUTION, st.asString()
+    assert path_is_valid(ss)
+    end = path_xy(ss)[-1]
+    assert end[0] >= 17.0 and end[1] >= 17.0
+
+
+# -- row 8: a goal threshold is honoured ---------------------------------------------------------------------
+
+def test_goal_threshold_ends_the_path_at_the_threshold():
+    ss0, _, _, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19))
+    assert ss0.solve(2.0).getStatus() == S.EXACT_SOLUTION
+    full = ss0.getSolutionPath().length()
+    ss, planner, chk, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19), threshold=2.0)
+    assert ss.solve(2.0).getStatus() == S.EXACT_SOLUTION
+    path = ss.getSolutionPath()
+    goal = ss.getProblemDefinition().getGoal()
+    d = goal.distanceGoal(path.getState(path.getStateCount() - 1))  # SE2 distance: yaw counts too
+    # where the path first enters the threshold ball (sampled at OMPL's validity step), not at its centre
+    assert 2.0 - 0.6 < d <= 2.0
+    assert ss.getSolutionPath().length() < full - 1.5
+
+
+# -- row 9: specs say what the planner does -------------------------------------------------------------------
+
+def test_specs_are_truthful():
+    ss, planner, _, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19))
+    assert planner.specs["approximateSolutions"] is True
+    assert planner.specs["optimizingPaths"] is False
+    # the bindings do not expose OMPL's PlannerSpecs (documented in docs/ompl-bridge.md)
+    with pytest.raises(TypeError):
+        planner.getSpecs()
+
+
+# -- the optimization objective ----------------------------------------------------------------------------------
+
+def test_path_length_objective_is_accepted_and_others_are_refused_at_setup():
+    ss, planner, _, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19))
+    si = ss.getSpaceInformation()
+    ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+    assert ss.solve(2.0).getStatus() == S.EXACT_SOLUTION
+    ss2, planner2, _, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19))
+    ss2.setOptimizationObjective(ob.StateCostIntegralObjective(ss2.getSpaceInformation(), True))
+    with pytest.raises(ValueError, match="path length only.*StateCostIntegralObjective"):
+        ss2.setup()
+
+
+# -- row 11: a script that plans with HMNHS and exits is as quiet as one with RRT* ----------------------------
+
+def test_a_user_script_exits_quietly_like_rrtstar():
+    script = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(HERE)!r})
+        import ompl.geometric as og, ompl.util as ou
+        from ompl_helpers import PyBoxChecker, user_setup, ROOM, ROOM_BOXES
+        from mnhs_ompl.ompl_bridge import HMNHS
+        ou.setLogLevel(ou.LOG_NONE)
+        ss, state = user_setup(ROOM, PyBoxChecker(ROOM_BOXES, 0.25, ROOM), (1, 1), (19, 19))
+        si = ss.getSpaceInformation()
+        ss.setPlanner(HMNHS(si) if sys.argv[1] == "hmnhs" else og.RRTstar(si))
+        for _ in range(3):
+            print(ss.solve(0.5).asString())
+            ss.clear()
+    """)
+    out = {}
+    for which in ("rrtstar", "hmnhs"):
+        proc = subprocess.run([sys.executable, "-c", script, which], capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        out[which] = proc
+    assert out["hmnhs"].stdout.splitlines() == ["Exact solution"] * 3
+    assert out["hmnhs"].stderr == out["rrtstar"].stderr == ""
+
+
+# -- row 12: planner data --------------------------------------------------------------------------------------------
+
+def test_planner_data_holds_the_final_leaf_graph():
+    ss, planner, _, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19))
+    assert ss.solve(2.0).getStatus() == S.EXACT_SOLUTION
+    pd = planner.planner_data()
+    cmap = planner.last_result.cellmap
+    assert pd.numVertices() == cmap.n_leaves + 2  # every leaf, plus the start and goal vertices
+    assert pd.numEdges() > cmap.n_leaves  # adjacency of the leaves (a connected map has >= n - 1)
+    assert pd.numStartVertices() == 1 and pd.numGoalVertices() == 1
+
+
+# -- the lazy map: a query checks a small fraction of the unit cells ---------------------------------------------
+
+def test_a_query_checks_a_small_fraction_of_the_cells():
+    ss, planner, chk, _ = _hmnhs(SERPENT, SERPENT_BOXES, (2, 2), (28, 28))
+    ss.setup()
+    grid = planner.cell_source()
+    assert isinstance(grid, LazyValidityGrid)
+    sampled = grid.known_count
+    assert sampled <= 0.1 * grid.nx * grid.ny  # setup: the grayness samples of the coarse cells
+    n = chk.calls
+    assert ss.solve(5.0).getStatus() == S.EXACT_SOLUTION
+    assert planner.last_info["known_fraction"] < 0.5
+    assert planner.last_info["solve_checks"] == grid.known_count - sampled
+    assert chk.calls - n >= planner.last_info["solve_checks"]  # the rest: si.checkMotion of the paths
