@@ -12,13 +12,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
+
+from mnhs_ompl.cli.options import add_planner_argument
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("sim", help="plan, then drive the path with a differential-drive robot in pybullet")
     p.add_argument("world", help="bundled world name or world file")
-    p.add_argument("--planner", default="hmnhs", help="planner to take the path from (default: hmnhs)")
+    add_planner_argument(p)
     p.add_argument("--time-limit", type=float, default=5.0, metavar="S",
                    help="planning time limit in seconds (default: 5)")
     p.add_argument("--path", metavar="FILE.json", help="drive the waypoints in this file instead of planning")
@@ -68,11 +71,18 @@ def run(args: argparse.Namespace) -> int:
     from mnhs_ompl.errors import MnhsError
     from mnhs_ompl.worlds import load_world
 
+    from mnhs_ompl.registry import planner_key
+
+    if not args.path:
+        planner_key(args.planner)
     if args.time_limit is not None and not args.time_limit > 0:
         raise MnhsError(f"--time-limit must be positive, got {args.time_limit}")
     if args.max_time is not None and not args.max_time > 0:
         raise MnhsError(f"--max-time must be positive, got {args.max_time}")
-    world = load_world(args.world, query=args.query)
+    from mnhs_sim.body import driven_world
+
+    # a point robot (Moving AI, radius 0) is driven, and planned for, as the default body
+    world, body_note = driven_world(load_world(args.world, query=args.query))
     outdir = Path(args.output)
     if outdir.exists() and not outdir.is_dir():
         raise MnhsError(f"-o/--output must be a directory, got the file {args.output!r}")
@@ -83,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
         label = "path"
         plan = {"source": str(args.path)}
     else:
-        from mnhs_ompl.planning import plan_world  # written on the planning branch; imported lazily
+        from mnhs_ompl.planning import plan_world
 
         outcome = plan_world(world, planner=args.planner, time_limit=args.time_limit)
         label = args.planner
@@ -98,8 +108,15 @@ def run(args: argparse.Namespace) -> int:
             return 1
         waypoints = [list(w) for w in outcome.waypoints]
 
+    from mnhs_sim.margin import margin_warning
     from mnhs_sim.render import GifRecorder, frame_interval, plot_execution
     from mnhs_sim.run import execute_path, ideal_time
+
+    warning = margin_warning(world, waypoints)  # said before driving: the robot may touch
+    if warning:
+        print(f"mnhs sim: warning: {warning}", file=sys.stderr, flush=True)
+    if body_note:
+        plan["body"] = body_note
 
     recorder = GifRecorder() if args.video else None
     frame_s = frame_interval(ideal_time(waypoints), recorder.max_frames) if recorder else None

@@ -38,8 +38,8 @@ from typing import Any
 
 import numpy as np
 
+from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.errors import MnhsError, SearchStopped
-from mnhs_ompl.grid import CSpaceGrid
 
 DEFAULT_SAMPLES = 16
 #: unit cells of the largest grid the planner builds (memory: ~13 bytes per cell)
