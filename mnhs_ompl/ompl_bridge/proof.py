@@ -39,20 +39,15 @@ def certainly_blocked(world: Any) -> np.ndarray | None:
     key = id(world)
     if key in _cache:
         return _cache[key]
-    from mnhs_ompl.worlds.raster import border_band, dilate_cells, rasterize_obstacles
+    from mnhs_ompl.worlds.raster import cspace_grid
 
     r_in = certain_radius(world) - math.sqrt(2.0) * world.resolution
-    out: np.ndarray | None
-    if world.grid_blocked is not None:  # obstacle squares are solid: usable even with r_in <= 0
-        out = dilate_cells(world.grid_blocked, max(r_in, 0.0) / world.resolution)
-        if world.walled and r_in > 0:
-            out |= border_band(world.shape, r_in / world.resolution)
-    elif r_in > 0:
-        out = rasterize_obstacles(world, r_in)
-        if world.walled:
-            out |= border_band(world.shape, r_in / world.resolution)
-    else:
-        out = None
+    out: np.ndarray | None = None
+    # a grid world's obstacle squares are solid, so they are certain even with r_in <= 0
+    if world.grid_blocked is not None or r_in > 0:
+        out = cspace_grid(world.shape, world.resolution, world.origin, max(r_in, 0.0),
+                          obstacles=world.obstacles, occupancy=world.grid_blocked,
+                          walled=world.walled).blocked
     _cache[key] = out
     return out
 
@@ -62,7 +57,9 @@ def proved_disconnected(world: Any, start: tuple[float, ...], goal: tuple[float,
     blocked = certainly_blocked(world)
     if blocked is None:
         return False
-    cells = [world.world_to_cell(p[0], p[1]) for p in (start, goal)]
     ny, nx = blocked.shape
-    (sx, sy), (gx, gy) = ((min(max(int(c[0]), 0), nx - 1), min(max(int(c[1]), 0), ny - 1)) for c in cells)
+    ox, oy = world.origin
+    r = world.resolution
+    (sx, sy), (gx, gy) = ((min(max(int(math.floor((p[0] - ox) / r)), 0), nx - 1),
+                           min(max(int(math.floor((p[1] - oy) / r)), 0), ny - 1)) for p in (start, goal))
     return not reaches(np.ascontiguousarray(blocked), sx, sy, gx, gy)
