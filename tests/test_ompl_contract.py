@@ -162,11 +162,14 @@ def test_a_door_finer_than_the_default_grid_is_found_not_declared_infeasible(che
 
 def test_a_closed_wall_is_never_infeasible_from_a_sampled_checker():
     """No door at all: a grid read from a checker proves nothing, so the planner keeps halving until the
-    limit and answers TIMEOUT (docs/ompl-bridge.md, "When INFEASIBLE")."""
+    limit and answers with the best valid path towards the goal, or TIMEOUT (docs/ompl-bridge.md,
+    "When INFEASIBLE")."""
     ss, planner, _, _ = _hmnhs(DOOR, [(9.8, 0.0, 10.2, 20.0)], (2, 2), (18, 18))
     ss.setup()
     st = ss.solve(1.0)
-    assert st.getStatus() == S.TIMEOUT and not ss.haveSolutionPath()
+    assert st.getStatus() in (S.TIMEOUT, S.APPROXIMATE_SOLUTION), st.asString()
+    if st.getStatus() == S.APPROXIMATE_SOLUTION:
+        assert path_is_valid(ss) and all(x < 9.8 for x, _ in path_xy(ss))
     assert planner.last_info.get("halvings", 0) >= 1
 
 

@@ -26,7 +26,7 @@ fraction) of coarse cells, and exact unit cells where the path runs. The grid se
 The grid never proves anything about the continuous space (a centre sample misses thin obstacles and a
 free centre does not make the cell free): the planners verify every final path with ``si.checkMotion``.
 
-``stop`` (set by the planner during a solve) is polled every ``poll`` checks; when it fires, evaluation
+``stop`` (set by the planner during a solve) is polled every ``poll`` (16) checks; when it fires, evaluation
 raises ``SearchStopped`` with everything evaluated so far kept, so no solve exceeds its time limit
 because of the map.
 """
@@ -55,7 +55,7 @@ class LazyValidityGrid(CSpaceGrid):
 
     def __init__(self, valid: Callable[[float, float, float], bool], bounds: Sequence[float], *,
                  resolution: float | None = None, max_cells: int = 1000, samples: int = DEFAULT_SAMPLES,
-                 yaws: Sequence[float] = (0.0,), tile: int = 64, poll: int = 256):
+                 yaws: Sequence[float] = (0.0,), tile: int = 64, poll: int = 16):
         x0, y0, x1, y1 = (float(b) for b in bounds)
         if not (x1 > x0 and y1 > y0):
             raise ValueError(f"bounds must satisfy x0 < x1 and y0 < y1, got {tuple(bounds)}")
@@ -85,7 +85,10 @@ class LazyValidityGrid(CSpaceGrid):
         self._known = np.zeros((self._ny, self._nx), dtype=bool)
         self._sat = np.zeros((self._ny + 1, self._nx + 1), dtype=np.int64)
         self._dirty = self._ny  # first row of ``blocked`` whose summed-area rows are stale
-        self._samples: dict[tuple[int, int, int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self._ksat = np.zeros((self._ny + 1, self._nx + 1), dtype=np.int64)  # the same for ``known``
+        self._kdirty = self._ny
+        #: free fraction p of each sampled block's unknown part (see the module docstring)
+        self._p: dict[tuple[int, int, int, int], float] = {}
         #: number of calls of the user's checker so far
         self.checks = 0
         #: cells blocked by ``mark_blocked`` (their centre was valid)
@@ -134,7 +137,7 @@ class LazyValidityGrid(CSpaceGrid):
 
     @property
     def known_count(self) -> int:
-        return int(self._known.sum())
+        return int(self.known_count_in(0, 0, self._nx, self._ny))
 
     @property
     def known_fraction(self) -> float:
@@ -177,6 +180,7 @@ class LazyValidityGrid(CSpaceGrid):
             self.checks += calls
             self._blocked[by, bx] = out
             self._known[by, bx] = True
+            self._kdirty = min(self._kdirty, int(by.min()))
             if out.any():
                 self._dirty = min(self._dirty, int(by[out].min()))
 
@@ -249,6 +253,7 @@ class LazyValidityGrid(CSpaceGrid):
         self._known[iy, ix] = True
         self._blocked[iy, ix] = True
         self._dirty = min(self._dirty, iy)
+        self._kdirty = min(self._kdirty, iy)
         self.marked += 1
         return True
 
@@ -256,9 +261,9 @@ class LazyValidityGrid(CSpaceGrid):
         """An independent grid with the same knowledge (and the same checker)."""
         new = object.__new__(LazyValidityGrid)
         new.__dict__.update(self.__dict__)
-        for name in ("_blocked", "_known", "_sat"):
+        for name in ("_blocked", "_known", "_sat", "_ksat"):
             setattr(new, name, getattr(self, name).copy())
-        new._samples = dict(self._samples)
+        new._p = dict(self._p)
         new.stop = None
         return new
 
@@ -280,11 +285,8 @@ class LazyValidityGrid(CSpaceGrid):
     @property
     def sat(self) -> np.ndarray:  # type: ignore[override]
         """Summed-area table of the known blocked cells, brought up to date from the first changed row."""
-        y0 = self._dirty
-        if y0 < self._ny:
-            rows = np.cumsum(self._blocked[y0:], axis=1, dtype=np.int64)
-            np.cumsum(rows, axis=0, out=rows)
-            self._sat[y0 + 1:, 1:] = self._sat[y0, 1:] + rows
+        if self._dirty < self._ny:
+            self._table(self._blocked, self._sat, self._dirty)
             self._dirty = self._ny
         return self._sat
 
@@ -297,45 +299,55 @@ class LazyValidityGrid(CSpaceGrid):
         s = self.sat
         return s[y0 + h, x0 + w] - s[y0, x0 + w] - s[y0 + h, x0] + s[y0, x0]
 
+    @staticmethod
+    def _table(arr: np.ndarray, sat: np.ndarray, y0: int) -> None:
+        rows = np.cumsum(arr[y0:], axis=1, dtype=np.int64)
+        np.cumsum(rows, axis=0, out=rows)
+        sat[y0 + 1:, 1:] = sat[y0, 1:] + rows
+
+    def known_count_in(self, x0, y0, w, h):
+        """Known unit cells of block(s)."""
+        if self._kdirty < self._ny:
+            self._table(self._known, self._ksat, self._kdirty)
+            self._kdirty = self._ny
+        s = self._ksat
+        return s[y0 + h, x0 + w] - s[y0, x0 + w] - s[y0 + h, x0] + s[y0, x0]
+
     def grayness(self, x0, y0, w, h):
         """Eq. 3 for one block or arrays of blocks: exact where known, else estimated from samples."""
-        X0, Y0, W, H = np.broadcast_arrays(*(np.asarray(v, dtype=np.int64) for v in (x0, y0, w, h)))
-        out = np.empty(X0.shape, dtype=float)
-        for k in np.ndindex(X0.shape):
-            out[k] = self._block_gray(int(X0[k]), int(Y0[k]), int(W[k]), int(H[k]))
+        X0, Y0, W, H = (a.ravel() for a in np.broadcast_arrays(
+            *(np.asarray(v, dtype=np.int64) for v in (x0, y0, w, h))))
+        shape = np.broadcast(np.asarray(x0), np.asarray(y0), np.asarray(w), np.asarray(h)).shape
+        keys = list(zip(X0.tolist(), Y0.tolist(), W.tolist(), H.tolist()))
+        for key in keys:
+            if key not in self._p:
+                self._sample(*key)
+        p = np.array([self._p[k] for k in keys], dtype=float)
+        area = W * H
+        n_known = self.known_count_in(X0, Y0, W, H)
+        n_kb = self.blocked_count(X0, Y0, W, H)
+        out = np.where(n_known == area, 1.0 - n_kb / area, (n_known - n_kb + p * (area - n_known)) / area)
+        out = out.reshape(shape)
         return out if out.ndim else float(out)
 
-    def _samples_of(self, x0: int, y0: int, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
+    def _sample(self, x0: int, y0: int, w: int, h: int) -> None:
+        """Check the stratified samples of a block (or all of a small block) and keep its p."""
         key = (x0, y0, w, h)
-        got = self._samples.get(key)
-        if got is None:
-            m = max(1, int(round(math.sqrt(self.samples))))
-            rng = np.random.default_rng(key)
-            ex = np.linspace(0, w, min(m, w) + 1).astype(np.int64)
-            ey = np.linspace(0, h, min(m, h) + 1).astype(np.int64)
-            gx, gy = np.meshgrid(np.arange(len(ex) - 1), np.arange(len(ey) - 1))
-            lo_x, hi_x = ex[gx.ravel()], ex[gx.ravel() + 1]
-            lo_y, hi_y = ey[gy.ravel()], ey[gy.ravel() + 1]
-            ix = x0 + lo_x + (rng.random(lo_x.size) * (hi_x - lo_x)).astype(np.int64)
-            iy = y0 + lo_y + (rng.random(lo_y.size) * (hi_y - lo_y)).astype(np.int64)
-            got = (ix, iy)
-            self._samples[key] = got
-        return got
-
-    def _block_gray(self, x0: int, y0: int, w: int, h: int) -> float:
-        area = w * h
-        known = self._known[y0:y0 + h, x0:x0 + w]
-        n_known = int(known.sum())
-        if area <= self.samples or n_known == area:
+        if w * h <= self.samples:
             self.ensure(x0, y0, w, h)
-            return 1.0 - float(self._blocked[y0:y0 + h, x0:x0 + w].sum()) / area
-        ix, iy = self._samples_of(x0, y0, w, h)
+            self._p[key] = 1.0
+            return
+        m = max(1, int(round(math.sqrt(self.samples))))
+        rng = np.random.default_rng(key)
+        ex = np.linspace(0, w, min(m, w) + 1).astype(np.int64)
+        ey = np.linspace(0, h, min(m, h) + 1).astype(np.int64)
+        gx, gy = np.meshgrid(np.arange(len(ex) - 1), np.arange(len(ey) - 1))
+        lo_x, hi_x = ex[gx.ravel()], ex[gx.ravel() + 1]
+        lo_y, hi_y = ey[gy.ravel()], ey[gy.ravel() + 1]
+        ix = x0 + lo_x + (rng.random(lo_x.size) * (hi_x - lo_x)).astype(np.int64)
+        iy = y0 + lo_y + (rng.random(lo_y.size) * (hi_y - lo_y)).astype(np.int64)
         self._evaluate(ix, iy)
-        p = (int((~self._blocked[iy, ix]).sum()) + 0.5) / (ix.size + 1.0)
-        known = self._known[y0:y0 + h, x0:x0 + w]
-        n_known = int(known.sum())
-        known_free = n_known - int(self._blocked[y0:y0 + h, x0:x0 + w].sum())
-        return (known_free + p * (area - n_known)) / area
+        self._p[key] = (int((~self._blocked[iy, ix]).sum()) + 0.5) / (ix.size + 1.0)
 
     def trace_obstacles(self, ix: np.ndarray, iy: np.ndarray, radius: int) -> int:
         """Evaluate the outline of the blocked regions holding the blocked cells (ix, iy), within

@@ -202,6 +202,7 @@ class GridPlanner(ob.Planner):
         self._approx: list[Pose3] | None = None  # the valid prefix nearest to the goal so far
         self._approx_d = math.inf
         self._grid_checks = 0  # checker calls of grids dropped by halving
+        self._verifier: PathVerifier | None = None  # made at the first solve (the checker is set by then)
         if self._given_grid is None and self.world is None:
             # what a query learned from the checker is dropped; setup()'s map work is kept, so that every
             # Benchmark run (clear() before each) does the same work
@@ -312,7 +313,8 @@ class GridPlanner(ob.Planner):
         if pdef is None:
             return _S.ABORT, "no problem definition"
         self._check_objective()
-        self._verifier = PathVerifier(self._si)
+        if self._verifier is None:
+            self._verifier = PathVerifier(self._si)
         self._checks0 = self._grid_total()
 
         stop = _Stop(ptc)
@@ -430,7 +432,7 @@ class GridPlanner(ob.Planner):
             if lazy and grid.ensure_corridor(path_uv_of(res), margin=0, trace_radius=self.trace_radius) > 0:
                 continue  # the path crossed unknown cells: they are known now, search again
             poses = self._poses(grid, res, s, g, s_snap, g_snap)
-            pre = V.valid_prefix(poses)
+            pre = V.valid_prefix(poses, stop)
             self._offer(pre.poses, goal)
             if pre.broken_segment is None:
                 cut = V.cut_at_goal(poses, goal)

@@ -14,11 +14,13 @@ Poses are ``(x, y, yaw)``; in R^2 the yaw is ignored. Segments are sampled at OM
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import ompl.base as ob
 
+from mnhs_ompl.errors import SearchStopped
 from mnhs_ompl.ompl_bridge.spaces import new_state, pose_getter, validity_step
 
 Pose3 = tuple[float, float, float]
@@ -42,6 +44,8 @@ class PathVerifier:
         self.get = pose_getter(self.space)
         self.step = max(validity_step(si), 1e-9)
         self._tmp = self.space.allocState()
+        #: motions already accepted (so that a re-check after an interrupted solve costs nothing)
+        self.accepted: set[tuple[Pose3, Pose3]] = set()
 
     def state(self, p: Pose3) -> Any:
         return new_state(self.space, *p)
@@ -51,7 +55,12 @@ class PathVerifier:
         return bool(self.si.satisfiesBounds(s) and self.si.isValid(s))
 
     def motion(self, p: Pose3, q: Pose3) -> bool:
-        return bool(self.si.checkMotion(self.state(p), self.state(q)))
+        if (p, q) in self.accepted:
+            return True
+        ok = bool(self.si.checkMotion(self.state(p), self.state(q)))
+        if ok:
+            self.accepted.add((p, q))
+        return ok
 
     def along(self, p: Pose3, q: Pose3) -> list[Pose3]:
         """Poses along the motion p -> q (OMPL's interpolation) every validity step, q included."""
@@ -64,18 +73,22 @@ class PathVerifier:
             out.append(self.get(self._tmp))
         return out
 
-    def first_broken(self, poses: list[Pose3]) -> int | None:
-        """Index of the first segment ``si.checkMotion`` rejects (None: the path is valid)."""
+    def first_broken(self, poses: list[Pose3], stop: Callable[[], bool] | None = None) -> int | None:
+        """Index of the first segment ``si.checkMotion`` rejects (None: the path is valid).
+
+        ``stop`` is polled between segments; SearchStopped when it fires."""
         for i, (p, q) in enumerate(zip(poses, poses[1:])):
+            if stop is not None and stop():
+                raise SearchStopped("stopped while checking the motions of a path")
             if not self.motion(p, q):
                 return i
         return None
 
-    def valid_prefix(self, poses: list[Pose3]) -> Prefix:
+    def valid_prefix(self, poses: list[Pose3], stop: Callable[[], bool] | None = None) -> Prefix:
         """The longest valid beginning of ``poses`` (it may end inside the first broken segment)."""
         if not poses or not self.valid(poses[0]):
             return Prefix([])
-        i = self.first_broken(poses)
+        i = self.first_broken(poses, stop)
         if i is None:
             return Prefix(list(poses))
         keep = list(poses[: i + 1])
@@ -106,22 +119,25 @@ class PathVerifier:
         return None
 
     def nearest_to_goal(self, poses: list[Pose3], goal: Any) -> tuple[list[Pose3], float]:
-        """A valid path's beginning that ends at its state nearest to the goal, and that distance."""
-        best = (goal.distanceGoal(self.state(poses[0])), 0, None)
-        for i, (p, q) in enumerate(zip(poses, poses[1:])):
-            for x in self.along(p, q):
-                d = goal.distanceGoal(self.state(x))
-                if d < best[0]:
-                    best = (d, i, x)
+        """A valid path's beginning that ends at its state nearest to the goal, and that distance.
+
+        ``distanceGoal`` at every vertex, then densely (every validity step) on the segments next to the
+        nearest vertex, so that the cost does not grow with the path's length."""
+        dv = [goal.distanceGoal(self.state(p)) for p in poses]
+        k = min(range(len(poses)), key=dv.__getitem__)
+        best = (dv[k], k, poses[k])  # (distance, index of the segment's start, pose)
+        for i in (k - 1, k):
+            if 0 <= i < len(poses) - 1:
+                for x in self.along(poses[i], poses[i + 1]):
+                    d = goal.distanceGoal(self.state(x))
+                    if d < best[0]:
+                        best = (d, i, x)
         d, i, x = best
-        if x is None:
-            return [poses[0]], float(d)
-        out = list(poses[: i + 1])
-        if x != poses[i + 1] and not self.motion(poses[i], x):
-            x = poses[i + 1]
-            d = goal.distanceGoal(self.state(x))
-        out.append(x)
-        return out, float(d)
+        if x == poses[i]:
+            return list(poses[: i + 1]), float(d)
+        if not self.motion(poses[i], x):
+            return list(poses[: i + 1]), float(dv[i])
+        return list(poses[: i + 1]) + [x], float(d)
 
 
 def planar_length(poses: list[Pose3]) -> float:

@@ -1,0 +1,169 @@
+"""HMNHS vs RRT*, PRM and BIT* through a user's Python validity checker (issue 12): checker calls and time.
+
+Every planner gets the same ``og.SimpleSetup`` and the same Python checker, as an OMPL user would write
+them (no ``world=``, OMPL's default planner settings): the bundled worlds with a python-fcl checker wrapped
+in a plain counting function (``make_problem(world)``'s space, motion resolution and start/goal), and the
+user problems of ``tests/ompl_helpers.py`` (20-40 m rooms, plain-Python box checker).
+
+- HMNHS: ``ss.setup()`` (its map samples, outside the clock, as ``SimpleSetup.solve`` does), then one
+  ``ss.solve(B)``: it returns at its first exact path. Reported: solve time, checker calls of the solve
+  (map cells and ``checkMotion`` together), unit cells evaluated / cells of the grid.
+- RRT*, PRM, BIT*: time to the first exact solution, bracketed on a ladder of time limits 0.05, 0.1, 0.2,
+  0.5, 1, 2, ... <= B (each rung a fresh solve; the first rung that gives an exact path is the time
+  reported, "> B" if none does), and the checker calls of that solve. OMPL's Python bindings expose no
+  first-solution callback or progress property, hence the ladder: its times are upper bounds, within a
+  factor 2.5 of the true first-solution time.
+
+Ratios HMNHS / planner are printed per problem (time and calls), measured side by side in one run; with
+``--runs N`` every entry is the median of N runs.
+
+Run: ``python benchmarks/ompl_user_checker.py [--quick] [--budget B] [--runs N] [--problems a,b]``.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / "tests"))
+import _common as C  # noqa: E402
+
+LADDER = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
+PLANNERS = ("RRTstar", "PRM", "BITstar")
+
+
+class Counting:
+    """A plain Python validity checker that counts its calls (wraps the user's function)."""
+
+    def __init__(self, fn):
+        self.fn = fn
+        self.calls = 0
+
+    def __call__(self, state):
+        self.calls += 1
+        return self.fn(state)
+
+
+def problems(names: list[str] | None):
+    """name -> () -> (SimpleSetup, Counting): a fresh problem each call."""
+    import ompl_helpers as H
+
+    from mnhs_ompl.collision import FclChecker
+    from mnhs_ompl.ompl_bridge import make_problem
+    from mnhs_ompl.worlds import bundled_worlds, load_world
+
+    out = {}
+    for w in bundled_worlds():
+        def make(w=w):
+            world = load_world(w)
+            fcl = FclChecker(world)
+            chk = Counting(lambda s, f=fcl: f.is_valid(s.getX(), s.getY(), s.getYaw()))
+            ss = make_problem(world)
+            ss.setStateValidityChecker(chk)  # the user's Python function, not the project's wrapper
+            return ss, chk
+        out[w] = make
+    users = {"room": (H.ROOM, H.ROOM_BOXES, (1, 1), (19, 19)),
+             "slalom": (H.SLALOM, H.SLALOM_BOXES, (1, 2.5), (39, 2.5)),
+             "door": (H.DOOR, H.DOOR_BOXES, (2, 2), (18, 18)),
+             "serpent": (H.SERPENT, H.SERPENT_BOXES, (2, 2), (28, 28))}
+    for name, (b, boxes, s, g) in users.items():
+        def make(b=b, boxes=boxes, s=s, g=g):
+            chk = Counting(H.PyBoxChecker(boxes, 0.25, b))
+            ss, _ = H.user_setup(b, chk, s, g)
+            return ss, chk
+        out[name] = make
+    if names:
+        unknown = [n for n in names if n not in out]
+        if unknown:
+            raise SystemExit(f"--problems: unknown {', '.join(unknown)} (known: {', '.join(out)})")
+        out = {n: out[n] for n in names}
+    return out
+
+
+def run_hmnhs(make, budget: float) -> dict:
+    import ompl.base as ob
+
+    from mnhs_ompl.ompl_bridge import HMNHS
+
+    ss, chk = make()
+    p = HMNHS(ss.getSpaceInformation())
+    ss.setPlanner(p)
+    t = time.perf_counter()
+    ss.setup()
+    setup_s = time.perf_counter() - t
+    setup_calls = chk.calls
+    t = time.perf_counter()
+    st = ss.solve(budget)
+    dt = time.perf_counter() - t
+    exact = st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    info = p.last_info
+    return {"ok": exact, "time": dt if exact else float("inf"), "calls": chk.calls - setup_calls,
+            "setup_s": setup_s, "setup_calls": setup_calls, "known": info.get("known_fraction", float("nan")),
+            "cells": info.get("cells", 0), "length": info.get("length", float("nan"))}
+
+
+def run_sampler(make, name: str, budget: float) -> dict:
+    import ompl.base as ob
+    import ompl.geometric as og
+
+    for limit in [x for x in LADDER if x <= budget + 1e-9]:
+        ss, chk = make()
+        ss.setPlanner(getattr(og, name)(ss.getSpaceInformation()))
+        ss.setup()
+        c0 = chk.calls
+        st = ss.solve(limit)
+        if st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION:
+            return {"ok": True, "time": limit, "calls": chk.calls - c0,
+                    "length": ss.getSolutionPath().length()}
+    return {"ok": False, "time": float("inf"), "calls": float("nan"), "length": float("nan")}
+
+
+def fmt_t(x: float, budget: float) -> str:
+    return f"> {budget:g} s" if x == float("inf") else (f"<= {x:g} s" if x in LADDER else f"{x:.3f} s")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--budget", type=float, default=2.0, help="time limit per solve (s), default 2")
+    ap.add_argument("--runs", type=int, default=1, help="runs per (problem, planner); medians printed")
+    ap.add_argument("--problems", default="", help="comma-separated subset (default: all)")
+    ap.add_argument("--quick", action="store_true", help="budget 1 s, RRT* only")
+    a = ap.parse_args()
+    import ompl.util as ou
+
+    ou.setLogLevel(ou.LOG_NONE)
+    planners = ("RRTstar",) if a.quick else PLANNERS
+    budget = 1.0 if a.quick else a.budget
+    probs = problems([x for x in a.problems.split(",") if x] or None)
+    print(f"# HMNHS vs {', '.join(planners)} through a Python checker; budget {budget:g} s, {a.runs} run(s); "
+          f"{C.load_note()}")
+    print("| problem | HMNHS time | HMNHS calls | cells evaluated | "
+          + " | ".join(f"{p} first | {p} calls | time ratio | calls ratio" for p in planners) + " |")
+    print("|---|---|---|---|" + "---|---|---|---|" * len(planners))
+    for name, make in probs.items():
+        hm = [run_hmnhs(make, budget) for _ in range(a.runs)]
+        h_t = C.median(r["time"] for r in hm)
+        h_c = C.median(r["calls"] for r in hm)
+        known = C.median(r["known"] for r in hm)
+        row = [name, fmt_t(h_t, budget) if h_t != float("inf") else f"> {budget:g} s", f"{h_c:.0f}",
+               f"{100 * known:.2f} % of {hm[0]['cells']}"]
+        for p in planners:
+            rs = [run_sampler(make, p, budget) for _ in range(a.runs)]
+            t = C.median(r["time"] for r in rs)
+            c = C.median(r["calls"] for r in rs)
+            ratio_t = h_t / t if t not in (0, float("inf")) and h_t != float("inf") else float("nan")
+            ratio_c = h_c / c if c == c and c > 0 else float("nan")
+            row += [fmt_t(t, budget), "-" if c != c else f"{c:.0f}", f"{ratio_t:.2f}", f"{ratio_c:.2f}"]
+        print("| " + " | ".join(row) + " |", flush=True)
+    print("time ratio = HMNHS solve time / the planner's first-solution time (a ladder upper bound, see the "
+          "docstring); < 1: HMNHS is faster. HMNHS setup (map samples, outside the clock) not included.")
+
+
+if __name__ == "__main__":
+    main()
+    sys.stdout.flush()
+    os._exit(0)  # skip the bindings' "nanobind: leaked" report at interpreter exit (Python goal/checker objects)
