@@ -10,7 +10,7 @@ import argparse
 import json
 import statistics
 
-from mnhs_ompl.cli.options import add_hmnhs_arguments, add_planner_argument, hmnhs_params
+from mnhs_ompl.cli.options import add_hmnhs_arguments, add_planner_argument, hmnhs_params, seconds_type
 
 #: 512-cell Moving AI maps: a smaller first chunk than HMNHSParams' default suits their corridors
 MOVINGAI_CHUNK = 32
@@ -22,7 +22,7 @@ def add_parser(sub) -> None:
     add_planner_argument(p)
     p.add_argument("--limit", type=int, default=None, help="run only the first N queries")
     add_hmnhs_arguments(p, chunk=MOVINGAI_CHUNK)
-    p.add_argument("--time-limit", type=float, default=10.0, help="seconds per query (default 10)")
+    p.add_argument("--time-limit", type=seconds_type, default=10.0, help="seconds per query (default 10)")
     p.add_argument("--json", action="store_true", help="one JSON object per query, then a summary object")
     p.set_defaults(func=run)
 
@@ -47,10 +47,15 @@ def run(args: argparse.Namespace) -> int:
         raise MnhsError(f"{args.scen}: no queries")
     if args.limit is not None:
         queries = queries[: args.limit]
-    world = load_movingai_scenario_world(args.scen, query=0)
-    grid = world.cspace
+    # each line names its map and size: load every distinct one (and check its size) before planning
+    worlds = {}
+    for i, q in enumerate(queries):
+        if (q.map, q.width, q.height) not in worlds:
+            worlds[q.map, q.width, q.height] = load_movingai_scenario_world(args.scen, query=i)
     rows = []
     for i, q in enumerate(queries):
+        world = worlds[q.map, q.width, q.height]
+        grid = world.cspace
         s = (q.start[0] + 0.5, q.start[1] + 0.5)
         g = (q.goal[0] + 0.5, q.goal[1] + 0.5)
         if grid_planner:
@@ -58,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
         else:
             w = replace(world, start=Pose(*s), goal=Pose(*g))
             out = plan_world(w, args.planner, time_limit=args.time_limit)
-        row = {"query": i, "start": list(q.start), "goal": list(q.goal), "optimal": q.optimal,
+        row = {"query": i, "map": q.map, "start": list(q.start), "goal": list(q.goal), "optimal": q.optimal,
                "status": out.status, "length": out.length, "time_s": out.time_s,
                "waypoints": [[float(a) for a in wp[:2]] for wp in out.waypoints]}
         rows.append(row)

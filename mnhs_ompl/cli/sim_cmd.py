@@ -15,19 +15,19 @@ import json
 import sys
 from pathlib import Path
 
-from mnhs_ompl.cli.options import add_planner_argument
+from mnhs_ompl.cli.options import add_planner_argument, check_output_dir, seconds_type
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser("sim", help="plan, then drive the path with a differential-drive robot in pybullet")
     p.add_argument("world", help="bundled world name or world file")
     add_planner_argument(p)
-    p.add_argument("--time-limit", type=float, default=5.0, metavar="S",
+    p.add_argument("--time-limit", type=seconds_type, default=5.0, metavar="S",
                    help="planning time limit in seconds (default: 5)")
     p.add_argument("--path", metavar="FILE.json", help="drive the waypoints in this file instead of planning")
     p.add_argument("--max-time", type=float, metavar="S",
                    help="simulated time limit (default: twice an ideal run plus 10 s)")
-    p.add_argument("--query", type=int, default=0, help="Moving AI scenario query to take start/goal from")
+    p.add_argument("--query", type=int, default=None, help="Moving AI scenario query to take start/goal from")
     p.add_argument("-o", "--output", default="out", metavar="DIR", help="directory for the pictures and "
                    "the full report (default: out)")
     p.add_argument("--video", action="store_true", help="also write a GIF of the run (pybullet TinyRenderer)")
@@ -51,8 +51,8 @@ def read_waypoints(path: str | Path) -> list[list[float]]:
         if "waypoints" not in data:
             raise MnhsError(f"{path}: field 'waypoints' is missing (expected a list of [x, y, yaw])")
         data = data["waypoints"]
-    if not isinstance(data, list) or len(data) < 2:
-        raise MnhsError(f"{path}: field 'waypoints': expected a list of at least 2 [x, y, yaw] points")
+    if not isinstance(data, list) or not data:
+        raise MnhsError(f"{path}: field 'waypoints': expected a non-empty list of [x, y, yaw] points")
     out = []
     for i, w in enumerate(data):
         if (not isinstance(w, (list, tuple)) or len(w) not in (2, 3)
@@ -77,26 +77,30 @@ def _waypoints(args: argparse.Namespace, world) -> tuple[list[list[float]], str,
     outcome = plan_world(world, planner=args.planner, time_limit=args.time_limit)
     plan = {"planner": outcome.planner, "status": outcome.status, "length": outcome.length,
             "time_s": outcome.time_s, "message": outcome.message}
-    if not outcome.solved or len(outcome.waypoints) < 2:
+    if not outcome.solved or not outcome.waypoints:
         if args.json:
             print(json.dumps({"world": world.name, "plan": plan, "status": "no_plan"}))
         else:
             print(f"{world.name}: {args.planner} found no path ({outcome.status}"
                   f"{': ' + outcome.message if outcome.message else ''}); nothing to drive")
         return None
-    return [list(w) for w in outcome.waypoints], args.planner, plan
+    waypoints = [list(w) for w in outcome.waypoints]
+    if len(waypoints) == 1:  # start == goal: a zero-length plan, driven as "stay where you are"
+        waypoints.append(list(waypoints[0]))
+    return waypoints, args.planner, plan
 
 
 def _drive(args: argparse.Namespace, world, waypoints, label: str, plan: dict, outdir: Path):
     """Drive the waypoints; write the picture, the full report and (``--video``) the GIF."""
-    from mnhs_sim.execution import execute_path, ideal_time
-    from mnhs_sim.render import GifRecorder, frame_interval, plot_execution
+    from mnhs_ompl.filenames import safe_stem
+    from sim.execution import execute_path, ideal_time
+    from sim.render import GifRecorder, frame_interval, plot_execution
 
     recorder = GifRecorder() if args.video else None
     frame_s = frame_interval(ideal_time(waypoints), recorder.max_frames) if recorder else None
     report = execute_path(world, waypoints, max_time=args.max_time, gui=args.gui,
                           frame_every=frame_s, on_frame=recorder.frame if recorder else None)
-    stem = f"{world.name}-{label}-sim"
+    stem = f"{safe_stem(world.name)}-{safe_stem(label, 'path')}-sim"  # a name never leaves outdir
     png = plot_execution(world, report, outdir / f"{stem}.png", title=f"{world.name}, {label}")
     full = outdir / f"{stem}.json"
     full.write_text(json.dumps({"plan": plan, **report.to_json()}) + "\n")
@@ -131,20 +135,26 @@ def run(args: argparse.Namespace) -> int:
         planner_key(args.planner)
     if args.time_limit is not None and not args.time_limit > 0:
         raise MnhsError(f"--time-limit must be positive, got {args.time_limit}")
-    if args.max_time is not None and not args.max_time > 0:
-        raise MnhsError(f"--max-time must be positive, got {args.max_time}")
-    from mnhs_sim.body import driven_world
-    from mnhs_sim.margin import margin_warning
+    from sim.body import driven_world
+    from sim.execution import MAX_SIM_TIME_S, check_waypoints
+    from sim.margin import margin_warning
+
+    if args.max_time is not None and not 0 < args.max_time <= MAX_SIM_TIME_S:
+        raise MnhsError(f"--max-time must be a positive number of seconds up to {MAX_SIM_TIME_S:g}, "
+                        f"got {args.max_time}")
 
     # a point robot (Moving AI, radius 0) is driven, and planned for, as the default body
     world, body_note = driven_world(load_world(args.world, query=args.query))
     outdir = Path(args.output)
-    if outdir.exists() and not outdir.is_dir():
-        raise MnhsError(f"-o/--output must be a directory, got the file {args.output!r}")
+    check_output_dir(args.output)
     got = _waypoints(args, world)
     if got is None:
         return 1
     waypoints, label, plan = got
+    try:  # before anything sized by the path (margins, buffers)
+        check_waypoints(world, waypoints)
+    except MnhsError as e:
+        raise MnhsError(f"{args.path}: {e}" if args.path else str(e)) from None
     warning = margin_warning(world, waypoints)  # said before driving: the robot may touch
     if warning:
         print(f"mnhs sim: warning: {warning}", file=sys.stderr, flush=True)

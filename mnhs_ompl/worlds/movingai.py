@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from mnhs_ompl.errors import WorldError
-from mnhs_ompl.worlds.fields import MAX_CELLS_PER_SIDE
+from mnhs_ompl.worlds.fields import MAX_CELLS_PER_SIDE, check_grid_size
 from mnhs_ompl.worlds.gridworld import make_grid_world
 from mnhs_ompl.worlds.model import Pose, Robot, World
 
@@ -90,6 +90,10 @@ def read_map(path: str | Path) -> np.ndarray:
         if parts[0] in header:
             raise WorldError(path, parts[0], raw, f"given twice (line {i})")
         header[parts[0]] = parts[1]
+    if header.get("type", "octile") != "octile":
+        # the benchmark's other types (hex, ...) are other neighbourhoods: read as octile they would
+        # be planned on the wrong graph
+        raise WorldError(path, "type", header["type"], "unsupported map type (expected 'octile')")
     dims = {}
     for key in ("height", "width"):
         if key not in header:
@@ -102,6 +106,7 @@ def read_map(path: str | Path) -> np.ndarray:
             raise WorldError(path, key, v, f"expected a whole number in 1..{MAX_CELLS_PER_SIDE}")
         dims[key] = v
     h, w = dims["height"], dims["width"]
+    check_grid_size(path, "height x width", w, h)
     rows = lines[i : i + h]
     if len(rows) < h:
         raise WorldError(path, "height", h, f"the file has only {len(rows)} map rows")
