@@ -83,8 +83,9 @@ def instrument() -> None:
 
 
 def kernel_micro(cm) -> list[list]:
-    """Per-operation costs of the search kernel's two data structures (``search.kernel_costs``)."""
-    from mnhs_ompl.search.kernel_costs import neighbour_walk_cost, open_list_costs
+    """Per-operation costs of the search kernel's two data structures (``search.kernel_costs``, ``cells.kernel_costs``)."""
+    from mnhs_ompl.cells.kernel_costs import neighbour_walk_cost
+    from mnhs_ompl.search.kernel_costs import open_list_costs
 
     rows = []
     for n in (1000, 10000):
