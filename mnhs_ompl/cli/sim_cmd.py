@@ -89,8 +89,8 @@ def _waypoints(args: argparse.Namespace, world) -> tuple[list[list[float]], str,
 
 def _drive(args: argparse.Namespace, world, waypoints, label: str, plan: dict, outdir: Path):
     """Drive the waypoints; write the picture, the full report and (``--video``) the GIF."""
-    from mnhs_sim.execution import execute_path, ideal_time
-    from mnhs_sim.render import GifRecorder, frame_interval, plot_execution
+    from sim.execution import execute_path, ideal_time
+    from sim.render import GifRecorder, frame_interval, plot_execution
 
     recorder = GifRecorder() if args.video else None
     frame_s = frame_interval(ideal_time(waypoints), recorder.max_frames) if recorder else None
@@ -133,8 +133,8 @@ def run(args: argparse.Namespace) -> int:
         raise MnhsError(f"--time-limit must be positive, got {args.time_limit}")
     if args.max_time is not None and not args.max_time > 0:
         raise MnhsError(f"--max-time must be positive, got {args.max_time}")
-    from mnhs_sim.body import driven_world
-    from mnhs_sim.margin import margin_warning
+    from sim.body import driven_world
+    from sim.margin import margin_warning
 
     # a point robot (Moving AI, radius 0) is driven, and planned for, as the default body
     world, body_note = driven_world(load_world(args.world, query=args.query))
