@@ -111,8 +111,10 @@ def test_engine_is_resolution_complete_and_never_shorter_than_possible(kind):
         g = (free[j][1] + 0.5, free[j][0] + 0.5)
         ref = dijkstra(b, (int(s[0]), int(s[1])), (int(g[0]), int(g[1])))
         grid = CSpaceGrid(b)
-        for p in (HMNHSParams(chunk=5), HMNHSParams(chunk=16, alpha=1, beta=0,
-                                                                 corridor_ring=0, corridor_weight=1.0)):
+        for p in (HMNHSParams(chunk=5, flat_below=0), HMNHSParams(chunk=16, alpha=1, beta=0, corridor_ring=0,
+                                                                  corridor_weight=1.0, flat_below=0),
+                  HMNHSParams(chunk=5, flat_below=0, corridor_heuristic="route"),
+                  HMNHSParams(chunk=5, flat_below=0, corridor_heuristic="portals"), HMNHSParams()):
             if ref is None:
                 with pytest.raises(NoPathError):
                     hmnhs(grid, s, g, p)
@@ -121,9 +123,10 @@ def test_engine_is_resolution_complete_and_never_shorter_than_possible(kind):
             assert r.certain and not r.stopped
             assert polyline_free(b, r.path_uv) and polyline_free_sampled(b, r.path_uv)
             assert np.allclose(r.path_uv[0], s) and np.allclose(r.path_uv[-1], g)
-            assert r.length <= ref + 1e-9 or len(r.generations) == 2
-            if len(r.generations) == 1:  # the straight segment was free
-                assert r.path_uv.shape == (2, 2) and r.length <= ref + 1e-9
+            if len(r.generations) == 1 and r.path_uv.shape == (2, 2):  # the straight segment was free
+                assert r.length <= ref + 1e-9
+            elif len(r.generations) == 1:  # a short query: the unit search alone (flat_below)
+                assert r.generations[0].cost == pytest.approx(ref) and r.length <= ref + 1e-9
             else:
                 unit = r.generations[-1].cost  # the 8-connected cell path of generation 2
                 assert unit >= ref - 1e-9
@@ -140,7 +143,7 @@ def test_corridor_optimum_on_a_maze_equals_astar():
         b[y, 1 if k % 2 else 39] = False
     grid = CSpaceGrid(b)
     a = grid_astar(b, (1, 1), (39, 39))
-    r = hmnhs(grid, (1.5, 1.5), (39.5, 39.5), HMNHSParams(chunk=8, corridor_weight=1.0))
+    r = hmnhs(grid, (1.5, 1.5), (39.5, 39.5), HMNHSParams(chunk=8, corridor_weight=1.0, flat_below=0))
     assert r.generations[-1].cost == pytest.approx(a.length)
     assert r.certain and r.length < a.length
 
@@ -164,6 +167,8 @@ def test_direct_segment_when_free():
     assert r.certain and r.path_uv.shape == (2, 2) and len(r.generations) == 1
     r = hmnhs(grid, (1.5, 48.5), (78.5, 48.5))
     assert r.certain and len(r.generations) == 2 and r.path_uv.shape[0] > 2
+    r = hmnhs(grid, (35.5, 48.5), (45.5, 48.5))  # closer than flat_below: the unit search alone
+    assert r.certain and len(r.generations) == 1 and r.path_uv.shape[0] > 2
     r = hmnhs(grid, (1.5, 1.5), (78.5, 20.5), HMNHSParams(direct_check=False))
     assert r.certain and len(r.generations) == 2
 

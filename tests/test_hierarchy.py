@@ -36,8 +36,8 @@ def test_resolution_complete_on_random_maps(kind, chunk):
         g = (free[j][1] + rng.uniform(0.05, 0.95), free[j][0] + rng.uniform(0.05, 0.95))
         ref = dijkstra(b, (int(s[0]), int(s[1])), (int(g[0]), int(g[1])))
         grid = CSpaceGrid(b)
-        for params in (HMNHSParams(chunk=chunk), HMNHSParams(chunk=chunk, alpha=1, beta=0),
-                       HMNHSParams(chunk=chunk, corridor_ring=0, corridor_weight=1.0, route_weight=1.0),
+        for params in (HMNHSParams(chunk=chunk), HMNHSParams(chunk=chunk, alpha=1, beta=0, flat_below=0),
+                       HMNHSParams(chunk=chunk, corridor_ring=0, corridor_weight=1.0, route_weight=1.0, flat_below=0),
                        HMNHSParams.leaves(chunk=chunk), HMNHSParams.leaves(chunk=chunk, alpha=1, beta=0),
                        HMNHSParams.paper_literal(chunk=chunk)):
             if ref is None:
@@ -91,7 +91,7 @@ def test_degenerate_maps_and_endpoints():
     with pytest.raises(InvalidEndpointError, match="outside"):
         hmnhs(grid, (1, 1), (25, 5))
     # start and goal in one coarse cell that is not free: it is refined until the path is certain
-    for p in (HMNHSParams(chunk=20), HMNHSParams.leaves(chunk=20)):
+    for p in (HMNHSParams(chunk=20), HMNHSParams(chunk=20, flat_below=0), HMNHSParams.leaves(chunk=20)):
         r = hmnhs(grid, (4.5, 4.5), (6.5, 6.5), p)
         assert r.certain and polyline_free(b, r.path_uv)
 

@@ -37,6 +37,7 @@ from mnhs_ompl.hierarchy import _anyangle as A
 from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
 from mnhs_ompl.pathgeom import polyline_free, polyline_length, segment_free, tighten
 from mnhs_ompl.search import _corridor as K
+from mnhs_ompl.search.astar import grid_astar
 from mnhs_ompl.search._openlist import LEVELS, sl_to_array
 
 
@@ -150,11 +151,14 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         return PlanResult(path_uv=seg, raw_uv=seg, length=tr.length, raw_length=tr.length, certain=True,
                           stopped=False, cells=np.empty((0, 2), np.int64), generations=[tr], expanded=0,
                           time_s=now - t0, time_to_first_s=now - t0, cellmap=None, time_to_first_free_s=now - t0)
+    sx, sy = _cell_of(grid, start)
+    gx, gy = _cell_of(grid, goal)
+    dx, dy = abs(sx - gx), abs(sy - gy)
+    if max(dx, dy) + (math.sqrt(2.0) - 1.0) * min(dx, dy) < p.flat_below:
+        return _flat(grid, start, goal, (sx, sy), (gx, gy), p, on_generation, t0, fmax)
     cm = component_map(grid, p.chunk, cache=p.keep_map)
     nx = grid.nx
     ncells = grid.nx * grid.ny
-    sx, sy = _cell_of(grid, start)
-    gx, gy = _cell_of(grid, goal)
     s_cell = sy * nx + sx
     t_cell = gy * nx + gx
     sc = int(cm.label[s_cell])
@@ -269,6 +273,31 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         on_generation(tr2)
     return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
                       certain=certain, stopped=False, cells=cells_xy, generations=traces, expanded=exp1 + exp2,
+                      time_s=now - t0, time_to_first_s=now - t0, cellmap=None,
+                      time_to_first_free_s=(now - t0) if certain else None)
+
+
+def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, on_generation, t0: float, fmax: float) -> PlanResult:
+    """A short query: the unit-resolution search alone (A*, i.e. MNHS with alpha = 1), then any-angle."""
+    try:
+        gp = grid_astar(grid.blocked, s_cell, g_cell)
+    except NoPathError:
+        raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal")
+    cells_xy = gp.cells
+    flat = (cells_xy[:, 1] * grid.nx + cells_xy[:, 0]).astype(np.int32)
+    raw = cells_xy + 0.5
+    raw[0] = start
+    raw[-1] = goal
+    path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten, p.tighten_max_vertices)
+    now = time.perf_counter()
+    tr = GenerationTrace(index=1, cells=flat, cell_rects=np.concatenate([cells_xy, np.ones_like(cells_xy)], 1),
+                         path_uv=raw, length=polyline_length(raw), cost=gp.length, grayness=1.0,
+                         fitness=_fitness(gp.length, 1.0, p, fmax), leaves=0, expanded=gp.expanded,
+                         time_s=now - t0, elapsed_s=now - t0)
+    if on_generation is not None:
+        on_generation(tr)
+    return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=tr.length,
+                      certain=certain, stopped=False, cells=cells_xy, generations=[tr], expanded=gp.expanded,
                       time_s=now - t0, time_to_first_s=now - t0, cellmap=None,
                       time_to_first_free_s=(now - t0) if certain else None)
 

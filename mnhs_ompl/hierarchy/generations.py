@@ -40,8 +40,8 @@ Deviations of the components engine (each a setting; ``engine="leaves"`` turns t
 - *Weighted heuristics*: generation 1's MNHS uses ``route_weight`` x h, the unit-resolution local A*
   ``corridor_weight`` x octile (``corridor_heuristic="route"``/``"portals"``: guided by the generation-1
   route) and does not re-open closed cells; any-angle shortening follows.
-- *The straight segment is tried first* (``direct_check``) and short final paths are tightened
-  (``tighten_max_vertices``).
+- *The straight segment is tried first* (``direct_check``), queries over short distances skip the
+  coarse generation (``flat_below``), short final paths are tightened (``tighten_max_vertices``).
 - *The labelled component map is kept per grid* (``keep_map``, bounded by
   ``cells.components.CACHE_BYTES``): it depends on the map only.
 """
@@ -112,6 +112,10 @@ class HMNHSParams:
     #: this many interior vertices (0: never). Its cost grows with the vertices (about 15 exact segment
     #: tests per vertex and pass): on maze512 it would triple the query time for 2 % of length.
     tighten_max_vertices: int = 32
+    #: components engine: a query whose ends are closer than this (octile distance, grid units) is
+    #: answered by the unit-resolution search alone (A*, MNHS with alpha = 1): over such distances the
+    #: coarse generation costs more than it saves
+    flat_below: float = 50.0
 
     def __post_init__(self) -> None:
         if self.alpha < 1:
@@ -170,7 +174,7 @@ class HMNHSParams:
             for name, short in (("corridor_ring", "ring"), ("corridor_weight", "cw"), ("corridor_heuristic", "ch"),
                                 ("route_weight", "rw"), ("keep_map", "keep"),
                                 ("direct_check", "direct"), ("route_guide", "guide"),
-                                ("tighten_max_vertices", "tighten")):
+                                ("tighten_max_vertices", "tighten"), ("flat_below", "flat")):
                 if getattr(self, name) != getattr(d, name):
                     t += f",{short}={getattr(self, name)}"
         if self.fitness != "log":
