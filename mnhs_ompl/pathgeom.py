@@ -19,6 +19,8 @@ This module is also the package's one home of polyline length and heading along 
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from mnhs_ompl import _pathgeom as K
@@ -164,29 +166,37 @@ def tighten(blocked: np.ndarray, pts, *, passes: int = 12, min_gain: float = 1e-
     return shorten(blocked, t)
 
 
-def geometric_path(cmap: CellMap, cells, start, goal, *, shorten_los: bool = True):
+def geometric_path(cmap: CellMap, cells, start, goal, *, shorten_los: bool = True,
+                   stop: Callable[[], bool] | None = None):
     """(raw, final) polylines in grid units for a leaf path; ``final`` is verified free when possible.
 
     Returns ``(raw, final, verified)``; ``verified`` says whether ``final`` passed the exact grid check.
+    ``stop`` (a time limit) is asked before each candidate: once it says so, only the taut and the raw
+    path are still tried (no shortening: on a long route that costs seconds).
     """
     blocked = cmap.grid.blocked
     raw = raw_path(cmap, cells, start, goal)
     taut = funnel(start, goal, portals(cmap, cells))
-    for c in _candidates(blocked, raw, taut, shorten_los):
+    for c in _candidates(blocked, raw, taut, shorten_los, stop):
         if polyline_free(blocked, c):
             return raw, c, True
     return raw, raw, False
 
 
-def _candidates(blocked, raw, taut, shorten_los: bool):
+def _candidates(blocked, raw, taut, shorten_los: bool, stop: Callable[[], bool] | None = None):
     """Best first, each computed only when the ones before it failed the exact test (shortening the raw
-    path of a long maze route costs seconds, and it is needed only when the taut path fails)."""
-    if shorten_los:
+    path of a long maze route costs seconds, and it is needed only when the taut path fails); with
+    ``stop`` fired, the shortened candidates are skipped."""
+    def more() -> bool:
+        return shorten_los and not (stop is not None and stop())
+
+    if more():
         short = shorten(blocked, taut)
-        yield tighten(blocked, short)
+        if more():
+            yield tighten(blocked, short)
         yield short
     yield taut
-    if shorten_los:
+    if more():
         yield shorten(blocked, raw)
     yield raw
 

@@ -132,16 +132,22 @@ def _unit_outcome(grid, start, goal, key: str, alpha: int, stop, name: str, t0: 
     """A* or flat MNHS on the unit grid, then the line-of-sight shortening when it stays free."""
     sc, gc = check_endpoints(grid, start, goal)
     if key == "astar":
-        r = grid_astar(grid.blocked, sc, gc)
+        r = grid_astar(grid.blocked, sc, gc, stop=stop)
     else:
-        r = mnhs_grid(grid.blocked, sc, gc, alpha=alpha, stop=stop)
+        r = mnhs_grid(grid, sc, gc, alpha=alpha, stop=stop)
     cells_path = np.asarray(r.cells, dtype=float)
     raw = np.vstack([[start], cells_path[1:-1] + 0.5, [goal]]) if len(cells_path) > 1 else np.array([start, goal])
-    final = shorten(grid.blocked, raw)
-    ok = polyline_free(grid.blocked, final)
-    if not ok:
-        final = raw
-        ok = polyline_free(grid.blocked, raw)
+    if stop is not None and stop():
+        # out of time after the search: the cell path as found. Every step joins two free cells that
+        # share an edge, or a corner with both edge neighbours free (no corner cutting), so it stays
+        # inside free cells: valid without the O(length) exact check
+        final, ok = raw, True
+    else:
+        final = shorten(grid.blocked, raw)
+        ok = polyline_free(grid.blocked, final)
+        if not ok:
+            final = raw
+            ok = polyline_free(grid.blocked, raw)
     res_m = grid.resolution
     return PlanOutcome(status="exact" if ok else "approximate", planner=name,
                        waypoints=_waypoints(grid, final), length=polyline_length(final) * res_m,

@@ -83,8 +83,9 @@ class CellsResult:
     length: float
 
 
-def bfs_cells(blocked, start, goal):
-    """The signature of the core's ``grid_astar(blocked, start_cell, goal_cell)``: cells in, cells out."""
+def bfs_cells(blocked, start, goal, stop=None):
+    """The signature of the core's ``grid_astar(blocked, start_cell, goal_cell, stop=...)``: cells in, cells
+    out (the stand-in is quick: it does not ask ``stop``)."""
 
     class _Grid:
         pass

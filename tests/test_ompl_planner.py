@@ -218,7 +218,7 @@ def test_start_in_a_conservatively_blocked_cell_is_snapped(small):
 
 
 def test_grid_astar_adapter_speaks_the_cell_api_of_the_core(small, monkeypatch):
-    """GridAStar calls ``grid_astar(blocked, start_cell, goal_cell)`` and reads ``cells``; here with a
+    """GridAStar calls ``grid_astar(blocked, start_cell, goal_cell, stop=stop)`` and reads ``cells``; here with a
     stand-in of that signature."""
     import ompl_helpers
 

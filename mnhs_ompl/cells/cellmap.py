@@ -12,16 +12,25 @@ cells it has, not to the unit grid's area (``owner`` materialises the unit raste
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from mnhs_ompl.cells import _kernels as K
 from mnhs_ompl.cspace import CSpaceGrid
+from mnhs_ompl.errors import SearchStopped
+
+#: cells per slice when the unit map is filled under a stop callback (2 MB of fresh memory: a few ms)
+UNIT_SLICE = 1 << 16
 
 
 class CellMap:
     """Leaf cells over a ``CSpaceGrid``. Cheap to copy with ``copy()``; grids are shared, not copied."""
 
-    def __init__(self, grid: CSpaceGrid, chunk: int | tuple[int, int] = 50):
+    def __init__(self, grid: CSpaceGrid, chunk: int | tuple[int, int] = 50, *,
+                 stop: Callable[[], bool] | None = None):
+        """``stop`` (the unit map only, chunk 1: O(cells) of memory to fill) is asked between slices of
+        ``UNIT_SLICE`` rows of cells; ``SearchStopped`` when it says so, before the map is complete."""
         if isinstance(chunk, (tuple, list)):
             cx, cy = int(chunk[0]), int(chunk[1])
         else:
@@ -35,19 +44,52 @@ class CellMap:
         my = -(-ny // cy)
         n0 = mx * my
         cap = n0 if (cx, cy) == (1, 1) else max(64, 4 * n0)
-        self._alloc(cap)
-        jj, ii = np.meshgrid(np.arange(my), np.arange(mx), indexing="ij")
-        ii = ii.ravel()
-        jj = jj.ravel()
-        self.x0[:n0] = ii * cx
-        self.y0[:n0] = jj * cy
-        self.w[:n0] = np.minimum(cx, nx - ii * cx)
-        self.h[:n0] = np.minimum(cy, ny - jj * cy)
-        self.gray[:n0] = grid.grayness(self.x0[:n0], self.y0[:n0], self.w[:n0], self.h[:n0])
-        self.alive[:n0] = 1
+        if (cx, cy) == (1, 1):
+            self._fill_unit(grid, stop)
+        else:
+            self._alloc(cap)
+            jj, ii = np.meshgrid(np.arange(my), np.arange(mx), indexing="ij")
+            ii = ii.ravel()
+            jj = jj.ravel()
+            self.x0[:n0] = ii * cx
+            self.y0[:n0] = jj * cy
+            self.w[:n0] = np.minimum(cx, nx - ii * cx)
+            self.h[:n0] = np.minimum(cy, ny - jj * cy)
+            self.gray[:n0] = grid.grayness(self.x0[:n0], self.y0[:n0], self.w[:n0], self.h[:n0])
+            self.alive[:n0] = 1
         self.n = n0
         self.mx = mx
         self._stamp = 0
+
+    def _fill_unit(self, grid: CSpaceGrid, stop: Callable[[], bool] | None) -> None:
+        """The unit grid itself (flat MNHS): one leaf per cell, its grayness its own free bit (no
+        summed-area lookups), filled in slices of rows so that a time limit is honoured on 16 M cells
+        (filling them at once took ~0.6 s of CPU before the first expansion)."""
+        ny, nx = grid.shape
+        n = nx * ny
+        self.x0 = np.empty(n, np.int32)
+        self.y0 = np.empty(n, np.int32)
+        self.w = np.empty(n, np.int32)
+        self.h = np.empty(n, np.int32)
+        self.gray = np.empty(n, np.float64)
+        self.alive = np.empty(n, np.uint8)
+        self.first_child = np.empty(n, np.int32)
+        self.n_child = np.zeros(n, np.int8)  # zeros: untouched pages cost nothing
+        self.parent = np.empty(n, np.int32)
+        self.mark = np.zeros(n, np.int64)
+        flat = grid.blocked.reshape(-1)
+        cols = np.arange(nx, dtype=np.int32)
+        rows = max(1, UNIT_SLICE // max(nx, 1))
+        for r0 in range(0, ny, rows):
+            if stop is not None and stop():
+                raise SearchStopped(f"stopped while building the map of {n} unit cells (0 expansions)")
+            r1 = min(ny, r0 + rows)
+            a, b = r0 * nx, r1 * nx
+            self.x0[a:b].reshape(r1 - r0, nx)[:] = cols
+            self.y0[a:b].reshape(r1 - r0, nx)[:] = np.arange(r0, r1, dtype=np.int32)[:, None]
+            for arr, v in ((self.w, 1), (self.h, 1), (self.alive, 1), (self.first_child, -1), (self.parent, -1)):
+                arr[a:b] = v
+            np.subtract(1.0, flat[a:b], out=self.gray[a:b])
 
     # -- storage -------------------------------------------------------------------------------------
     def _alloc(self, cap: int) -> None:

@@ -205,7 +205,7 @@ def _refine_and_transfer(run: _Run, st: SearchState, tr: GenerationTrace, todo: 
     run.reduced = reduced_graph_set(run.cmap, old)
 
 
-def _result(run: _Run, stopped: bool) -> PlanResult:
+def _result(run: _Run, stopped: bool, stop: Callable[[], bool] | None = None) -> PlanResult:
     """The best path: as found when the run was stopped, else through the final geometry (funnel,
     line-of-sight shortening, exact check on the unit grid)."""
     if run.best_cells is None:
@@ -216,7 +216,7 @@ def _result(run: _Run, stopped: bool) -> PlanResult:
         certain = False
     else:
         raw, path, certain = geometric_path(run.cmap, run.best_cells, run.start, run.goal,
-                                            shorten_los=run.p.shorten)
+                                            shorten_los=run.p.shorten, stop=stop)
     return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
                       certain=certain, stopped=stopped, cells=run.best_cells, generations=run.traces,
                       expanded=run.expanded, time_s=time.perf_counter() - run.t0, time_to_first_s=run.t_first,
@@ -257,7 +257,7 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
         if on_generation is not None:
             on_generation(tr)
         if final:
-            return _result(run, stopped=False)
+            return _result(run, stopped=False, stop=stop)  # the geometry, too, honours the time limit
         if len(run.traces) >= p.max_generations or (stop is not None and stop()):
             return _result(run, stopped=True)
 

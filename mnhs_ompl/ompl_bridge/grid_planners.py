@@ -399,7 +399,7 @@ class MNHS(GridPlanner):
         super().__init__(si, resolution=resolution, world=world, **kw)
 
     def run_search(self, grid, start_uv, goal_uv, stop):
-        res = mnhs_grid(grid.blocked, _cell(grid, start_uv), _cell(grid, goal_uv), alpha=self.alpha, stop=stop)
+        res = mnhs_grid(grid, _cell(grid, start_uv), _cell(grid, goal_uv), alpha=self.alpha, stop=stop)
         return _CellPath(path_uv_of(res), True)
 
 
@@ -407,9 +407,9 @@ class GridAStar(GridPlanner):
     """8-connected A* on the unit C-space grid (the baseline of the paper's comparisons).
 
     ``grid_astar(blocked, start_cell, goal_cell)`` works on cells and returns ``cells``
-    (k x 2 int, (ix, iy)); it runs to completion (A* on a unit grid is not anytime), so ``stop`` is only
-    checked before it starts. Its path of 8-connected cell centres without corner cutting stays in free
-    cells: certain on the grid.
+    (k x 2 int, (ix, iy)); A* on a unit grid is not anytime: ``stop`` is checked before it starts and every
+    ``STOP_EVERY`` expansions, and a stop before the goal is a timeout. Its path of 8-connected cell
+    centres without corner cutting stays in free cells: certain on the grid.
     """
 
     def __init__(self, si, resolution: float | None = None, world: Any = None, **kw: Any):
@@ -417,9 +417,7 @@ class GridAStar(GridPlanner):
         super().__init__(si, resolution=resolution, world=world, **kw)
 
     def run_search(self, grid, start_uv, goal_uv, stop):
-        if stop():
-            raise SearchStopped("stopped before A* started")
-        res = grid_astar(grid.blocked, _cell(grid, start_uv), _cell(grid, goal_uv))
+        res = grid_astar(grid.blocked, _cell(grid, start_uv), _cell(grid, goal_uv), stop=stop)
         return _CellPath(path_uv_of(res), True)
 
 

@@ -69,6 +69,11 @@ DY8 = np.array([-1, -1, -1, 0, 1, 1, 1, 0], dtype=np.int64)
 DX4 = np.array([0, 1, 0, -1], dtype=np.int64)
 DY4 = np.array([-1, 0, 1, 0], dtype=np.int64)
 
+# Return codes of ``astar_kernel``
+FOUND = 0  # the goal was popped
+EXHAUSTED = 1  # the open list ran empty: no path
+BUDGET = 2  # ``budget`` expansions were made: call again with the same arrays to resume
+
 _IDX_MASK = np.int64(0xFFFFFFFF)
 _BIG = np.int64(0x7FFFFFFFFFFFFFFF)
 _LIFO_BASE = np.int64(0x7FFFFFFF)
@@ -108,15 +113,22 @@ def tie_key(counter, lifo, cell):
 
 @njit(cache=True)
 def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, diag_cost, cut_corners,
-                 g, f, parent, pos, heap, order):
+                 g, f, parent, pos, heap, order, ctr, budget):
     """A* from flat index s to t over the nx * ny grid whose ``state`` (uint8) is UNSEEN or BLOCKED.
+
+    Resumable: ``ctr`` (int64[4]) holds the scalars of the search, [open-list size, push counter,
+    expansions, peak open-list size]; all zeros starts a new search from s. The kernel returns
+    ``BUDGET`` after ``budget`` more expansions, with the search saved in the arrays and ``ctr``, so that a
+    caller can ask its stop callback between calls (``search.astar``: the time limit of a 16 M-cell map);
+    the expansions, and their order, do not depend on the budget. Returns ``FOUND`` or ``EXHAUSTED``
+    otherwise.
 
     ``state`` is updated in place (OPEN, CLOSED). ``g``, ``f``, ``parent``, ``pos`` (nx * ny each) and
     ``heap`` (int64, 2 * (nx * ny + 1)) may be uninitialised: a cell's entries are read only once its
     state is OPEN or CLOSED. ``order`` is written only when ``record``. ``lifo`` reverses the
     tie-break (see ``tie_key``). ``diag_cost`` (SQRT2 for the model above) and ``cut_corners``
     (False) exist so that a benchmark can also solve the cost model of other grid planners (diagonal
-    steps of cost 1, corners cut), with H_CHEBYSHEV. Returns (found, expanded, peak open-list size).
+    steps of cost 1, corners cut), with H_CHEBYSHEV.
 
     The heap routines are written out inside this one function on purpose: numba reference-counts
     arrays passed to helper functions (an atomic increment and decrement per call), which in this loop
@@ -137,20 +149,32 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, diag_cost, cut
         costs[k] = diag_cost if dxs[k] != 0 and dys[k] != 0 else 1.0
     gx = t % nx
     gy = t // nx
-    sx = s % nx
-    sy = s // nx
-    g[s] = 0.0
-    f[s] = heuristic_value(hcode, abs(sx - gx), abs(sy - gy))
-    parent[s] = -1
-    state[s] = OPEN
-    heap[0] = fb[s]
-    heap[1] = tie_key(0, lifo, s)
-    pos[s] = 0
-    size = 1
-    counter = np.int64(1)
-    peak = 1
-    expanded = 0
+    if ctr[1] == 0:  # a new search: the start is the only open node
+        sx = s % nx
+        sy = s // nx
+        g[s] = 0.0
+        f[s] = heuristic_value(hcode, abs(sx - gx), abs(sy - gy))
+        parent[s] = -1
+        state[s] = OPEN
+        heap[0] = fb[s]
+        heap[1] = tie_key(0, lifo, s)
+        pos[s] = 0
+        ctr[0] = 1
+        ctr[1] = 1
+        ctr[2] = 0
+        ctr[3] = 1
+    size = ctr[0]
+    counter = ctr[1]
+    expanded = ctr[2]
+    peak = ctr[3]
+    until = expanded + budget
     while size > 0:
+        if expanded >= until:
+            ctr[0] = size
+            ctr[1] = counter
+            ctr[2] = expanded
+            ctr[3] = peak
+            return BUDGET
         # Pop the minimum. Bottom-up deletion (Floyd): the hole at the root goes down to a leaf along
         # the smaller children (one branch-free comparison per level), then the former last entry
         # is sifted up from there; it usually belongs near the bottom, so this needs about half
@@ -189,7 +213,11 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, diag_cost, cut
         if record:
             order[n] = expanded
         if n == t:
-            return True, expanded, peak
+            ctr[0] = size
+            ctr[1] = counter
+            ctr[2] = expanded
+            ctr[3] = peak
+            return FOUND
         gn = g[n]
         y = n // nx
         x = n - y * nx
@@ -238,7 +266,11 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, diag_cost, cut
             heap[2 * i + 1] = kk
             pos[m] = i
         peak = max(peak, size)
-    return False, expanded, peak
+    ctr[0] = size
+    ctr[1] = counter
+    ctr[2] = expanded
+    ctr[3] = peak
+    return EXHAUSTED
 
 
 @njit(cache=True)

@@ -21,8 +21,13 @@ def new_skiplist(cap: int):
 
     ``rng[0]`` is the xorshift state; ``rng[1:]`` is scratch space for the insert path (kept here so
     that an insert allocates nothing).
+
+    Only the head row is initialised: a vertex's row is written in full by ``sl_insert`` before anything
+    reads it, so the rows of vertices never inserted cost no memory (the pages are never touched). On a
+    16 M-cell unit grid filling every row took seconds and 1.5 GB before flat MNHS's first expansion.
     """
-    fwd = np.full((cap + 1, LEVELS), -1, np.int32)
+    fwd = np.empty((cap + 1, LEVELS), np.int32)
+    fwd[cap, :] = -1
     lvl = np.zeros(cap + 1, np.int8)
     rng = np.zeros(LEVELS + 1, np.int64)
     rng[0] = 0x9E3779B97F4A7C15 & 0x7FFFFFFFFFFFFFFF

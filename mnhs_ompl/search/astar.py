@@ -23,13 +23,14 @@ has to grow: it is sized to the grid once.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from mnhs_ompl.cspace import check_endpoints
-from mnhs_ompl.errors import NoPathError
+from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.search import _astar
 
 __all__ = ["HEURISTICS", "GridPath", "grid_astar", "grid_astar_unit_diagonals"]
@@ -85,6 +86,10 @@ _NO_ORDER = np.zeros(1, dtype=np.int32)
 # A heap key packs (push counter << 32 | cell id) in an int64; each expansion pushes at most 8, so
 # 2**28 cells keep the counter below 2**31 (and cell ids fit the int32 parent/pos arrays).
 _MAX_CELLS = 2**28
+#: expansions between two calls of the stop callback: well under 1 ms of search on this project's machine,
+#: against ~1 us for the call and the kernel's re-entry
+STOP_EVERY = 1 << 12
+_NO_BUDGET = np.int64(1) << 62
 
 
 def _take_workspace(n: int) -> _Workspace:
@@ -110,11 +115,13 @@ def grid_astar(
     heuristic: Literal["octile", "euclidean", "manhattan", "zero"] = "octile",
     tie_break: Literal["fifo", "lifo"] = "fifo",
     record_order: bool = False,
+    stop: Callable[[], bool] | None = None,
 ) -> GridPath:
     """Shortest path on the unit grid ``blocked[iy, ix]`` from cell ``start`` to ``goal`` (both (ix, iy)).
 
     Raises ``InvalidEndpointError`` for an endpoint outside the grid or blocked and ``NoPathError``
-    when the goal is unreachable. ``start == goal`` gives a one-cell path of length 0 (1 expansion).
+    when the goal is unreachable. ``stop`` (a time limit, OMPL's termination condition) is asked before
+    the search and every ``STOP_EVERY`` expansions; ``SearchStopped`` when it says so. ``start == goal`` gives a one-cell path of length 0 (1 expansion).
     "octile" and "euclidean" are consistent for both connectivities (optimal paths); "manhattan" is
     consistent only for 4-connectivity.
 
@@ -131,7 +138,7 @@ def grid_astar(
     if heuristic not in HEURISTICS:
         raise ValueError(f"heuristic must be one of {', '.join(HEURISTICS)}, got {heuristic!r}")
     arr, s, t = _checked(blocked, start, goal, tie_break)
-    return _search(arr, s, t, connectivity, HEURISTICS[heuristic], tie_break == "lifo", record_order)
+    return _search(arr, s, t, connectivity, HEURISTICS[heuristic], tie_break == "lifo", record_order, stop=stop)
 
 
 def grid_astar_unit_diagonals(
@@ -170,9 +177,11 @@ def _checked(blocked, start, goal, tie_break: str) -> tuple[np.ndarray, tuple[in
 
 def _search(arr: np.ndarray, start: tuple[int, int], goal: tuple[int, int], connectivity: int, hcode: int,
             lifo: bool, record_order: bool, diag_cost: float = _astar.SQRT2,
-            cut_corners: bool = False) -> GridPath:
+            cut_corners: bool = False, stop: Callable[[], bool] | None = None,
+            budget: int = STOP_EVERY) -> GridPath:
     """The search itself, on validated input. ``diag_cost``/``cut_corners`` other than the defaults
-    (with ``_astar.H_CHEBYSHEV``) give the cost model of pyastar2d (``grid_astar_unit_diagonals``)."""
+    (with ``_astar.H_CHEBYSHEV``) give the cost model of pyastar2d (``grid_astar_unit_diagonals``).
+    ``stop`` is asked before the search and after every ``budget`` expansions (the kernel resumes)."""
     sx, sy = start
     gx, gy = goal
     ny, nx = arr.shape
@@ -184,11 +193,18 @@ def _search(arr: np.ndarray, start: tuple[int, int], goal: tuple[int, int], conn
         order = np.zeros(n, dtype=np.int32) if record_order else _NO_ORDER
         s = sy * nx + sx
         t = gy * nx + gx
-        found, expanded, _peak = _astar.astar_kernel(
-            ws.state, nx, ny, s, t, connectivity == 8, hcode, lifo, record_order, diag_cost, cut_corners,
-            ws.g, ws.f, ws.parent, ws.pos, ws.heap, order,
-        )
-        if not found:
+        ctr = np.zeros(4, np.int64)
+        while True:
+            if stop is not None and stop():
+                raise SearchStopped(f"stopped after {int(ctr[2])} expansions")
+            code = _astar.astar_kernel(
+                ws.state, nx, ny, s, t, connectivity == 8, hcode, lifo, record_order, diag_cost, cut_corners,
+                ws.g, ws.f, ws.parent, ws.pos, ws.heap, order, ctr, np.int64(budget) if stop is not None else _NO_BUDGET,
+            )
+            if code != _astar.BUDGET:
+                break
+        expanded = int(ctr[2])
+        if code == _astar.EXHAUSTED:
             raise NoPathError(f"no {connectivity}-connected path from cell {(sx, sy)} to cell {(gx, gy)} "
                               f"({expanded} cells reachable)")
         cells, length = _astar.trace_path(ws.parent, nx, s, t, diag_cost)

@@ -91,7 +91,9 @@ class SearchState:
         self.g = np.zeros(cap)
         self.lg = np.zeros(cap)
         self.key = np.zeros(cap)
-        self.parent = np.full(cap, -1, np.int32)
+        # written when a vertex is first generated and read only along traced paths: left unfilled,
+        # so a 16 M-cell unit map costs no O(cells) pass here before the first expansion
+        self.parent = np.empty(cap, np.int32)
         self.state = np.zeros(cap, np.uint8)
         self.tie = np.zeros(cap, np.int64)
         self.px = np.zeros(cap)
@@ -182,6 +184,8 @@ def mnhs(cmap: CellMap, start_uv, goal_uv, *, alpha: int = 5, mode: str = "dista
     check_endpoints(cmap.grid, start_uv, goal_uv)
     st = SearchState(cmap, start_uv, goal_uv, alpha=alpha, mode=mode, fitness_scale=fitness_scale,
                      fmax=fitness_bound(cmap.grid))
+    if stop is not None and stop():  # the state is O(cells) to set up
+        raise SearchStopped("stopped before the first expansion (0 expansions)")
     st.seed_start()
     code = st.run_until(stop)
     if code == SearchResult.EXHAUSTED:
@@ -194,18 +198,26 @@ def mnhs(cmap: CellMap, start_uv, goal_uv, *, alpha: int = 5, mode: str = "dista
     return LeafPath(cells, length, st.expanded, st.order[: cmap.n].copy() if record_order else None)
 
 
-def mnhs_grid(blocked: np.ndarray, start: tuple[int, int], goal: tuple[int, int], *, alpha: int = 5,
-              record_order: bool = False, stop: Callable[[], bool] | None = None):
+def mnhs_grid(blocked: np.ndarray | CSpaceGrid, start: tuple[int, int], goal: tuple[int, int], *,
+              alpha: int = 5, record_order: bool = False, stop: Callable[[], bool] | None = None):
     """Flat MNHS on the 8-connected unit grid (no corner cutting), cells (ix, iy) in, GridPath out.
 
-    With alpha = 1 it expands exactly the cells of ``grid_astar(..., heuristic="euclidean")`` in the same
-    order: same neighbour order, same (f, push counter) tie-break, same discard rule.
+    ``blocked`` is the grid's bool array or its ``CSpaceGrid`` (reused, not rebuilt). With alpha = 1 it
+    expands exactly the cells of ``grid_astar(..., heuristic="euclidean")`` in the same order: same
+    neighbour order, same (f, push counter) tie-break, same discard rule. ``stop`` is asked before and
+    between the setup steps (unit-cell map, search arrays: O(cells) each) and every 256 rounds of the
+    search; ``SearchStopped`` when it says so.
     """
     from mnhs_ompl.search.astar import GridPath
 
-    grid = CSpaceGrid(np.asarray(blocked, dtype=bool))
+    def check(what: str) -> None:
+        if stop is not None and stop():
+            raise SearchStopped(f"stopped {what} (0 expansions)")
+
+    check("before the search")
+    grid = blocked if isinstance(blocked, CSpaceGrid) else CSpaceGrid(np.asarray(blocked, dtype=bool))
     check_endpoints(grid, start, goal, cells=True)
-    cmap = CellMap(grid, 1)
+    cmap = CellMap(grid, 1, stop=stop)  # in slices, asking stop between them
     res = mnhs(cmap, (start[0] + 0.5, start[1] + 0.5), (goal[0] + 0.5, goal[1] + 0.5), alpha=alpha,
                mode="distance", record_order=record_order, stop=stop)
     cells = np.stack([cmap.x0[res.cells], cmap.y0[res.cells]], axis=1).astype(np.int64)

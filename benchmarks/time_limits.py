@@ -1,0 +1,121 @@
+"""Does every planner return within its time limit + 50 ms? (issue 15: "a time limit = returned within
+50 ms of it, in every planner and phase"). Prints each planner's overshoot on a large map.
+
+The map: a ``side`` x ``side`` Moving AI style grid (default 4000, 16 M cells; "city" of
+``benchmarks/maps.py``; a point agent, so the C-space is the map), start and goal at the cells of the
+largest free component nearest two opposite corners: a query no planner finishes inside short limits.
+Per planner and limit: the wall time of ``plan_world`` (the C-space grid is built once beforehand and
+shown separately: it is per-map work every planner shares, cached on the world), minus the limit, and
+the status returned. The tests check a deterministic proxy (the stop callback is consulted every K
+expansions; a stop that fires at once returns "timeout"); this is the wall-clock check.
+
+    python benchmarks/time_limits.py [--side 4000] [--limits 0.001,0.1,1] [--planners astar,mnhs,...]
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _common import load_note  # noqa: E402
+from maps import generate  # noqa: E402
+
+DEFAULT_PLANNERS = "astar,mnhs,hmnhs,rrtconnect,rrtstar,prm"
+SLACK_S = 0.05
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--side", type=int, default=4000)
+    ap.add_argument("--kind", default="city")
+    ap.add_argument("--limits", default="0.001,0.1,1")
+    ap.add_argument("--planners", default=DEFAULT_PLANNERS)
+    args = ap.parse_args(argv)
+
+    import numpy as np
+
+    from maps import components
+    from mnhs_ompl.planning import plan_world, warm_up
+    from mnhs_ompl.worlds.gridworld import make_grid_world
+    from mnhs_ompl.worlds.model import Pose, Robot
+
+    blocked = generate(args.kind, args.side, seed=15)
+    t0 = time.perf_counter()
+    # start and goal: the cells of the largest free component nearest two opposite corners
+    lab, size = components(blocked)
+    iy, ix = np.nonzero(lab == int(np.argmax(size[1:])) + 1)
+    d0 = ix.astype(float) ** 2 + iy.astype(float) ** 2
+    d1 = (args.side - ix.astype(float)) ** 2 + (args.side - iy.astype(float)) ** 2
+    s, g = int(np.argmin(d0)), int(np.argmin(d1))
+    world = make_grid_world(blocked, name=f"{args.kind}{args.side}", source="<time_limits>", resolution=1.0,
+                            robot=Robot(radius=0.0), start=Pose(ix[s] + 0.5, iy[s] + 0.5),
+                            goal=Pose(ix[g] + 0.5, iy[g] + 0.5), kind="movingai", walled=False)
+    world.cspace  # noqa: B018 - per-map work, shared by every planner
+    t_cs = time.perf_counter() - t0
+    warm_up()
+    print(f"{world.name}: {args.side}x{args.side} cells, C-space grid and default endpoints in {t_cs:.2f} s "
+          f"(per map, before any planner); {load_note()}")
+    print("overshoot = wall time - limit; cpu = this process's CPU time (the machine is shared: a wall "
+          "overshoot with a small CPU time is load); gap = the longest wall time between two calls of the "
+          "grid planners' stop callback, or from the last call to the return")
+    print(f"{'planner':<12} {'limit s':>8} {'wall s':>8} {'cpu s':>7} {'overshoot ms':>13} {'gap ms':>8}  status")
+    worst = 0.0
+    for planner in args.planners.split(","):
+        for limit in (float(x) for x in args.limits.split(",")):
+            calls: list[float] = []
+            t0 = time.perf_counter()
+            c0 = time.process_time()
+            with _recording(calls):
+                out = plan_world(world, planner, time_limit=limit)
+            wall = time.perf_counter() - t0
+            cpu = time.process_time() - c0
+            ts = [t0, *calls, time.perf_counter()]
+            gap = max(b - a for a, b in zip(ts, ts[1:])) if calls else float("nan")
+            over = wall - limit
+            worst = max(worst, over)
+            flag = "" if over <= SLACK_S else "  <-- over the 50 ms promise"
+            print(f"{planner:<12} {limit:>8g} {wall:>8.3f} {cpu:>7.3f} {over * 1e3:>13.1f} {gap * 1e3:>8.1f}  "
+                  f"{out.status}{flag}", flush=True)
+    print(f"worst overshoot {worst * 1e3:.1f} ms (promise: {SLACK_S * 1e3:.0f} ms)")
+    return 0
+
+
+class _recording:
+    """Wrap the grid planners' deadline (``planning._deadline``) so that each call of the stop callback
+    records its time."""
+
+    def __init__(self, calls: list[float]):
+        self.calls = calls
+
+    def __enter__(self):
+        import mnhs_ompl.planning as planning
+
+        self.orig = planning._deadline
+        calls = self.calls
+
+        def deadline(limit):
+            inner = self.orig(limit)
+            if inner is None:
+                return None
+
+            def stop() -> bool:
+                calls.append(time.perf_counter())
+                return inner()
+
+            return stop
+
+        planning._deadline = deadline
+        return self
+
+    def __exit__(self, *exc):
+        import mnhs_ompl.planning as planning
+
+        planning._deadline = self.orig
+        return False
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

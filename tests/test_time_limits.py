@@ -1,0 +1,162 @@
+"""Issue 15: every grid planner honours its stop callback (the time limit, OMPL's termination condition).
+
+Timed tests are flaky on a shared machine, so these check deterministic proxies: the stop callback is
+consulted at least every K expansions (or K cells of setup), a stop that fires at once returns "timeout"
+with no expansion, and a search cut into budgets expands exactly what an uncut one does. The wall-clock
+check is ``benchmarks/time_limits.py`` (each planner's overshoot on a 4000 x 4000 map).
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+
+from mnhs_ompl.cells import CellMap
+from mnhs_ompl.cells.cellmap import UNIT_SLICE
+from mnhs_ompl.cspace import CSpaceGrid
+from mnhs_ompl.errors import SearchStopped
+from mnhs_ompl.pathgeom import polyline_free
+from mnhs_ompl.planning import plan_grid, plan_world
+from mnhs_ompl.search.astar import STOP_EVERY, grid_astar
+from mnhs_ompl.search.mnhs import mnhs_grid
+
+
+def _maze(n: int = 240, seed: int = 3) -> np.ndarray:
+    """Walls with gaps: the search from the bottom-left to the top-right corner expands most cells."""
+    rng = np.random.default_rng(seed)
+    b = np.zeros((n, n), bool)
+    for x in range(8, n - 4, 8):
+        b[:, x] = True
+        for _ in range(2):
+            y = int(rng.integers(1, n - 1))
+            b[y - 1:y + 1, x] = False
+    return b
+
+
+class CountingStop:
+    """A stop callback that says "stop" at its ``fire_at``-th call (never when None) and counts calls."""
+
+    def __init__(self, fire_at: int | None = None):
+        self.fire_at = fire_at
+        self.calls = 0
+
+    def __call__(self) -> bool:
+        self.calls += 1
+        return self.fire_at is not None and self.calls >= self.fire_at
+
+
+def test_astar_asks_stop_every_k_expansions_and_resumes_exactly():
+    b = _maze()
+    free = grid_astar(b, (0, 0), (239, 239), record_order=True)
+    assert free.expanded > 5 * STOP_EVERY  # the search spans several budgets
+    stop = CountingStop()
+    cut = grid_astar(b, (0, 0), (239, 239), record_order=True, stop=stop)
+    # once before the search, then after every STOP_EVERY expansions until the goal
+    assert stop.calls == 1 + free.expanded // STOP_EVERY
+    assert np.array_equal(cut.cells, free.cells) and cut.expanded == free.expanded
+    assert np.array_equal(cut.order, free.order)  # the same expansions in the same order
+
+
+@pytest.mark.parametrize("fire_at", [1, 2, 4])
+def test_astar_stops_after_the_budgets_it_was_given(fire_at):
+    stop = CountingStop(fire_at)
+    with pytest.raises(SearchStopped, match=f"stopped after {(fire_at - 1) * STOP_EVERY} expansions"):
+        grid_astar(_maze(), (0, 0), (239, 239), stop=stop)
+    assert stop.calls == fire_at
+
+
+def test_flat_mnhs_setup_and_search_ask_stop():
+    b = _maze(300)
+    stop = CountingStop()
+    res = mnhs_grid(CSpaceGrid(b), (0, 0), (299, 299), alpha=5, stop=stop)
+    # the unit map (90 000 cells) is filled in slices, each preceded by a call, then the search runs in
+    # budgets of 256 rounds (at most 5 expansions each)
+    slices = -(-b.size // (max(1, UNIT_SLICE // b.shape[1]) * b.shape[1]))
+    assert stop.calls >= 1 + slices + res.expanded // (256 * 5)
+    again = mnhs_grid(b, (0, 0), (299, 299), alpha=5)  # a bool array works too, without stop
+    assert np.array_equal(again.cells, res.cells) and again.expanded == res.expanded
+    for fire_at in (1, 2):
+        with pytest.raises(SearchStopped, match=r"\(0 expansions\)"):
+            mnhs_grid(CSpaceGrid(b), (0, 0), (299, 299), alpha=5, stop=CountingStop(fire_at))
+
+
+def test_unit_map_is_filled_in_slices_under_stop():
+    b = _maze(600)  # 360 000 cells: several slices
+    rows = max(1, UNIT_SLICE // b.shape[1])
+    stop = CountingStop()
+    cm = CellMap(CSpaceGrid(b), 1, stop=stop)
+    assert stop.calls == -(-b.shape[0] // rows) >= 2
+    ref = CellMap(CSpaceGrid(b), 1)
+    for name in ("x0", "y0", "w", "h", "gray", "alive", "first_child", "parent"):
+        assert np.array_equal(getattr(cm, name)[: cm.n], getattr(ref, name)[: ref.n]), name
+    iy, ix = np.divmod(np.arange(b.size), b.shape[1])
+    assert np.array_equal(ref.x0[: ref.n], ix) and np.array_equal(ref.y0[: ref.n], iy)
+    assert np.array_equal(ref.gray[: ref.n], 1.0 - b.ravel())
+    with pytest.raises(SearchStopped):
+        CellMap(CSpaceGrid(b), 1, stop=CountingStop(2))
+
+
+@pytest.mark.parametrize("planner", ["astar", "mnhs", "hmnhs"])
+def test_a_stop_that_fires_at_once_is_a_timeout(planner):
+    b = _maze()
+    out = plan_grid(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), planner, time_limit=1e-9)
+    assert out.status == "timeout" and not out.waypoints
+    assert "0 expansions" in out.message or "before" in out.message
+
+
+def test_after_the_search_out_of_time_the_cell_path_is_returned_unshortened(monkeypatch):
+    """A* finds the goal, then the deadline passes: no line-of-sight shortening, the cell path (valid by
+    construction) as an exact plan."""
+    import mnhs_ompl.planning as planning
+
+    b = _maze()
+    full = plan_grid(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), "astar", time_limit=None)
+    monkeypatch.setattr(planning, "_deadline", lambda limit: _after_search_stop())
+    out = plan_grid(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), "astar", time_limit=5.0)
+    assert out.status == "exact"
+    assert len(out.waypoints) > len(full.waypoints)  # the unshortened cell path
+    grid = CSpaceGrid(b)
+    pts = np.array([grid.to_units(x, y) for x, y, _ in out.waypoints])
+    assert polyline_free(b, pts)
+    assert out.length == pytest.approx(full.raw_length, rel=1e-9)
+
+
+def _caller() -> str:
+    return sys._getframe(2).f_code.co_name
+
+
+def _after_search_stop():
+    """A stop callback that is False while A* searches and True when the planner asks it after the
+    search, before shortening."""
+    def stop() -> bool:
+        return _caller() == "_unit_outcome"
+    return stop
+
+
+def test_hmnhs_geometry_after_the_last_generation_skips_shortening_when_out_of_time():
+    from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+
+    b = _maze()
+    grid = CSpaceGrid(b)
+    calls = {"geometry": 0}
+
+    def stop() -> bool:
+        if _caller() == "more":  # asked by the geometry's candidates: out of time there
+            calls["geometry"] += 1
+            return True
+        return False
+
+    res = hmnhs(grid, (0.5, 0.5), (239.5, 239.5), HMNHSParams(), stop=stop)
+    assert calls["geometry"] >= 1
+    ref = hmnhs(grid, (0.5, 0.5), (239.5, 239.5), HMNHSParams())
+    assert res.certain and polyline_free(b, res.path_uv)
+    assert res.length >= ref.length - 1e-9  # never shorter than the shortened path
+
+
+@pytest.mark.parametrize("planner", ["astar", "mnhs", "hmnhs"])
+def test_plan_world_timeout_on_a_bundled_world(planner):
+    from mnhs_ompl.worlds import load_world
+
+    out = plan_world(load_world("maze"), planner, time_limit=1e-9)
+    assert out.status == "timeout"
