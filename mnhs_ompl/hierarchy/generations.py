@@ -1,5 +1,13 @@
 """Hierarchical MNHS (paper sections 3-5): generations of MNHS on a refining probabilistic cell map.
 
+Two engines run the scheme (``HMNHSParams.engine``):
+- ``"components"`` (the default, issue 11; ``hierarchy.corridor``): generation 1 is MNHS over
+  connectivity-aware cells (a vertex per free component of a chunk, adjacent only through real crossings,
+  grayness per component), generation 2 decomposes the path's and the beta paths' components to unit
+  cells at once and runs the local A* over that reduced graph set; then any-angle string pulling.
+- ``"leaves"`` (the previous default, and the paper-literal mode): the quadtree leaf graph of
+  ``CellMap``, refined generation by generation as described below.
+
 Generation 1 searches the initial chunk map with MNHS and the probability-based fitness (eq. 4-5).
 After each generation every decomposable cell of the found path is split into 4 and its grayness
 recomputed (3.3); beta open-list points are carried to the next generation through a local A* over the
@@ -21,6 +29,21 @@ Deliberate deviations from the paper (the default; ``HMNHSParams.paper_literal()
   mixed descendants are split until each is fully free, fully blocked or a unit cell (a region quadtree
   of the cell). The paper splits once per generation (``refine_depth=1``); on mazes that took 200-670
   generations and 1-80 s per query on the Moving AI maze512 map, against 7-15 generations and 0.1-3 s.
+
+Deviations of the components engine (each a setting; ``engine="leaves"`` turns them all off):
+- *Cells are (chunk, free component) pairs* joined through real crossings, not gray squares joined by
+  touching (``engine``); their grayness is the component's share of its chunk (eq. 3 per component).
+- *Two generations*: all components of the reduced graph set are decomposed to unit cells at once (the
+  leaf engine's ``refine_depth=None`` taken to the end), since no refinement can refute their path.
+- *The reduced graph set is widened* by the neighbours of its components (``corridor_ring``), so the
+  unit search can leave a coarse route that centroid distances chose badly (clutter).
+- *Weighted heuristics*: generation 1's MNHS uses ``route_weight`` x h, the unit-resolution local A*
+  ``corridor_weight`` x octile (``corridor_heuristic="route"``/``"portals"``: guided by the generation-1
+  route) and does not re-open closed cells; any-angle shortening follows.
+- *The straight segment is tried first* (``direct_check``) and short final paths are tightened
+  (``tighten_max_vertices``).
+- *The labelled component map is kept per grid* (``keep_map``, bounded by
+  ``cells.components.CACHE_BYTES``): it depends on the map only.
 """
 from __future__ import annotations
 
@@ -34,7 +57,7 @@ from mnhs_ompl.cells import CellMap
 from mnhs_ompl.cspace import CSpaceGrid, check_endpoints
 from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.hierarchy.fitness import path_fitness
-from mnhs_ompl.hierarchy.trace import GenerationTrace
+from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
 from mnhs_ompl.hierarchy.transfer import reduced_graph_set, select_beta, traced_cells
 from mnhs_ompl.pathgeom import geometric_path, polyline_length, raw_path
 from mnhs_ompl.search.mnhs import SearchResult, SearchState, Transfer, fitness_bound
@@ -48,7 +71,7 @@ class HMNHSParams:
     beta: int = 10
     chunk: int = 50
     fitness: str = "log"  # "log" | "literal" | "distance"
-    fitness_scale: float | None = None  # K in grid units; None: 4 x chunk
+    fitness_scale: float | None = None  # K in grid units; None: 4 x the engine's chunk
     refine_free: bool = False
     free_split_above: int | None = None
     max_generations: int = 100_000
@@ -58,6 +81,37 @@ class HMNHSParams:
     #: levels of decomposition applied to a gray path cell per generation (paper: 1). None: split its
     #: mixed descendants until every piece is fully free, fully blocked or a unit cell.
     refine_depth: int | None = None
+    #: "components" (connectivity-aware cells, corridor A*; issue 11) or "leaves" (the quadtree leaf
+    #: graph refined generation by generation; the paper-literal mode uses it)
+    engine: str = "components"
+    #: ``chunk`` is the initial cell size of both engines (components engine: the chunk split into
+    #: components).
+    #: components engine: widen the reduced graph set by the neighbours of its components this many
+    #: steps out in the component graph (0: the path's and the beta paths' components only)
+    corridor_ring: int = 1
+    #: components engine: weight of the octile heuristic in the unit-resolution local A* (1: optimal
+    #: inside the corridor; w: at most w times that, before the any-angle shortening)
+    corridor_weight: float = 1.3
+    #: components engine: estimate of the cost-to-goal in the unit-resolution local A*: "octile"
+    #: (corridor_weight x the octile distance to the goal) or "route" (the larger of that and route_guide
+    #: x the cost along the generation-1 route from the exit of the cell's component: it steers the
+    #: search where the route winds)
+    corridor_heuristic: str = "octile"
+    #: components engine: factor on the route estimate of ``corridor_heuristic="route"``
+    route_guide: float = 1.0
+    #: components engine: weight of the heuristic in the generation-1 MNHS over components (1: the paper)
+    route_weight: float = 1.5
+    #: components engine: keep the labelled component map of a grid for later queries (bounded cache,
+    #: ``cells.components.CACHE_BYTES``): it is knowledge about the map, not about the query
+    keep_map: bool = True
+    #: components engine: first test the straight segment start-goal with the exact segment test; when
+    #: it is free it is the shortest path and the answer (no generation runs)
+    direct_check: bool = True
+    #: components engine: after line-of-sight shortening, cut the remaining corners as deep as the grid
+    #: allows (``pathgeom.tighten``, as the leaf engine's final geometry does) when the path has at most
+    #: this many interior vertices (0: never). Its cost grows with the vertices (about 15 exact segment
+    #: tests per vertex and pass): on maze512 it would triple the query time for 2 % of length.
+    tighten_max_vertices: int = 32
 
     def __post_init__(self) -> None:
         if self.alpha < 1:
@@ -74,10 +128,22 @@ class HMNHSParams:
             raise ValueError(f"refine_depth must be >= 1 or None, got {self.refine_depth}")
         if self.max_generations < 1:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations}")
+        if self.engine not in ("components", "leaves"):
+            raise ValueError(f"engine must be components or leaves, got {self.engine!r}")
+        if self.tighten_max_vertices < 0:
+            raise ValueError(f"tighten_max_vertices must be >= 0, got {self.tighten_max_vertices}")
+        if self.corridor_ring < 0:
+            raise ValueError(f"corridor_ring must be >= 0, got {self.corridor_ring}")
+        if self.corridor_heuristic not in ("octile", "route", "portals"):
+            raise ValueError(f"corridor_heuristic must be octile, route or portals, got {self.corridor_heuristic!r}")
+        if not (self.corridor_weight >= 1.0 and self.route_weight >= 1.0):
+            raise ValueError(f"corridor_weight and route_weight must be >= 1, got {self.corridor_weight}, "
+                             f"{self.route_weight}")
 
     @classmethod
     def paper_literal(cls, **kw) -> HMNHSParams:
         """The algorithm as the paper words it: refine every path cell to unit size, f_n = f / f_max."""
+        kw.setdefault("engine", "leaves")
         kw.setdefault("fitness", "literal")
         kw.setdefault("refine_free", True)
         kw.setdefault("refine_depth", 1)
@@ -85,10 +151,28 @@ class HMNHSParams:
 
     @property
     def scale(self) -> float:
-        return float(self.fitness_scale) if self.fitness_scale is not None else 4.0 * self.chunk
+        if self.fitness_scale is not None:
+            return float(self.fitness_scale)
+        return 4.0 * self.chunk
+
+    @classmethod
+    def leaves(cls, **kw) -> HMNHSParams:
+        """The leaf-graph engine with its own defaults (the default before issue 11)."""
+        kw.setdefault("engine", "leaves")
+        return cls(**kw)
 
     def tag(self) -> str:
         t = f"a{self.alpha},b{self.beta},c{self.chunk}"
+        if self.engine != "components":
+            t += f",{self.engine}"
+        else:
+            d = HMNHSParams()
+            for name, short in (("corridor_ring", "ring"), ("corridor_weight", "cw"), ("corridor_heuristic", "ch"),
+                                ("route_weight", "rw"), ("keep_map", "keep"),
+                                ("direct_check", "direct"), ("route_guide", "guide"),
+                                ("tighten_max_vertices", "tighten")):
+                if getattr(self, name) != getattr(d, name):
+                    t += f",{short}={getattr(self, name)}"
         if self.fitness != "log":
             t += f",{self.fitness}"
         if self.refine_free:
@@ -96,24 +180,6 @@ class HMNHSParams:
         if self.refine_depth is not None:
             t += f",depth{self.refine_depth}"
         return t
-
-
-@dataclass
-class PlanResult:
-    """The answer of ``hmnhs``: geometry in grid units plus the per-generation trace."""
-
-    path_uv: np.ndarray  # final path (shortened when certain), grid units
-    raw_uv: np.ndarray  # path through portal midpoints of the last generation's cells
-    length: float
-    raw_length: float
-    certain: bool  # every cell of the path is free and the polyline passed the exact grid check
-    stopped: bool  # the stop callback (or max_generations) ended the run before the path was final
-    cells: np.ndarray  # leaf ids of the last path
-    generations: list[GenerationTrace] = field(default_factory=list)
-    expanded: int = 0
-    time_s: float = 0.0
-    time_to_first_s: float = 0.0
-    cellmap: CellMap | None = field(default=None, repr=False)
 
 
 def _decomposable(cmap: CellMap, cells: np.ndarray, p: HMNHSParams) -> np.ndarray:
@@ -217,10 +283,11 @@ def _result(run: _Run, stopped: bool, stop: Callable[[], bool] | None = None) ->
     else:
         raw, path, certain = geometric_path(run.cmap, run.best_cells, run.start, run.goal,
                                             shorten_los=run.p.shorten, stop=stop)
+    t_end = time.perf_counter() - run.t0
     return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
                       certain=certain, stopped=stopped, cells=run.best_cells, generations=run.traces,
-                      expanded=run.expanded, time_s=time.perf_counter() - run.t0, time_to_first_s=run.t_first,
-                      cellmap=run.cmap)
+                      expanded=run.expanded, time_s=t_end, time_to_first_s=run.t_first, cellmap=run.cmap,
+                      time_to_first_free_s=t_end if certain else None)
 
 
 def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None, *,
@@ -236,6 +303,10 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
     start = (float(start_uv[0]), float(start_uv[1]))
     goal = (float(goal_uv[0]), float(goal_uv[1]))
     check_endpoints(grid, start, goal)
+    if p.engine == "components":
+        from mnhs_ompl.hierarchy.corridor import plan_components
+
+        return plan_components(grid, start, goal, p, stop, on_generation, t0, fitness_bound(grid))
     run = _Run(start, goal, p, CellMap(grid, p.chunk), fitness_bound(grid), t0)
     while True:
         tg = time.perf_counter()
@@ -276,7 +347,8 @@ def warm_up() -> None:
     b = np.zeros((24, 24), bool)
     b[4:20, 11:13] = True
     grid = CSpaceGrid(b)
-    for p in (HMNHSParams(chunk=6, alpha=2, beta=3), HMNHSParams.paper_literal(chunk=6, alpha=2, beta=3)):
+    for p in (HMNHSParams(chunk=6, alpha=2, beta=3), HMNHSParams.leaves(chunk=6, alpha=2, beta=3),
+              HMNHSParams.paper_literal(chunk=6, alpha=2, beta=3)):
         hmnhs(grid, (1.5, 1.5), (22.5, 22.5), p)
     _warm["done"] = True
 
