@@ -134,7 +134,7 @@ def _after_search_stop():
     return stop
 
 
-def test_hmnhs_geometry_after_the_last_generation_skips_shortening_when_out_of_time():
+def test_hmnhs_leaves_engine_geometry_skips_shortening_when_out_of_time():
     from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
 
     b = _maze()
@@ -147,9 +147,10 @@ def test_hmnhs_geometry_after_the_last_generation_skips_shortening_when_out_of_t
             return True
         return False
 
-    res = hmnhs(grid, (0.5, 0.5), (239.5, 239.5), HMNHSParams(), stop=stop)
+    p = HMNHSParams(engine="leaves")  # the paper's engine (the components engine is issue 11's)
+    res = hmnhs(grid, (0.5, 0.5), (239.5, 239.5), p, stop=stop)
     assert calls["geometry"] >= 1
-    ref = hmnhs(grid, (0.5, 0.5), (239.5, 239.5), HMNHSParams())
+    ref = hmnhs(grid, (0.5, 0.5), (239.5, 239.5), p)
     assert res.certain and polyline_free(b, res.path_uv)
     assert res.length >= ref.length - 1e-9  # never shorter than the shortened path
 
