@@ -229,7 +229,13 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
                               time_s=time.perf_counter() - t0, time_to_first_s=t_first_coarse, cellmap=None)
         # -- generation 2: the local A* over the reduced graph set at unit resolution -------------------
         tg = time.perf_counter()
-        guided = {"octile": 0, "route": 1, "portals": 2}[p.corridor_heuristic]
+        if p.corridor_heuristic == "auto":
+            # the route winds (a maze, rooms, a large obstacle): let it guide the unit search; it runs
+            # nearly straight (clutter): the octile distance does better, route guidance only bends it
+            straight = math.hypot(goal[0] - start[0], goal[1] - start[1])
+            guided = 1 if cost > p.winding_above * max(straight, 1e-9) else 0
+        else:
+            guided = {"octile": 0, "route": 1, "portals": 2}[p.corridor_heuristic]
         if guided and rs.dkey.shape[0] < 2 * cm.npor + 2:
             rs.dkey = np.empty(2 * cm.npor + 2)
             rs.dnode = np.empty(2 * cm.npor + 2, np.int32)

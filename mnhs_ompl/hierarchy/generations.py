@@ -93,10 +93,16 @@ class HMNHSParams:
     #: inside the corridor; w: at most w times that, before the any-angle shortening)
     corridor_weight: float = 1.3
     #: components engine: estimate of the cost-to-goal in the unit-resolution local A*: "octile"
-    #: (corridor_weight x the octile distance to the goal) or "route" (the larger of that and route_guide
+    #: (corridor_weight x the octile distance to the goal), "route" (the larger of that and route_guide
     #: x the cost along the generation-1 route from the exit of the cell's component: it steers the
-    #: search where the route winds)
-    corridor_heuristic: str = "octile"
+    #: search where the route winds), "portals" (the same over every portal of the reduced set) or
+    #: "auto" (route where the route winds, see ``winding_above``; octile elsewhere)
+    corridor_heuristic: str = "auto"
+    #: components engine, ``corridor_heuristic="auto"``: "route" when the generation-1 route is longer
+    #: than this times the straight start-goal distance, else "octile". Routes through centroids run
+    #: 1.0-1.5 x the straight distance in clutter and 2.3-6.7 x in mazes (bundled scatter 1.40, maze 2.34;
+    #: Moving AI random512 median 1.25, maze512 10th percentile 2.76)
+    winding_above: float = 1.8
     #: components engine: factor on the route estimate of ``corridor_heuristic="route"``
     route_guide: float = 1.0
     #: components engine: weight of the heuristic in the generation-1 MNHS over components (1: the paper)
@@ -138,8 +144,9 @@ class HMNHSParams:
             raise ValueError(f"tighten_max_vertices must be >= 0, got {self.tighten_max_vertices}")
         if self.corridor_ring < 0:
             raise ValueError(f"corridor_ring must be >= 0, got {self.corridor_ring}")
-        if self.corridor_heuristic not in ("octile", "route", "portals"):
-            raise ValueError(f"corridor_heuristic must be octile, route or portals, got {self.corridor_heuristic!r}")
+        if self.corridor_heuristic not in ("auto", "octile", "route", "portals"):
+            raise ValueError(f"corridor_heuristic must be auto, octile, route or portals, got "
+                             f"{self.corridor_heuristic!r}")
         if not (self.corridor_weight >= 1.0 and self.route_weight >= 1.0):
             raise ValueError(f"corridor_weight and route_weight must be >= 1, got {self.corridor_weight}, "
                              f"{self.route_weight}")
@@ -174,7 +181,8 @@ class HMNHSParams:
             for name, short in (("corridor_ring", "ring"), ("corridor_weight", "cw"), ("corridor_heuristic", "ch"),
                                 ("route_weight", "rw"), ("keep_map", "keep"),
                                 ("direct_check", "direct"), ("route_guide", "guide"),
-                                ("tighten_max_vertices", "tighten"), ("flat_below", "flat")):
+                                ("tighten_max_vertices", "tighten"), ("flat_below", "flat"),
+                                ("winding_above", "winding")):
                 if getattr(self, name) != getattr(d, name):
                     t += f",{short}={getattr(self, name)}"
         if self.fitness != "log":
