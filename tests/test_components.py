@@ -198,3 +198,18 @@ def test_funnel_through_a_cell_chain_is_free_and_not_longer():
         assert polyline_length(taut) <= p.length + 1e-9
         done += 1
     assert done > 20
+
+
+def test_a_grid_that_learns_its_cells_runs_the_leaf_engine():
+    """A CSpaceGrid subclass (the OMPL planner's lazily sampled grid) may change between searches: the
+    components engine, which labels a grid once and keeps it, is not used for it."""
+
+    class Learning(CSpaceGrid):
+        pass
+
+    b = np.zeros((120, 120), bool)
+    b[10:110, 60] = True
+    plain = hmnhs(CSpaceGrid(b), (1.5, 1.5), (118.5, 118.5))
+    learning = hmnhs(Learning(b), (1.5, 1.5), (118.5, 118.5))
+    assert plain.cellmap is None and learning.cellmap is not None
+    assert plain.certain and learning.certain

@@ -6,7 +6,9 @@ Two engines run the scheme (``HMNHSParams.engine``):
   grayness per component), generation 2 decomposes the path's and the beta paths' components to unit
   cells at once and runs the local A* over that reduced graph set; then any-angle string pulling.
 - ``"leaves"`` (the previous default, and the paper-literal mode): the quadtree leaf graph of
-  ``CellMap``, refined generation by generation as described below.
+  ``CellMap``, refined generation by generation as described below. It also runs, whatever ``engine``
+  says, on a grid that is not a plain ``CSpaceGrid`` (a lazily sampled grid learns its cells as it
+  goes; the components engine needs the whole grid, fixed).
 
 Generation 1 searches the initial chunk map with MNHS and the probability-based fitness (eq. 4-5).
 After each generation every decomposable cell of the found path is split into 4 and its grayness
@@ -315,7 +317,10 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
     start = (float(start_uv[0]), float(start_uv[1]))
     goal = (float(goal_uv[0]), float(goal_uv[1]))
     check_endpoints(grid, start, goal)
-    if p.engine == "components":
+    # the components engine labels the whole grid once and keeps the labels: it needs a grid that is
+    # fully known and does not change. A subclass of CSpaceGrid that learns its cells as it goes (the
+    # OMPL planner's LazyValidityGrid, issue 12) runs the leaf engine, which reads only what it refines.
+    if p.engine == "components" and type(grid) is CSpaceGrid:
         from mnhs_ompl.hierarchy.corridor import plan_components
 
         return plan_components(grid, start, goal, p, stop, on_generation, t0, fitness_bound(grid))
