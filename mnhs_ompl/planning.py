@@ -70,26 +70,28 @@ def plan_world(world: World, planner: str = "hmnhs", *, time_limit: float | None
                      time_limit=time_limit, params=params, **settings)
 
 
-_warm = {"done": False}
+_warm: set[str] = set()
 
 
-def warm_up() -> None:
-    """Load (or, on a cold cache, compile) every kernel the grid planners use, once per process.
+def warm_up(planners: tuple[str, ...] = GRID_PLANNERS) -> None:
+    """Load (or, on a cold cache, compile) the kernels of the given grid planners, once per process.
 
-    HMNHS's (``hierarchy.warm_up``), then unit-grid A* and flat MNHS with the line-of-sight shortening
-    and the exact segment test, on a small grid: front ends and benchmarks call it before they time a
+    HMNHS's (``hierarchy.warm_up``); unit-grid A* and flat MNHS with the line-of-sight shortening and
+    the exact segment test, on a small grid: front ends and benchmarks call it before they time a
     query, so no timed query carries compilation (issue 11: the first A* query of ``mnhs movingai``
-    used to carry ~5 s of it).
+    used to carry ~5 s of it). Only the planners asked for: a cold cache compiles only what a command
+    uses (issue 15: ``mnhs plan --planner astar`` need not compile HMNHS).
     """
-    if _warm["done"]:
-        return
-    _warm_up_hmnhs()
-    b = np.zeros((16, 16), bool)
-    b[2:14, 7] = True
-    grid = CSpaceGrid(b)
-    for key in ("astar", "mnhs"):
-        _unit_outcome(grid, (1.5, 1.5), (14.5, 14.5), key, 2, None, key, time.perf_counter())
-    _warm["done"] = True
+    for key in planners:
+        if key in _warm:
+            continue
+        if key == "hmnhs":
+            _warm_up_hmnhs()
+        else:
+            b = np.zeros((16, 16), bool)
+            b[2:14, 7] = True
+            _unit_outcome(CSpaceGrid(b), (1.5, 1.5), (14.5, 14.5), key, 2, None, key, time.perf_counter())
+        _warm.add(key)
 
 
 def plan_grid(grid, start_uv, goal_uv, planner: str = "hmnhs", *, time_limit: float | None = 10.0,
@@ -101,7 +103,7 @@ def plan_grid(grid, start_uv, goal_uv, planner: str = "hmnhs", *, time_limit: fl
     p = grid_params(params, **settings)
     start = (float(start_uv[0]), float(start_uv[1]))
     goal = (float(goal_uv[0]), float(goal_uv[1]))
-    warm_up()  # kernel loading/compiling happens before the time limit starts
+    warm_up((key,))  # kernel loading/compiling happens before the time limit starts
     stop = _deadline(time_limit)
     t0 = time.perf_counter()
     name = {"hmnhs": f"hmnhs[{p.tag()}]", "mnhs": f"mnhs[a{p.alpha}]"}.get(key, key)

@@ -14,12 +14,13 @@ from mnhs_ompl.cli import main
 from mnhs_ompl.worlds.image_world import read_image
 from movingai_data import BUNDLED_MAP
 from segments_reference import polyline_free_exact
+from quiet import quiet
 
 
 def _run(capsys, *args):
     code = main([str(a) for a in args])
     cap = capsys.readouterr()
-    return code, cap.out, cap.err
+    return code, cap.out, quiet(cap.err)
 
 
 @pytest.fixture(scope="module")

@@ -11,12 +11,13 @@ import yaml
 from mnhs_ompl.cli import main
 from mnhs_ompl.worlds import load_world
 from sim.execution import MAX_SIM_TIME_S, execute_path
+from quiet import quiet
 
 
 def _err(capsys, *args):
     code = main(["sim", *map(str, args)])
     cap = capsys.readouterr()
-    return code, cap.err
+    return code, quiet(cap.err)
 
 
 @pytest.mark.parametrize("value", ["inf", "-inf", "nan", "0", "-1", "1e9", str(MAX_SIM_TIME_S * 1.01)])
@@ -80,7 +81,7 @@ def test_start_equals_goal_is_a_success_in_plan_and_sim(same_world, tmp_path, ca
     cap = capsys.readouterr()
     report = json.loads(cap.out)
     assert code == 0 and report["status"] == "reached" and report["contacts"] == 0, report
-    assert report["path_length"] == 0.0 and report["goal_error"] < 0.01 and cap.err == ""
+    assert report["path_length"] == 0.0 and report["goal_error"] < 0.01 and quiet(cap.err) == ""
     # the plan's own JSON (one waypoint for hmnhs) is a drivable path file
     f = tmp_path / "plan.json"
     f.write_text(json.dumps(plan))

@@ -17,6 +17,7 @@ from mnhs_ompl.worlds import load_world
 from sim.controller import TRACKING_ERROR, FollowerParams, PathFollower
 from sim.margin import margin_profile, margin_warning
 from sim.execution import execute_path
+from quiet import quiet
 
 
 def corridor(tmp_path, width: float = 0.44, start_y: float = 0.6, goal_y: float = 2.4,
@@ -105,14 +106,15 @@ def test_mnhs_sim_warns_before_driving_when_the_margin_is_below_the_tracking_err
     path, world, _ = tight_corridor
     code = main(["sim", path, "--json", "-o", str(tmp_path), "--time-limit", "60"])
     cap = capsys.readouterr()
+    err = quiet(cap.err)
     report = json.loads(cap.out)
     assert report["contacts"] == 0 and code == 0
     if report["path_margin"] < TRACKING_ERROR:
-        (line,) = cap.err.strip().splitlines()
+        (line,) = err.strip().splitlines()
         assert line.startswith("mnhs sim: warning: the body (radius 0.2 m) passes ")
         assert f"{report['path_margin'] * 1e3:.1f} mm" in line and "tracking error" in line
     else:
-        assert cap.err == ""
+        assert err == ""
 
 
 @pytest.mark.parametrize("width,start_y,goal_y", [(0.44, 2.4, 0.6), (0.46, 0.6, 2.4), (0.5, 1.5, 1.5)])
@@ -125,4 +127,4 @@ def test_neighbouring_corridors(tmp_path, capsys, width, start_y, goal_y):
     assert report["plan"]["status"] == "exact"
     assert report["contacts"] == 0 and report["status"] == "reached" and code == 0, report
     assert report["path_margin"] > 0
-    assert (cap.err != "") == (report["path_margin"] < TRACKING_ERROR), cap.err
+    assert (quiet(cap.err) != "") == (report["path_margin"] < TRACKING_ERROR), cap.err

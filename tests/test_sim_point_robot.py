@@ -15,6 +15,7 @@ from mnhs_ompl.worlds.model import Robot
 from sim.body import DEFAULT_BODY, body_radius, driven_world
 from sim.margin import margin_warning
 from movingai_data import BUNDLED_SCEN
+from quiet import quiet
 
 #: a short query of the shipped scenario (8.2 cells)
 SHORT_QUERY = 33
@@ -23,7 +24,7 @@ SHORT_QUERY = 33
 def _sim(capsys, *args):
     code = main(["sim", *map(str, args), "--json", "--time-limit", "60"])
     cap = capsys.readouterr()
-    return code, json.loads(cap.out), cap.err
+    return code, json.loads(cap.out), quiet(cap.err)
 
 
 def test_a_moving_ai_scenario_is_driven_as_the_default_body(tmp_path, capsys):

@@ -11,6 +11,7 @@ import importlib
 import os
 import sys
 
+from mnhs_ompl.compile_notice import compile_notice
 from mnhs_ompl.errors import MnhsError
 
 COMMANDS = ["worlds", "show", "plan", "movingai", "bench", "sim", "demo"]
@@ -46,7 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        code = int(args.func(args) or 0)
+        with compile_notice():  # one line on stderr if a cold numba cache makes this run compile
+            code = int(args.func(args) or 0)
     except MnhsError as e:
         print(f"mnhs {args.command}: error: {e}", file=sys.stderr)
         code = 2

@@ -1,0 +1,52 @@
+"""The progress line of a cold numba cache (issue 15): one line on stderr when a command compiles, none
+when the cache is warm; a cold command compiles only the kernels it uses."""
+from __future__ import annotations
+
+import io
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from numba import njit
+
+from mnhs_ompl.compile_notice import MESSAGE, compile_notice
+
+
+def test_one_line_on_the_first_compilation_and_none_without():
+    @njit
+    def twice(x):
+        return 2 * x
+
+    out = io.StringIO()
+    with compile_notice(out):
+        assert twice(2) == 4
+        assert twice(3.5) == 7.0  # a second specialisation: still one line
+    assert out.getvalue() == MESSAGE + "\n"
+    out = io.StringIO()
+    with compile_notice(out):
+        assert twice(5) == 10  # compiled already
+    assert out.getvalue() == ""
+
+
+def _mnhs(args, cache: Path):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    exe = Path(sys.executable).with_name("mnhs")
+    return subprocess.run([str(exe), *args], env=env, capture_output=True, text=True, timeout=900)
+
+
+def test_a_cold_command_says_it_compiles_and_a_warm_one_is_quiet(tmp_path):
+    cache = tmp_path / "numba-cache"
+    args = ["plan", "small", "--planner", "astar", "--json"]
+    cold = _mnhs(args, cache)
+    assert cold.returncode == 0, cold.stderr
+    assert cold.stderr.splitlines() == [MESSAGE]
+    compiled = {p.name.split(".")[0] for p in cache.rglob("*.nbi")}
+    # A* and the path geometry kernels; HMNHS's generation search and cell map are not needed
+    assert any(n.startswith("_astar") for n in compiled), compiled
+    assert not any(n.startswith(("_mnhs", "_kernels")) for n in compiled), compiled
+    warm = _mnhs(args, cache)
+    assert warm.returncode == 0 and warm.stderr == "", warm.stderr
+    a, b = json.loads(cold.stdout), json.loads(warm.stdout)
+    assert a["status"] == b["status"] == "exact" and a["waypoints"] == b["waypoints"]
