@@ -41,6 +41,7 @@ from mnhs_ompl.bench.stats import (
     read_summaries,
 )
 from mnhs_ompl.errors import MnhsError
+from mnhs_ompl.filenames import safe_stem
 
 
 class Pool(Protocol):
@@ -118,7 +119,8 @@ def world_blobs(campaign: Campaign) -> dict[tuple[str, int], bytes]:
     neighbours, e.g. a ROS map's image or a Moving AI scenario's map)."""
     from mnhs_ompl.worlds import load_world
 
-    return {(w.spec, w.query): pickle.dumps(load_world(w.spec, query=w.query)) for w in campaign.worlds}
+    # query 0 is the default entry; only a Moving AI world takes a query (load_world refuses it elsewhere)
+    return {(w.spec, w.query): pickle.dumps(load_world(w.spec, query=w.query or None)) for w in campaign.worlds}
 
 
 def _fresh(out: Path) -> tuple[Path, Path, Path]:
@@ -212,7 +214,7 @@ def run_campaign(campaign: Campaign, out_dir: str | Path, pool: Pool, *,
         from mnhs_ompl.bench.boxplots import box_plots
 
         limit = max(t.time_limit for t in tasks)
-        pngs = [box_plots(w, s, out / f"{w}.png", limit) for w, s in summaries.items()]
+        pngs = [box_plots(w, s, out / f"{safe_stem(w)}.png", limit) for w, s in summaries.items()]
     return CampaignResult(campaign, out, database, [reports[t.index] for t in tasks], summaries, setup, pngs,
                           time.perf_counter() - t0, described)
 
