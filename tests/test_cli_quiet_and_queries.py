@@ -11,6 +11,7 @@ import pytest
 from PIL import Image
 
 from mnhs_ompl.cli import main
+from mnhs_ompl.errors import WorldError
 from mnhs_ompl.worlds.image_world import read_image
 from movingai_data import BUNDLED_MAP
 from segments_reference import polyline_free_exact
@@ -47,13 +48,13 @@ def test_successful_runs_are_quiet_on_stderr(world, picture_worlds, tmp_path, ca
 
 
 def test_a_large_picture_gives_no_decompression_bomb_warning(tmp_path):
-    """Pillow warns above 89 Mpx (our own cap is 20000 pixels a side): not on a run that succeeds."""
+    """Pillow warns above 89 Mpx: our own cap (fields.check_grid_size) answers instead, with one error."""
     p = tmp_path / "big.png"
     Image.new("1", (9500, 9500), 1).save(p)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        img = read_image(p)
-    assert img.size == (9500, 9500)
+        with pytest.raises(WorldError, match="pixels in all is not supported"):
+            read_image(p)
 
 
 @pytest.mark.parametrize("command", ["plan", "show", "sim"])

@@ -44,7 +44,11 @@ def greedy_rectangles(blocked):
                     used[y, x] = True
             if k == cap:
                 bigger = np.empty((2 * cap, 4), np.int32)
-                bigger[:cap] = out
+                # element by element: a slice assignment makes numba compile its shape-mismatch error
+                # path (string formatting), 5.7 of the 7.1 s CPU a cold `mnhs worlds X.map` took
+                for r in range(cap):
+                    for c in range(4):
+                        bigger[r, c] = out[r, c]
                 out = bigger
                 cap *= 2
             out[k, 0] = ix
