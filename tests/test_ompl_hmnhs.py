@@ -83,3 +83,41 @@ def test_solve_honours_the_termination_condition():
     else:
         assert st.getStatus() in (ob.PlannerStatus.APPROXIMATE_SOLUTION, ob.PlannerStatus.EXACT_SOLUTION)
         assert res.stopped and not res.certain
+
+
+def test_a_gap_the_conservative_grid_closes_is_not_infeasible():
+    """A 0.54 m gap for a 0.5 m robot: the world's C-space grid (conservative by up to a cell) closes it,
+    fcl does not. Exhausting that grid proves nothing (proof.py finds the certainly-blocked cells do not
+    separate start and goal), so the planner goes on at half the resolution with the checker and
+    finds the gap (issue 12)."""
+    from mnhs_ompl.ompl_bridge.proof import proved_disconnected
+    from mnhs_ompl.worlds import parse_world
+
+    world = parse_world({"workspace": {"width": 5.0, "height": 5.0, "resolution": 0.05},
+                         "robot": {"radius": 0.25}, "start": [1.0, 2.5], "goal": [4.0, 2.5],
+                         "obstacles": [{"type": "box", "center": [2.5, 1.115], "size": [0.2, 2.23]},
+                                       {"type": "box", "center": [2.5, 3.885], "size": [0.2, 2.23]}]},
+                        "<gap>")
+    iy = int(2.5 / 0.05)
+    assert world.cspace.blocked[iy - 2:iy + 2, int(2.5 / 0.05)].all()  # the grid closes the gap
+    assert not proved_disconnected(world, (1.0, 2.5), (4.0, 2.5))
+    ss = make_problem(world)
+    si = ss.getSpaceInformation()
+    planner = HMNHS(si, world=world, chunk=10)
+    ss.setPlanner(planner)
+    st = ss.solve(20.0)
+    assert st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION, st.asString()
+    assert planner.last_info.get("halvings", 0) >= 1
+    path = ss.getSolutionPath()
+    states = [path.getState(i) for i in range(path.getStateCount())]
+    assert all(si.checkMotion(a, b) for a, b in zip(states, states[1:]))
+
+
+def test_an_enclosed_goal_is_proved_infeasible_by_the_certain_cells():
+    from mnhs_ompl.ompl_bridge.proof import certainly_blocked, proved_disconnected
+
+    world = _walled_goal_world()
+    cert = certainly_blocked(world)
+    assert cert is not None and cert.sum() < world.cspace.blocked.sum()  # certain cells are fewer
+    assert proved_disconnected(world, (0.5, 0.5), (4.0, 4.0))
+    assert not proved_disconnected(world, (0.5, 0.5), (0.5, 4.5))

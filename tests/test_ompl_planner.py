@@ -362,3 +362,18 @@ def test_benchmark_runs_a_python_planner_more_than_once(tmp_path):
     assert proc.stdout.strip().splitlines()[-2:] == ["Exact solution", "done"]
     text = log.read_text()
     assert text.count("geometric_BFS") >= 1 and "3 runs" in text
+
+
+def test_lazy_grid_tables_follow_the_knowledge_incrementally():
+    """The summed-area tables the kernels read are updated from the first changed row only; they must
+    equal tables built from scratch after any sequence of evaluations and marks."""
+    from mnhs_ompl.cspace import summed_area_table
+
+    rng = np.random.default_rng(7)
+    grid = LazyValidityGrid(lambda x, y, a: bool(rng.random() > 0.3), (0.0, 0.0, 10.0, 7.0), resolution=0.1)
+    for block in ((5, 3, 40, 30), (0, 60, 100, 10), (0, 0, 3, 3), (90, 0, 10, 70)):
+        grid.ensure(*block)
+        grid.mark_blocked(0.55, 6.55)
+        assert np.array_equal(grid.sat, summed_area_table(grid.blocked))
+        assert grid.known_count == int(grid.known.sum())
+        assert grid.known_count_in(5, 3, 40, 30) == 40 * 30

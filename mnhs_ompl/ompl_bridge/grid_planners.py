@@ -429,8 +429,11 @@ class GridPlanner(ob.Planner):
             res = self.run_search(grid, s_uv, g_uv, stop)
             self.last_result = res
             self.last_info["rounds"] += 1
-            if lazy and grid.ensure_corridor(path_uv_of(res), margin=0, trace_radius=self.trace_radius) > 0:
-                continue  # the path crossed unknown cells: they are known now, search again
+            if lazy:
+                _, new_blocked = grid.ensure_corridor(path_uv_of(res), margin=0, trace_radius=self.trace_radius)
+                if new_blocked:
+                    continue  # the path crossed unknown cells, some blocked: search again on what is known
+                # all free: the optimistic grid is unchanged along the path, the search would repeat it
             poses = self._poses(grid, res, s, g, s_snap, g_snap)
             pre = V.valid_prefix(poses, stop)
             self._offer(pre.poses, goal)

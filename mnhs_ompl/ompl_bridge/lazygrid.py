@@ -85,7 +85,8 @@ class LazyValidityGrid(CSpaceGrid):
         self._known = np.zeros((self._ny, self._nx), dtype=bool)
         self._sat = np.zeros((self._ny + 1, self._nx + 1), dtype=np.int64)
         self._dirty = self._ny  # first row of ``blocked`` whose summed-area rows are stale
-        self._ksat = np.zeros((self._ny + 1, self._nx + 1), dtype=np.int64)  # the same for ``known``
+        # the same for ``known``; int32 (at most 2048^2 cells): only this module reads it, half the traffic
+        self._ksat = np.zeros((self._ny + 1, self._nx + 1), dtype=np.int32)
         self._kdirty = self._ny
         #: free fraction p of each sampled block's unknown part (see the module docstring)
         self._p: dict[tuple[int, int, int, int], float] = {}
@@ -221,24 +222,25 @@ class LazyValidityGrid(CSpaceGrid):
         ix, iy = cells_along(np.asarray(pts_uv, dtype=float).reshape(-1, 2), margin)
         return self.ensure_cells(ix, iy)
 
-    def ensure_corridor(self, pts_uv: np.ndarray, margin: int = 1, trace_radius: int = 0) -> int:
+    def ensure_corridor(self, pts_uv: np.ndarray, margin: int = 1, trace_radius: int = 0) -> tuple[int, int]:
         """``ensure_path``, then ``trace_obstacles`` from every blocked cell it found (see both).
 
-        Returns the unit cells evaluated (0: the corridor was already known)."""
+        Returns (unit cells evaluated, how many of them are blocked); (0, 0): the corridor was known."""
         ix, iy = cells_along(np.asarray(pts_uv, dtype=float).reshape(-1, 2), margin)
         ix = np.clip(ix, 0, self._nx - 1)
         iy = np.clip(iy, 0, self._ny - 1)
         todo = ~self._known[iy, ix]
         if not todo.any():
-            return 0
+            return 0, 0
         flat = np.unique(iy[todo] * self._nx + ix[todo])
         iy, ix = np.divmod(flat, self._nx)
+        blocked0 = int(self.blocked_count(0, 0, self._nx, self._ny))
         self._evaluate(ix, iy)
         n = int(flat.size)
-        if trace_radius > 0:
-            hit = self._blocked[iy, ix]
+        hit = self._blocked[iy, ix]
+        if trace_radius > 0 and hit.any():
             n += self.trace_obstacles(ix[hit], iy[hit], trace_radius)
-        return n
+        return n, int(self.blocked_count(0, 0, self._nx, self._ny)) - blocked0
 
     def mark_blocked(self, x: float, y: float) -> bool:
         """Block the cell holding world point (x, y): an invalid state was found there (thin obstacle).
@@ -301,9 +303,11 @@ class LazyValidityGrid(CSpaceGrid):
 
     @staticmethod
     def _table(arr: np.ndarray, sat: np.ndarray, y0: int) -> None:
-        rows = np.cumsum(arr[y0:], axis=1, dtype=np.int64)
-        np.cumsum(rows, axis=0, out=rows)
-        sat[y0 + 1:, 1:] = sat[y0, 1:] + rows
+        """Rows y0+1.. of the summed-area table ``sat`` of ``arr`` (the rows above are unchanged)."""
+        out = sat[y0 + 1:, 1:]
+        np.cumsum(arr[y0:], axis=1, dtype=sat.dtype, out=out)
+        np.cumsum(out, axis=0, out=out)
+        out += sat[y0, 1:]
 
     def known_count_in(self, x0, y0, w, h):
         """Known unit cells of block(s)."""
