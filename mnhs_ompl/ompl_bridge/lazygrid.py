@@ -373,7 +373,7 @@ class LazyValidityGrid(CSpaceGrid):
             allowed[max(y - radius, 0):y + radius + 1, max(x - radius, 0):x + radius + 1] = True
         done = np.zeros((ny, nx), dtype=bool)
         d = np.array([(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)], dtype=np.int64)
-        before = self.known_count
+        evaluated = 0
         fx, fy = ix, iy
         while fx.size:
             done[fy, fx] = True
@@ -381,7 +381,7 @@ class LazyValidityGrid(CSpaceGrid):
             nby = np.clip(fy[:, None] + d[None, :, 1], 0, ny - 1).ravel()
             ok = allowed[nby, nbx]
             nbx, nby = nbx[ok], nby[ok]
-            self.ensure_cells(nbx, nby)
+            evaluated += self.ensure_cells(nbx, nby)
             cand = self._blocked[nby, nbx] & ~done[nby, nbx]
             cx, cy = nbx[cand], nby[cand]
             if cx.size == 0:
@@ -394,7 +394,7 @@ class LazyValidityGrid(CSpaceGrid):
             edge = (self._known[ay, ax] & ~self._blocked[ay, ax]).any(axis=1)
             done[cy[~edge], cx[~edge]] = True
             fx, fy = cx[edge], cy[edge]
-        return self.known_count - before
+        return evaluated
 
     def is_free_point(self, x: float, y: float) -> bool:
         c = self.cell_of(x, y)
