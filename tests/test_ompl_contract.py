@@ -12,7 +12,6 @@ import time
 from pathlib import Path
 
 import ompl.base as ob
-import ompl.geometric as og
 import pytest
 from ompl_helpers import (
     DOOR,
