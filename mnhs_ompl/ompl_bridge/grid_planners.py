@@ -444,9 +444,24 @@ class GridPlanner(ob.Planner):
                 raise _Exhausted(f"si.checkMotion rejects segment {pre.broken_segment} of the grid path")
             a, b = poses[pre.broken_segment], poses[pre.broken_segment + 1]
             bad = pre.invalid_pose or (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), a[2])
-            if not grid.mark_blocked(bad[0], bad[1]):
+            if not (grid.mark_blocked(bad[0], bad[1]) or self._block_before(grid, a, bad)):
                 raise _Exhausted("a motion the grid allows is rejected by si.checkMotion at a blocked cell")
             self.last_info["marked"] = self.last_info.get("marked", 0) + 1
+
+    @staticmethod
+    def _block_before(grid: LazyValidityGrid, a: Pose3, bad: Pose3) -> bool:
+        """The invalid state lies in a cell already blocked (the segment clips its corner): block the
+        last free cell the segment crosses before it instead. False when there is none."""
+        from mnhs_ompl.ompl_bridge.lazygrid import cells_along
+
+        uv = np.array([grid.to_units(a[0], a[1]), grid.to_units(bad[0], bad[1])], dtype=float)
+        ix, iy = cells_along(uv, 0)
+        order = np.argsort((ix + 0.5 - uv[1, 0]) ** 2 + (iy + 0.5 - uv[1, 1]) ** 2)
+        for k in order:
+            x, y = grid.from_units(ix[k] + 0.5, iy[k] + 0.5)
+            if 0 <= ix[k] < grid.nx and 0 <= iy[k] < grid.ny and grid.mark_blocked(float(x), float(y)):
+                return True
+        return False
 
     def _offer(self, prefix: list[Pose3], goal: Any) -> None:
         """Keep the valid prefix whose end is nearest to the goal (refined densely only at the end)."""
