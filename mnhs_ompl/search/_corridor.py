@@ -1,0 +1,580 @@
+"""numba kernels of the component-graph engine (issue 11): MNHS over components, corridor A*.
+
+1. ``route_search``: MNHS (paper section 2: alpha neurons over equal cost bands; alpha = 1 is A*) over
+   the component graph of ``cells._components`` (CSR arrays), with the probability-based fitness of
+   section 5 (eq. 4-5, the same three key modes as ``search._mnhs``).
+2. ``corridor_astar``: A* on the unit grid (8-connected, no corner cutting, octile heuristic) over the
+   cells whose component is marked: the local A* over the reduced graph set (paper 3.4 and 4) at unit
+   resolution. Per-cell arrays are reused between queries with a stamp (no per-query clearing), so a
+   query costs what it touches.
+
+Kernels take arrays and scalars only; ``hierarchy.corridor`` validates and owns the arrays.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from mnhs_ompl.search._openlist import sl_ceiling, sl_first, sl_insert, sl_last, sl_remove
+
+FOUND = 0
+EXHAUSTED = 1
+BUDGET = 2
+
+SQRT2 = math.sqrt(2.0)
+
+
+@njit(cache=True, inline="always")
+def _key(mode, g, lg, hh, invk, fmax):
+    if mode == 0:
+        return g + hh
+    if mode == 1:
+        return g * invk + lg + hh * invk
+    fn = (g + hh) / fmax
+    if fn > 1.0:
+        fn = 1.0
+    return fn * lg + 1.0 - lg
+
+
+@njit(cache=True)
+def route_search(indptr, nbr, pid, pmx, pmy, cx, cy, gray, s, t, sx, sy, gx, gy, alpha, mode, invk, fmax,
+                 hweight, max_rounds, g, lg, key, parent, ppar, state, tie, px, py, fwd, lvl, rng, ctr, sel):
+    """MNHS from component s to component t; state 0 unseen, 1 open, 2 closed. Returns a code.
+
+    A vertex's point is its component's centroid (the start and goal for their components), and the
+    edge through portal p costs |point(a) - mid(p)| + |mid(p) - point(b)|: a static graph on which the
+    Euclidean heuristic is consistent, so parent chains never loop whatever the reopen rule does.
+    ``ppar[m]`` is the portal through which m was entered. ``ctr``: [push counter, expansions].
+    Arrays must be initialised by ``route_init`` (only entries of touched vertices are read).
+    """
+    rounds = 0
+    while True:
+        first = sl_first(fwd)
+        if first == -1:
+            return EXHAUSTED
+        if rounds >= max_rounds:
+            return BUDGET
+        rounds += 1
+        ns = 1
+        sel[0] = first
+        if alpha > 1:
+            last = sl_last(fwd, lvl)
+            kmin = key[first]
+            kmax = key[last]
+            width = (kmax - kmin) / alpha
+            if width > 0.0:
+                for b in range(1, alpha):
+                    lo = kmin + b * width
+                    x = sl_ceiling(fwd, lvl, key, lo)
+                    if x == -1:
+                        break
+                    if b < alpha - 1 and key[x] >= lo + width:
+                        continue
+                    dup = False
+                    for q in range(ns):
+                        if sel[q] == x:
+                            dup = True
+                    if not dup:
+                        sel[ns] = x
+                        ns += 1
+        for q in range(ns):
+            if sel[q] == t:
+                return FOUND
+        for q in range(ns):
+            n = sel[q]
+            if state[n] != 1:
+                continue
+            sl_remove(fwd, lvl, key, tie, n)
+            state[n] = 2
+            ctr[1] += 1
+            pxn = px[n]
+            pyn = py[n]
+            for e in range(indptr[n], indptr[n + 1]):
+                m = nbr[e]
+                if m == s:
+                    continue
+                p = pid[e]
+                if m == t:
+                    qx = gx
+                    qy = gy
+                else:
+                    qx = cx[m]
+                    qy = cy[m]
+                mpx = pmx[p]
+                mpy = pmy[p]
+                gnew = g[n] + math.hypot(mpx - pxn, mpy - pyn) + math.hypot(qx - mpx, qy - mpy)
+                gm = gray[m]
+                if mode == 2:
+                    lnew = lg[n] * gm
+                elif mode == 1:
+                    lnew = lg[n] - math.log(gm)
+                else:
+                    lnew = 0.0
+                hh = hweight * math.hypot(qx - gx, qy - gy)
+                knew = _key(mode, gnew, lnew, hh, invk, fmax)
+                st = state[m]
+                if st != 0 and key[m] <= knew:
+                    continue  # steps 10-11
+                if st == 1:
+                    sl_remove(fwd, lvl, key, tie, m)  # step 12
+                g[m] = gnew
+                lg[m] = lnew
+                key[m] = knew
+                parent[m] = n
+                ppar[m] = p
+                px[m] = qx
+                py[m] = qy
+                tie[m] = ctr[0]
+                ctr[0] += 1
+                state[m] = 1
+                sl_insert(fwd, lvl, rng, key, tie, m)
+
+
+@njit(cache=True)
+def route_init(s, gray_s, sx, sy, gx, gy, mode, invk, fmax, g, lg, key, parent, ppar, state, tie, px, py,
+               fwd, lvl, rng, ctr):
+    px[s] = sx
+    py[s] = sy
+    g[s] = 0.0
+    if mode == 2:
+        lg[s] = gray_s
+    elif mode == 1:
+        lg[s] = -math.log(gray_s)
+    else:
+        lg[s] = 0.0
+    key[s] = _key(mode, 0.0, lg[s], math.hypot(sx - gx, sy - gy), invk, fmax)
+    parent[s] = -1
+    ppar[s] = -1
+    state[s] = 1
+    tie[s] = ctr[0]
+    ctr[0] += 1
+    sl_insert(fwd, lvl, rng, key, tie, s)
+
+
+@njit(cache=True)
+def trace(parent, node, out):
+    """Vertex chain start -> node along ``parent`` into ``out``; returns its length."""
+    k = 0
+    x = node
+    while x != -1 and k < out.shape[0]:
+        out[k] = x
+        k += 1
+        x = parent[x]
+    for i in range(k // 2):
+        tmp = out[i]
+        out[i] = out[k - 1 - i]
+        out[k - 1 - i] = tmp
+    return k
+
+
+@njit(cache=True)
+def mark_corridor(route, nroute, indptr, nbr, ring, cmark, stamp, touched):
+    """Mark the route's components (and, with ``ring`` >= 1, their neighbours ``ring`` steps out)."""
+    k = 0
+    for i in range(nroute):
+        c = route[i]
+        if cmark[c] != stamp:
+            cmark[c] = stamp
+            touched[k] = c
+            k += 1
+    lo = 0
+    for _r in range(ring):
+        hi = k
+        for i in range(lo, hi):
+            c = touched[i]
+            for e in range(indptr[c], indptr[c + 1]):
+                m = nbr[e]
+                if cmark[m] != stamp:
+                    cmark[m] = stamp
+                    touched[k] = m
+                    k += 1
+        lo = hi
+    return k
+
+
+@njit(cache=True)
+def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, t, gx, gy, hc, exit_box, hrest,
+                    succ, hkey, hnode):
+    """Cost-to-goal of every marked component over the marked components (Dijkstra from the goal's).
+
+    ``hc[c]``: from c's centroid (the goal for the goal's component) to the goal along the coarse graph;
+    ``succ[c]``: the next component of that route, ``exit_box[c]`` = (x0, y0, x1, y1): the bounding box
+    of the portals from c to ``succ[c]`` (the goal point for the goal's component), ``hrest[c]``: the
+    cost on from the midpoint of the portal the route crosses. The unit search then estimates a
+    cell's cost-to-goal as octile(cell, nearest point of the exit portal) + hrest:
+    the generation-1 route guides the generation-2 search (section 4: the reduced graph set and the
+    information of the previous generation tell the next search where to go).
+    ``hc`` entries of unmarked components are not touched; marked unreachable ones keep ``inf``.
+    """
+    for i in range(hc.shape[0]):
+        if cmark[i] == cstamp:
+            hc[i] = np.inf
+    hc[t] = 0.0
+    exit_box[t, 0] = gx
+    exit_box[t, 1] = gy
+    exit_box[t, 2] = gx
+    exit_box[t, 3] = gy
+    hrest[t] = 0.0
+    size = 0
+    hkey[0] = 0.0
+    hnode[0] = t
+    size = 1
+    while size > 0:
+        # pop min (lazy deletion: stale entries skipped)
+        kk = hkey[0]
+        c = hnode[0]
+        size -= 1
+        if size > 0:
+            lk = hkey[size]
+            ln = hnode[size]
+            i = 0
+            while True:
+                ch = 2 * i + 1
+                if ch >= size:
+                    break
+                if ch + 1 < size and hkey[ch + 1] < hkey[ch]:
+                    ch += 1
+                if hkey[ch] < lk:
+                    hkey[i] = hkey[ch]
+                    hnode[i] = hnode[ch]
+                    i = ch
+                else:
+                    break
+            hkey[i] = lk
+            hnode[i] = ln
+        if kk > hc[c]:
+            continue
+        if c == t:
+            qx = gx
+            qy = gy
+        else:
+            qx = cx[c]
+            qy = cy[c]
+        for e in range(indptr[c], indptr[c + 1]):
+            m = nbr[e]
+            if cmark[m] != cstamp or m == t:
+                continue
+            p = pid[e]
+            mpx = pmx[p]
+            mpy = pmy[p]
+            rest = math.hypot(qx - mpx, qy - mpy) + hc[c]
+            hm = math.hypot(cx[m] - mpx, cy[m] - mpy) + rest
+            if hm < hc[m]:
+                hc[m] = hm
+                succ[m] = c
+                hrest[m] = rest
+                if size >= hkey.shape[0]:
+                    continue  # cannot happen: one entry per portal side
+                i = size
+                size += 1
+                while i > 0:
+                    pp = (i - 1) >> 1
+                    if hm < hkey[pp]:
+                        hkey[i] = hkey[pp]
+                        hnode[i] = hnode[pp]
+                        i = pp
+                    else:
+                        break
+                hkey[i] = hm
+                hnode[i] = m
+    # the exit of a component is its whole shared border with the next component towards the goal (all
+    # portals between the two, not only the one the costs went through): in clutter a border is broken
+    # into many short portals and a single one would pull the path sideways
+    for c in range(hc.shape[0]):
+        if cmark[c] != cstamp or c == t or hc[c] == np.inf:
+            continue
+        nx_ = succ[c]
+        x0 = np.inf
+        y0 = np.inf
+        x1 = -np.inf
+        y1 = -np.inf
+        for e in range(indptr[c], indptr[c + 1]):
+            if nbr[e] != nx_:
+                continue
+            p = pid[e]
+            x0 = min(x0, portals[p, 2])
+            y0 = min(y0, portals[p, 3])
+            x1 = max(x1, portals[p, 4])
+            y1 = max(y1, portals[p, 5])
+        exit_box[c, 0] = x0
+        exit_box[c, 1] = y0
+        exit_box[c, 2] = x1
+        exit_box[c, 3] = y1
+
+
+@njit(cache=True)
+def portal_heuristic(indptr, nbr, pid, portals, cmark, cstamp, t, gx, gy, hp, toward, hkey, hnode):
+    """Cost-to-goal of every portal between two marked components (Dijkstra from the goal's component).
+
+    ``hp[p]``: estimated cost from portal p (a segment) to the goal, crossing p into component
+    ``toward[p]``; a crossing of a component from portal q to portal r costs the distance between their
+    midpoints, the goal's component is crossed straight from the midpoint to the goal.
+    ``hp`` of portals not reached is inf. The unit search estimates a cell's cost-to-goal as the least
+    octile(cell, r) + hp[r] over the portals r leaving the cell's component: the reduced graph set of
+    generation 1 tells generation 2 which way the goal lies (section 4).
+    """
+    npor = portals.shape[0]
+    for p in range(npor):
+        hp[p] = np.inf
+        toward[p] = -1
+    size = 0
+    for e in range(indptr[t], indptr[t + 1]):
+        m = nbr[e]
+        if cmark[m] != cstamp:
+            continue
+        p = pid[e]
+        d = math.hypot(0.5 * (portals[p, 2] + portals[p, 4]) - gx, 0.5 * (portals[p, 3] + portals[p, 5]) - gy)
+        if d < hp[p]:
+            hp[p] = d
+            toward[p] = t
+            i = size
+            size += 1
+            while i > 0:
+                pp = (i - 1) >> 1
+                if d < hkey[pp]:
+                    hkey[i] = hkey[pp]
+                    hnode[i] = hnode[pp]
+                    i = pp
+                else:
+                    break
+            hkey[i] = d
+            hnode[i] = p
+    while size > 0:
+        kk = hkey[0]
+        q = hnode[0]
+        size -= 1
+        if size > 0:
+            lk = hkey[size]
+            ln = hnode[size]
+            i = 0
+            while True:
+                ch = 2 * i + 1
+                if ch >= size:
+                    break
+                if ch + 1 < size and hkey[ch + 1] < hkey[ch]:
+                    ch += 1
+                if hkey[ch] < lk:
+                    hkey[i] = hkey[ch]
+                    hnode[i] = hnode[ch]
+                    i = ch
+                else:
+                    break
+            hkey[i] = lk
+            hnode[i] = ln
+        if kk > hp[q]:
+            continue
+        # the component on the far side of q (away from the goal) is crossed to q
+        c = portals[q, 0] if toward[q] == portals[q, 1] else portals[q, 1]
+        if c == t:
+            continue
+        qx0 = portals[q, 2]
+        qy0 = portals[q, 3]
+        qx1 = portals[q, 4]
+        qy1 = portals[q, 5]
+        for e in range(indptr[c], indptr[c + 1]):
+            r = pid[e]
+            if r == q or cmark[nbr[e]] != cstamp:
+                continue
+            dx = 0.5 * (portals[r, 2] + portals[r, 4] - qx0 - qx1)
+            dy = 0.5 * (portals[r, 3] + portals[r, 5] - qy0 - qy1)
+            d = kk + math.hypot(dx, dy)
+            if d < hp[r]:
+                hp[r] = d
+                toward[r] = c
+                if size >= hkey.shape[0]:
+                    continue
+                i = size
+                size += 1
+                while i > 0:
+                    pp = (i - 1) >> 1
+                    if d < hkey[pp]:
+                        hkey[i] = hkey[pp]
+                        hnode[i] = hnode[pp]
+                        i = pp
+                    else:
+                        break
+                hkey[i] = d
+                hnode[i] = r
+
+
+@njit(cache=True, inline="always")
+def _portal_estimate(x, y, lm, t, gx, gy, indptr, pid, portals, hp, toward):
+    best = np.inf
+    if lm == t:
+        ddx = abs(x - gx)
+        ddy = abs(y - gy)
+        best = max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy)
+    for e in range(indptr[lm], indptr[lm + 1]):
+        r = pid[e]
+        hr = hp[r]
+        if hr == np.inf or toward[r] == lm:
+            continue
+        ddx = max(portals[r, 2] - x, 0.0, x - portals[r, 4])
+        ddy = max(portals[r, 3] - y, 0.0, y - portals[r, 5])
+        v = max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + hr
+        if v < best:
+            best = v
+    return best
+
+
+@njit(cache=True)
+def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, exit_box, hrest, tcomp, gxf, gyf,
+                   indptr, pid, portals, hp, toward, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr):
+    """A* from flat cell s to t over the free cells whose component has ``cmark == cstamp``.
+
+    8-connected, straight steps 1, diagonal sqrt 2, no corner cutting (judged on the grid itself, so a
+    diagonal step may pass a free cell outside the corridor), octile heuristic times ``weight``
+    (1: optimal inside the corridor; > 1: weighted A*, at most ``weight`` times the corridor optimum).
+    With ``guided`` the estimate is the larger of that and ``guide`` x (octile(cell, exit portal of its
+    component) + ``hrest`` of the component, see ``route_heuristic``): where the route of generation 1
+    winds (mazes, rooms, a big obstacle) it guides the search, where it runs straight (clutter) the
+    octile term does. Neither estimate is admissible with weights above 1, so closed cells are never
+    re-opened and the path is near, not at, the corridor optimum.
+    The open list is an indexed binary heap holding each open cell once (decrease-key), keys stored
+    in the heap itself; among equal keys the deeper cell (larger g) comes first.
+    ``seen[i] == sstamp`` says the other per-cell arrays hold this query's values. Returns found;
+    ``ctr[0]`` += expansions.
+    """
+    ny, nx = blocked.shape
+    gxc = t % nx
+    gyc = t // nx
+    sxc = s % nx
+    syc = s // nx
+    ax = abs(sxc - gxc)
+    ay = abs(syc - gyc)
+    seen[s] = sstamp
+    closed[s] = 0
+    g[s] = 0.0
+    parent[s] = -1
+    # key = f - tiny * g: ties broken towards larger g without a second key
+    hkey[0] = weight * (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay))
+    if guided == 2:
+        hkey[0] = max(hkey[0], guide * _portal_estimate(sxc + 0.5, syc + 0.5, label[s], tcomp, gxf, gyf, indptr,
+                                                         pid, portals, hp, toward))
+    elif guided == 1:
+        ls = label[s]
+        ddx = max(exit_box[ls, 0] - (sxc + 0.5), 0.0, (sxc + 0.5) - exit_box[ls, 2])
+        ddy = max(exit_box[ls, 1] - (syc + 0.5), 0.0, (syc + 0.5) - exit_box[ls, 3])
+        hkey[0] = max(hkey[0], guide * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + hrest[ls]))
+    hcell[0] = s
+    pos[s] = 0
+    size = 1
+    expanded = 0
+    while size > 0:
+        n = hcell[0]
+        size -= 1
+        if size > 0:
+            lk = hkey[size]
+            lc = hcell[size]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= size:
+                    break
+                if c + 1 < size and hkey[c + 1] < hkey[c]:
+                    c += 1
+                if hkey[c] < lk:
+                    hkey[i] = hkey[c]
+                    hcell[i] = hcell[c]
+                    pos[hcell[i]] = i
+                    i = c
+                else:
+                    break
+            hkey[i] = lk
+            hcell[i] = lc
+            pos[lc] = i
+        closed[n] = 1
+        expanded += 1
+        if n == t:
+            ctr[0] += expanded
+            return True
+        gn = g[n]
+        y = n // nx
+        x = n - y * nx
+        for k in range(8):
+            if k == 0:
+                dx, dy = -1, -1
+            elif k == 1:
+                dx, dy = 0, -1
+            elif k == 2:
+                dx, dy = 1, -1
+            elif k == 3:
+                dx, dy = 1, 0
+            elif k == 4:
+                dx, dy = 1, 1
+            elif k == 5:
+                dx, dy = 0, 1
+            elif k == 6:
+                dx, dy = -1, 1
+            else:
+                dx, dy = -1, 0
+            mx = x + dx
+            my = y + dy
+            if mx < 0 or mx >= nx or my < 0 or my >= ny:
+                continue
+            m = my * nx + mx
+            lm = label[m]
+            if lm < 0 or cmark[lm] != cstamp:
+                continue
+            if dx != 0 and dy != 0:
+                if blocked[y, mx] or blocked[my, x]:
+                    continue
+                gm = gn + SQRT2
+            else:
+                gm = gn + 1.0
+            if seen[m] == sstamp:
+                if closed[m] or gm >= g[m] - 1e-12:
+                    continue  # no re-opening: weighted / guided A* keeps its bound without it
+                i = pos[m]
+            else:
+                seen[m] = sstamp
+                closed[m] = 0
+                i = size
+                size += 1
+            ax = abs(mx - gxc)
+            ay = abs(my - gyc)
+            hm = weight * (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay))
+            if guided == 2:
+                hm = max(hm, guide * _portal_estimate(mx + 0.5, my + 0.5, lm, tcomp, gxf, gyf, indptr, pid, portals,
+                                                      hp, toward))
+            elif guided == 1:
+                ddx = max(exit_box[lm, 0] - (mx + 0.5), 0.0, (mx + 0.5) - exit_box[lm, 2])
+                ddy = max(exit_box[lm, 1] - (my + 0.5), 0.0, (my + 0.5) - exit_box[lm, 3])
+                hm = max(hm, guide * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + hrest[lm]))
+            fm = gm + hm - 1e-9 * gm
+            g[m] = gm
+            parent[m] = n
+            while i > 0:
+                p = (i - 1) >> 1
+                if fm < hkey[p]:
+                    hkey[i] = hkey[p]
+                    hcell[i] = hcell[p]
+                    pos[hcell[i]] = i
+                    i = p
+                else:
+                    break
+            hkey[i] = fm
+            hcell[i] = m
+            pos[m] = i
+    ctr[0] += expanded
+    return False
+
+
+@njit(cache=True)
+def trace_cells(parent, s, t, out):
+    """Flat cells s -> t along ``parent`` into ``out``; returns the count."""
+    k = 0
+    n = t
+    while True:
+        out[k] = n
+        k += 1
+        if n == s:
+            break
+        n = parent[n]
+    for i in range(k // 2):
+        tmp = out[i]
+        out[i] = out[k - 1 - i]
+        out[k - 1 - i] = tmp
+    return k
