@@ -343,6 +343,8 @@ def test_a_query_checks_a_small_fraction_of_the_cells():
     ss.setup()
     grid = planner.cell_source()
     assert isinstance(grid, LazyValidityGrid)
+    # the components engine labels the whole unit grid: a lazy grid runs the leaf engine
+    assert planner.params_for(grid).engine == "leaves"
     sampled = grid.known_count
     assert sampled <= 0.1 * grid.nx * grid.ny  # setup: the grayness samples of the coarse cells
     n = chk.calls

@@ -41,6 +41,7 @@ these bindings (docs/ompl-bridge.md); ``planner_data()`` returns the final leaf 
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -99,7 +100,7 @@ def _warm_up_lazy() -> None:
                          resolution=1.0, samples=4)
     for _ in range(3):
         try:
-            res = hmnhs(g, (1.5, 1.5), (22.5, 1.5), HMNHSParams(chunk=6, alpha=2, beta=3))
+            res = hmnhs(g, (1.5, 1.5), (22.5, 1.5), HMNHSParams(chunk=6, alpha=2, beta=3, engine="leaves"))
         except NoPathError:
             break
         if g.ensure_path(path_uv_of(res), margin=1) == 0:
@@ -589,7 +590,16 @@ class HMNHS(GridPlanner):
         super().__init__(si, resolution=resolution, world=world, **kw)
 
     def run_search(self, grid, start_uv, goal_uv, stop):
-        return hmnhs(grid, start_uv, goal_uv, self.params, stop=stop)
+        return hmnhs(grid, start_uv, goal_uv, self.params_for(grid), stop=stop)
+
+    def params_for(self, grid: Any) -> HMNHSParams:
+        """The settings a search on ``grid`` runs with: on a lazy grid the leaf engine (grayness only),
+        because the components engine labels (and caches) the free components of the whole unit grid,
+        which a lazy grid does not know and which changes as the corridor is evaluated."""
+        p = self.params
+        if isinstance(grid, LazyValidityGrid) and getattr(p, "engine", "leaves") != "leaves":
+            p = dataclasses.replace(p, engine="leaves")
+        return p
 
 
 class MNHS(GridPlanner):
