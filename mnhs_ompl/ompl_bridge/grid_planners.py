@@ -41,6 +41,7 @@ these bindings (docs/ompl-bridge.md); ``planner_data()`` returns the final leaf 
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -99,7 +100,7 @@ def _warm_up_lazy() -> None:
                          resolution=1.0, samples=4)
     for _ in range(3):
         try:
-            res = hmnhs(g, (1.5, 1.5), (22.5, 1.5), HMNHSParams(chunk=6, alpha=2, beta=3))
+            res = hmnhs(g, (1.5, 1.5), (22.5, 1.5), HMNHSParams(chunk=6, alpha=2, beta=3, engine="leaves"))
         except NoPathError:
             break
         if g.ensure_path(path_uv_of(res), margin=1) == 0:
@@ -429,8 +430,11 @@ class GridPlanner(ob.Planner):
             res = self.run_search(grid, s_uv, g_uv, stop)
             self.last_result = res
             self.last_info["rounds"] += 1
-            if lazy and grid.ensure_corridor(path_uv_of(res), margin=0, trace_radius=self.trace_radius) > 0:
-                continue  # the path crossed unknown cells: they are known now, search again
+            if lazy:
+                _, new_blocked = grid.ensure_corridor(path_uv_of(res), margin=0, trace_radius=self.trace_radius)
+                if new_blocked:
+                    continue  # the path crossed unknown cells, some blocked: search again on what is known
+                # all free: the optimistic grid is unchanged along the path, the search would repeat it
             poses = self._poses(grid, res, s, g, s_snap, g_snap)
             pre = V.valid_prefix(poses, stop)
             self._offer(pre.poses, goal)
@@ -441,9 +445,24 @@ class GridPlanner(ob.Planner):
                 raise _Exhausted(f"si.checkMotion rejects segment {pre.broken_segment} of the grid path")
             a, b = poses[pre.broken_segment], poses[pre.broken_segment + 1]
             bad = pre.invalid_pose or (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), a[2])
-            if not grid.mark_blocked(bad[0], bad[1]):
+            if not (grid.mark_blocked(bad[0], bad[1]) or self._block_before(grid, a, bad)):
                 raise _Exhausted("a motion the grid allows is rejected by si.checkMotion at a blocked cell")
             self.last_info["marked"] = self.last_info.get("marked", 0) + 1
+
+    @staticmethod
+    def _block_before(grid: LazyValidityGrid, a: Pose3, bad: Pose3) -> bool:
+        """The invalid state lies in a cell already blocked (the segment clips its corner): block the
+        last free cell the segment crosses before it instead. False when there is none."""
+        from mnhs_ompl.ompl_bridge.lazygrid import cells_along
+
+        uv = np.array([grid.to_units(a[0], a[1]), grid.to_units(bad[0], bad[1])], dtype=float)
+        ix, iy = cells_along(uv, 0)
+        order = np.argsort((ix + 0.5 - uv[1, 0]) ** 2 + (iy + 0.5 - uv[1, 1]) ** 2)
+        for k in order:
+            x, y = grid.from_units(ix[k] + 0.5, iy[k] + 0.5)
+            if 0 <= ix[k] < grid.nx and 0 <= iy[k] < grid.ny and grid.mark_blocked(float(x), float(y)):
+                return True
+        return False
 
     def _offer(self, prefix: list[Pose3], goal: Any) -> None:
         """Keep the valid prefix whose end is nearest to the goal (refined densely only at the end)."""
@@ -571,7 +590,16 @@ class HMNHS(GridPlanner):
         super().__init__(si, resolution=resolution, world=world, **kw)
 
     def run_search(self, grid, start_uv, goal_uv, stop):
-        return hmnhs(grid, start_uv, goal_uv, self.params, stop=stop)
+        return hmnhs(grid, start_uv, goal_uv, self.params_for(grid), stop=stop)
+
+    def params_for(self, grid: Any) -> HMNHSParams:
+        """The settings a search on ``grid`` runs with: on a lazy grid the leaf engine (grayness only),
+        because the components engine labels (and caches) the free components of the whole unit grid,
+        which a lazy grid does not know and which changes as the corridor is evaluated."""
+        p = self.params
+        if isinstance(grid, LazyValidityGrid) and getattr(p, "engine", "leaves") != "leaves":
+            p = dataclasses.replace(p, engine="leaves")
+        return p
 
 
 class MNHS(GridPlanner):
