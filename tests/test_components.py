@@ -114,7 +114,8 @@ def test_engine_is_resolution_complete_and_never_shorter_than_possible(kind):
         for p in (HMNHSParams(chunk=5, flat_below=0), HMNHSParams(chunk=16, alpha=1, beta=0, corridor_ring=0,
                                                                   corridor_weight=1.0, flat_below=0),
                   HMNHSParams(chunk=5, flat_below=0, corridor_heuristic="route"),
-                  HMNHSParams(chunk=5, flat_below=0, corridor_heuristic="portals"), HMNHSParams()):
+                  HMNHSParams(chunk=5, flat_below=0, corridor_heuristic="portals"),
+                  HMNHSParams(chunk=5, flat_below=0, goal_neuron="best"), HMNHSParams()):
             if ref is None:
                 with pytest.raises(NoPathError):
                     hmnhs(grid, s, g, p)

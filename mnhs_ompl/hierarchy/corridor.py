@@ -178,7 +178,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             if stop is not None and stop():
                 raise SearchStopped(f"stopped before the first path ({int(rs.ctr[1])} expansions)")
             code = K.route_search(cm.indptr, cm.nbr, cm.pid, cm.pmx, cm.pmy, cm.cx, cm.cy, cm.gray, sc, tc, start[0],
-                                  start[1], goal[0], goal[1], p.alpha, mode, invk, fmax, p.route_weight, budget, rs.g, rs.lg,
+                                  start[1], goal[0], goal[1], p.alpha, mode, invk, fmax, p.route_weight, p.goal_neuron == "best",
+                                  budget, rs.g, rs.lg,
                                   rs.key, rs.parent, rs.ppar, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl,
                                   rs.rng, rs.ctr, sel)
             if code != K.BUDGET:

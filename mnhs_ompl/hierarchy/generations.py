@@ -107,6 +107,11 @@ class HMNHSParams:
     winding_above: float = 1.8
     #: components engine: factor on the route estimate of ``corridor_heuristic="route"``
     route_guide: float = 1.0
+    #: components engine: which MNHS neuron may end generation 1 by holding the goal: "any" (the paper's
+    #: step 6) or "best" (only neuron 1, the best key: a goal reached in a worse band waits, so the
+    #: coarse route is not a detour the corridor cannot undo: worst length on the generated rooms1024
+    #: map 2.05 -> 1.05 x the optimum, but bundled scatter 0.14 -> 0.51 x A*, so not the default)
+    goal_neuron: str = "any"
     #: components engine: weight of the heuristic in the generation-1 MNHS over components (1: the paper)
     route_weight: float = 1.5
     #: components engine: keep the labelled component map of a grid for later queries (bounded cache,
@@ -146,6 +151,8 @@ class HMNHSParams:
             raise ValueError(f"tighten_max_vertices must be >= 0, got {self.tighten_max_vertices}")
         if self.corridor_ring < 0:
             raise ValueError(f"corridor_ring must be >= 0, got {self.corridor_ring}")
+        if self.goal_neuron not in ("any", "best"):
+            raise ValueError(f"goal_neuron must be any or best, got {self.goal_neuron!r}")
         if self.corridor_heuristic not in ("auto", "octile", "route", "portals"):
             raise ValueError(f"corridor_heuristic must be auto, octile, route or portals, got "
                              f"{self.corridor_heuristic!r}")
@@ -184,7 +191,7 @@ class HMNHSParams:
                                 ("route_weight", "rw"), ("keep_map", "keep"),
                                 ("direct_check", "direct"), ("route_guide", "guide"),
                                 ("tighten_max_vertices", "tighten"), ("flat_below", "flat"),
-                                ("winding_above", "winding")):
+                                ("winding_above", "winding"), ("goal_neuron", "goal")):
                 if getattr(self, name) != getattr(d, name):
                     t += f",{short}={getattr(self, name)}"
         if self.fitness != "log":

@@ -40,13 +40,15 @@ def _key(mode, g, lg, hh, invk, fmax):
 
 @njit(cache=True)
 def route_search(indptr, nbr, pid, pmx, pmy, cx, cy, gray, s, t, sx, sy, gx, gy, alpha, mode, invk, fmax,
-                 hweight, max_rounds, g, lg, key, parent, ppar, state, tie, px, py, fwd, lvl, rng, ctr, sel):
+                 hweight, goal_best, max_rounds, g, lg, key, parent, ppar, state, tie, px, py, fwd, lvl, rng, ctr, sel):
     """MNHS from component s to component t; state 0 unseen, 1 open, 2 closed. Returns a code.
 
     A vertex's point is its component's centroid (the start and goal for their components), and the
     edge through portal p costs |point(a) - mid(p)| + |mid(p) - point(b)|: a static graph on which the
     Euclidean heuristic is consistent, so parent chains never loop whatever the reopen rule does.
     ``ppar[m]`` is the portal through which m was entered. ``ctr``: [push counter, expansions].
+    With ``goal_best`` the search ends only when neuron 1 (the best key) holds the goal; the other
+    neurons still expand their bands (the backup paths) but a goal found in a worse band waits.
     Arrays must be initialised by ``route_init`` (only entries of touched vertices are read).
     """
     rounds = 0
@@ -80,11 +82,11 @@ def route_search(indptr, nbr, pid, pmx, pmy, cx, cy, gray, s, t, sx, sy, gx, gy,
                         sel[ns] = x
                         ns += 1
         for q in range(ns):
-            if sel[q] == t:
+            if sel[q] == t and (q == 0 or not goal_best):
                 return FOUND
         for q in range(ns):
             n = sel[q]
-            if state[n] != 1:
+            if state[n] != 1 or n == t:
                 continue
             sl_remove(fwd, lvl, key, tie, n)
             state[n] = 2
