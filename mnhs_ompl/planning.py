@@ -65,9 +65,26 @@ def plan_world(world: World, planner: str = "hmnhs", *, time_limit: float | None
         if quiet_ompl:
             set_ompl_log_level("warn")  # OMPL's Info lines go to stdout and would mix into JSON output
         return solve_world(world, key, time_limit=time_limit or 10.0, seed=seed, **settings)
+    t0 = time.perf_counter()
     grid = world.cspace
-    return plan_grid(grid, grid.to_units(*world.start.xy), grid.to_units(*world.goal.xy), key,
-                     time_limit=time_limit, params=params, **settings)
+    out = plan_grid(grid, grid.to_units(*world.start.xy), grid.to_units(*world.goal.xy), key,
+                    time_limit=time_limit, params=params, **settings)
+    if out.status != "infeasible":
+        return out
+    # the conservative grid may close a gap the robot fits through: refine before saying so
+    from mnhs_ompl.refinement import refine_infeasible
+
+    def left() -> float:
+        return float("inf") if time_limit is None else time_limit - (time.perf_counter() - t0)
+
+    def again(w: World, seconds: float) -> PlanOutcome:
+        g = w.cspace
+        return plan_grid(g, g.to_units(*w.start.xy), g.to_units(*w.goal.xy), key,
+                         time_limit=None if seconds == float("inf") else seconds, params=params, **settings)
+
+    out = refine_infeasible(world, out, again, left)
+    out.time_s = time.perf_counter() - t0
+    return out
 
 
 _warm = {"done": False}

@@ -42,8 +42,14 @@ def read_yaml(path: Path, error: type[FileFieldError]) -> tuple[str, Any]:
         raise error(path, None, str(path), "malformed YAML: nested too deeply") from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
+        if mark is None and isinstance(e, yaml.reader.ReaderError):
+            # a character YAML does not allow (a NUL, a control character): name its line
+            line = text.count("\n", 0, e.position)
+            shown = text.splitlines()[line].strip() if line < len(text.splitlines()) else ""
+            raise error(path, f"line {line + 1}", shown,
+                        f"malformed YAML: character {e.character!r} is not allowed") from None
         if mark is None:
-            raise error(path, None, str(path), f"malformed YAML: {e}") from None
+            raise error(path, None, str(path), f"malformed YAML: {' '.join(str(e).split())}") from None
         lines = text.splitlines()
         shown = lines[mark.line].strip() if mark.line < len(lines) else ""
         raise error(path, f"line {mark.line + 1}", shown,
@@ -105,6 +111,10 @@ class FieldReader:
         if nonneg and v < 0:
             raise self.err(field, v, "must not be negative")
         if (lo is not None and v < lo) or (hi is not None and v > hi):
+            if lo is None:
+                raise self.err(field, v, f"must be at most {hi:g}")
+            if hi is None:
+                raise self.err(field, v, f"must be at least {lo:g}")
             raise self.err(field, v, f"must be in [{lo:g}, {hi:g}]")
         return v
 

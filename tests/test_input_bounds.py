@@ -273,3 +273,42 @@ def test_moving_ai_headers_are_bounded(tmp_path, text, field):
     with pytest.raises(WorldError) as ei:
         load_world(f)
     assert ei.value.field == field, str(ei.value)
+
+
+# ---------------------------------------------------------------- found by tests/test_cli_fuzz.py
+def test_an_obstacle_type_that_is_a_mapping_is_a_field_error(tmp_path):
+    data = copy.deepcopy(BASE)
+    data["obstacles"][0]["type"] = {"x": 1}
+    f = tmp_path / "w.yaml"
+    f.write_text(yaml.safe_dump(data))
+    with pytest.raises(WorldError) as ei:
+        load_world(f)
+    assert ei.value.field == "obstacles[0].type"
+
+
+def test_a_nul_character_in_yaml_is_one_line_naming_the_line(tmp_path, capsys):
+    f = tmp_path / "nul.yaml"
+    f.write_text("workspace: {width: 5, height: 5,\x00 resolution: 0.05}\n")
+    with pytest.raises(WorldError) as ei:
+        load_world(f)
+    assert ei.value.field == "line 1" and "\n" not in str(ei.value)
+    assert main(["plan", str(f)]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_campaign_upper_bounds_name_the_field():
+    from mnhs_ompl.bench.campaign import parse_campaign
+    from mnhs_ompl.errors import CampaignError
+
+    base = {"worlds": ["small"], "planners": ["astar"]}
+    for key, value, match in (("time_limit", 1e9, "at most"), ("runs", 10**9, "<="), ("seed", 2**32, "<="),
+                              ("seed", 2**32 - 1 + 0, None), ("memory_mb", 1e300, "at most")):
+        if match is None:
+            parse_campaign({**base, key: value})  # the largest seed of a one-task campaign
+            continue
+        with pytest.raises(CampaignError, match=match) as ei:
+            parse_campaign({**base, key: value})
+        assert ei.value.field == key
+    with pytest.raises(CampaignError, match="above") as ei:  # task 1 would use seed 2**32
+        parse_campaign({**base, "planners": ["astar", "hmnhs"], "seed": 2**32 - 1})
+    assert ei.value.field == "seed"

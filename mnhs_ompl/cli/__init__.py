@@ -77,7 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code = int(args.func(args) or 0)
     except MnhsError as e:
-        print(f"mnhs {args.command}: error: {e}", file=sys.stderr)
+        # one line whatever the message holds (a library's multi-line text, a value with a newline)
+        msg = " ".join(str(e).splitlines())
+        print(f"mnhs {args.command}: error: {msg}", file=sys.stderr)
         code = 2
     except KeyboardInterrupt:
         print(f"mnhs {args.command}: interrupted", file=sys.stderr)

@@ -33,7 +33,7 @@ def _obstacle(rd: FieldReader, obj: Any, i: int) -> Obstacle:
     if not isinstance(obj, dict):
         raise rd.err(field, obj, "expected a mapping")
     kind = obj.get("type")
-    if kind not in OBSTACLE_FIELDS:
+    if not isinstance(kind, str) or kind not in OBSTACLE_FIELDS:
         raise rd.err(f"{field}.type", kind, "expected one of box, circle, polygon")
     rd.mapping(obj, field, OBSTACLE_FIELDS[kind])
     height = rd.number(obj, "height", f"{field}.height", default=DEFAULT_OBSTACLE_HEIGHT, positive=True)
