@@ -79,7 +79,9 @@ def main(argv: list[str] | None = None) -> int:
         with compile_notice():  # one line on stderr if a cold numba cache makes this run compile
             code = int(args.func(args) or 0)
     except MnhsError as e:
-        print(f"mnhs {args.command}: error: {e}", file=sys.stderr)
+        # one line whatever the message holds (a library's multi-line text, a value with a newline)
+        msg = " ".join(str(e).splitlines())
+        print(f"mnhs {args.command}: error: {msg}", file=sys.stderr)
         code = 2
     except KeyboardInterrupt:
         print(f"mnhs {args.command}: interrupted", file=sys.stderr)
