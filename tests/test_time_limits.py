@@ -161,3 +161,36 @@ def test_plan_world_timeout_on_a_bundled_world(planner):
 
     out = plan_world(load_world("maze"), planner, time_limit=1e-9)
     assert out.status == "timeout"
+
+
+def test_hmnhs_components_engine_stops_before_building_its_map():
+    from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+
+    b = _maze()
+    stop = CountingStop(1)
+    with pytest.raises(SearchStopped, match=r"\(0 expansions\)"):
+        hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), HMNHSParams(engine="components", keep_map=False), stop=stop)
+    assert stop.calls == 1
+
+
+def test_hmnhs_components_engine_skips_shortening_when_out_of_time():
+    import linecache
+
+    from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+
+    b = _maze()
+    p = HMNHSParams(engine="components")
+    asked = {"geometry": 0}
+
+    def stop() -> bool:  # True only when asked just before the line-of-sight shortening
+        f = sys._getframe(1)
+        if "shorten_now" in linecache.getline(f.f_code.co_filename, f.f_lineno):
+            asked["geometry"] += 1
+            return True
+        return False
+
+    ref = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), p)
+    res = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), p, stop=stop)
+    assert asked["geometry"] == 1
+    assert res.certain and polyline_free(b, res.path_uv)
+    assert res.length > ref.length + 1e-6  # the unshortened (taut) path: the maze makes it longer

@@ -156,6 +156,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     dx, dy = abs(sx - gx), abs(sy - gy)
     if max(dx, dy) + (math.sqrt(2.0) - 1.0) * min(dx, dy) < p.flat_below:
         return _flat(grid, start, goal, (sx, sy), (gx, gy), p, on_generation, t0, fmax)
+    if stop is not None and stop():  # the component map is O(cells) to build on a map's first query
+        raise SearchStopped("stopped before the first path (0 expansions)")
     cm = component_map(grid, p.chunk, cache=p.keep_map)
     nx = grid.nx
     ncells = grid.nx * grid.ny
@@ -268,7 +270,9 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     raw = centres.copy()
     raw[0] = start
     raw[-1] = goal
-    path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten, p.tighten_max_vertices)
+    # out of time after the local A*: the taut path without line-of-sight shortening (issue 15)
+    shorten_now = p.shorten and not (stop is not None and stop())
+    path, certain = _any_angle(grid, flat, start, goal, raw, shorten_now, p.tighten_max_vertices)
     now = time.perf_counter()
     tr2 = GenerationTrace(index=2, cells=flat, cell_rects=np.concatenate([cells_xy, np.ones_like(cells_xy)], 1),
                           path_uv=raw, length=polyline_length(raw), cost=ulen, grayness=1.0,
