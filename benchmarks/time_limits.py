@@ -4,9 +4,9 @@
 The map: a ``side`` x ``side`` Moving AI style grid (default 4000, 16 M cells; "city" of
 ``benchmarks/maps.py``; a point agent, so the C-space is the map), start and goal at the cells of the
 largest free component nearest two opposite corners: a query no planner finishes inside short limits.
-Per planner and limit: the wall time of ``plan_world`` (the C-space grid is built once beforehand and
-shown separately: it is per-map work every planner shares, cached on the world), minus the limit, and
-the status returned. The tests check a deterministic proxy (the stop callback is consulted every K
+Per planner and limit: the wall time of ``plan_world`` minus the limit, and the status returned. Per-map
+work is built once beforehand and shown separately (as the benchmarks do everywhere): the C-space grid,
+the fcl scene of the OMPL planners and HMNHS's component map, each cached per world / grid. The tests check a deterministic proxy (the stop callback is consulted every K
 expansions; a stop that fires at once returns "timeout"); this is the wall-clock check.
 
     python benchmarks/time_limits.py [--side 4000] [--limits 0.001,0.1,1] [--planners astar,mnhs,...]
@@ -55,9 +55,22 @@ def main(argv: list[str] | None = None) -> int:
                             goal=Pose(ix[g] + 0.5, iy[g] + 0.5), kind="movingai", walled=False)
     world.cspace  # noqa: B018 - per-map work, shared by every planner
     t_cs = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    if any(p not in ("astar", "mnhs", "hmnhs") for p in args.planners.split(",")):
+        from mnhs_ompl.ompl_bridge.solve import world_checker
+
+        world_checker(world)  # the fcl scene of the OMPL planners: per-map work as well
+    t_fcl = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    if "hmnhs" in args.planners.split(","):
+        from mnhs_ompl.cells.components import component_map
+        from mnhs_ompl.hierarchy import HMNHSParams
+
+        component_map(world.cspace, HMNHSParams().chunk)  # HMNHS's component map: per map, cached
+    t_cm = time.perf_counter() - t0
     warm_up()
     print(f"{world.name}: {args.side}x{args.side} cells, C-space grid and default endpoints in {t_cs:.2f} s "
-          f"(per map, before any planner); {load_note()}")
+          f"(per map, before any planner), fcl scene in {t_fcl:.2f} s, HMNHS component map in {t_cm:.2f} s; {load_note()}")
     print("overshoot = wall time - limit; cpu = this process's CPU time (the machine is shared: a wall "
           "overshoot with a small CPU time is load); gap = the longest wall time between two calls of the "
           "grid planners' stop callback, or from the last call to the return")

@@ -8,6 +8,10 @@ independent of OMPL's motion validator) also accepts every segment, else "approx
 INVALID_START / INVALID_GOAL / TIMEOUT / INFEASIBLE -> the same names. Start and goal are checked with
 the fcl checker before any planner runs, so every planner reports bad endpoints the same way.
 
+Time limit: the whole call returns within it (plus OMPL's own latency): the fcl scene is per-map work,
+built once per world (``world_checker``); a sampling planner's path simplification takes its share of the
+limit (a fifth, at most 1 s) and the planner the rest.
+
 Waypoints are ``(x, y, yaw)`` in metres with yaw along travel (the heading of the segment that leaves
 the point; the last point keeps the heading of the last segment). ``length`` is the planar length of
 the final path, ``raw_length`` before ``PathSimplifier`` (sampling planners only, ``simplify=True``).
@@ -20,6 +24,7 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from typing import Any
 
 import ompl.base as ob
@@ -105,6 +110,19 @@ def planar_length(points: list[tuple[float, float, float]]) -> float:
     return float(sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(points, points[1:])))
 
 
+_CHECKERS: "weakref.WeakKeyDictionary[Any, FclChecker]" = weakref.WeakKeyDictionary()
+
+
+def world_checker(world: Any) -> FclChecker:
+    """The fcl checker of ``world``, built once per world (per-map work like ``World.cspace``: thousands of
+    obstacle boxes on a large grid world take a noticeable part of a short time limit to build)."""
+    c = _CHECKERS.get(world)
+    if c is None:
+        c = FclChecker(world)
+        _CHECKERS[world] = c
+    return c
+
+
 def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = None, simplify: bool = True,
                 **settings: Any) -> PlanOutcome:
     """Plan ``world`` with the named planner for at most ``time_limit`` seconds (see the module docstring)."""
@@ -115,7 +133,7 @@ def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = 
         extra_seed = _seed_once(int(seed))
     else:
         extra_seed = None
-    checker = FclChecker(world)
+    checker = world_checker(world)
     for which in ("start", "goal"):
         problem = endpoint_problem(world, checker, which)
         if problem is not None:
@@ -124,8 +142,11 @@ def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = 
     si = ss.getSpaceInformation()
     p = make_planner(key, si, world=world if key in GRID else None, **settings)
     ss.setPlanner(p)
+    # the simplifier runs inside the time limit (issue 15: a limit is a promise): a sampling planner gets
+    # the limit minus the simplifier's share (a fifth, at most 1 s), and the simplifier what is left
+    share = min(1.0, 0.2 * float(time_limit)) if simplify and key in SAMPLING else 0.0
     t0 = time.perf_counter()
-    st = ss.solve(float(time_limit))
+    st = ss.solve(float(time_limit) - share)
     wall = time.perf_counter() - t0
     kind = st.getStatus()
     name = p.getName()
@@ -147,7 +168,9 @@ def solve_world(world: Any, planner: str, time_limit: float, seed: int | None = 
         if status == "timeout" and not outcome.message:
             outcome.message = f"no path within {time_limit:g} s"
         return outcome
-    _add_path(outcome, ss, world, checker, key, time_limit if simplify else None)
+    # the simplifier's budget comes out of what the time limit leaves (issue 15: a limit is a promise)
+    left = float(time_limit) - wall
+    _add_path(outcome, ss, world, checker, key, left if simplify and left > 0.005 else None)
     return outcome
 
 
@@ -161,7 +184,7 @@ def _add_path(outcome: PlanOutcome, ss: Any, world: Any, checker: FclChecker, ke
     outcome.raw_length = planar_length(poses)
     if simplify_limit is not None and key in SAMPLING and status == "exact":
         t1 = time.perf_counter()
-        simplify_path(ss.getSpaceInformation(), path, min(1.0, max(0.1, 0.2 * simplify_limit)))
+        simplify_path(ss.getSpaceInformation(), path, min(1.0, simplify_limit))
         extra["simplify_s"] = time.perf_counter() - t1
         poses = _poses(path)
     outcome.waypoints = waypoints_along_travel(poses)
