@@ -1,14 +1,14 @@
-"""Paper-literal HMNHS against the default variant, per deviation, on the five bundled worlds.
+"""Paper-literal HMNHS against the default, one deviation at a time, on the bundled worlds.
 
-Run: ``python benchmarks/literal_vs_default.py [--time-limit 20] [--worlds free,single,...]``
+Run: ``python benchmarks/literal_vs_default.py [--time-limit 5] [--worlds free,single,...] [--variants a,b]``
 
-Variants (each changes one setting of ``HMNHSParams`` from the default towards the paper):
-- default: log fitness, free cells kept whole, gray cells split to pure pieces per generation
-- depth1: one split per generation (paper)
-- refine_free: also split free path cells, down to unit cells (paper)
-- literal_fitness: f normalised by f_max (paper)
-- paper: all three (``HMNHSParams.paper_literal()``)
-The stop callback enforces the time limit; a run that hits it reports its best path so far (not final).
+Each variant changes one setting of ``HMNHSParams`` from our default to the paper's reading (README,
+"Where we deviate from the paper"); ``paper`` is ``HMNHSParams.paper_literal()`` (all of them) and
+``paper+octile`` the same with the tighter normalisation of f (f_max = 2 x the octile start-goal distance
+instead of sqrt 2 x the free cells; the paper only says f is "normalized to lie between 0 and 1").
+The stop callback enforces the time limit; a stopped run returns its best verified path. Columns:
+*end* final / stopped (time limit) / certainty; *verified* whether the returned path passes the exact
+segment test; *length* of the returned path and its ratio to the default's on the same world.
 """
 from __future__ import annotations
 
@@ -19,45 +19,64 @@ from rich.console import Console
 from rich.table import Table
 
 from mnhs_ompl.errors import MnhsError
-from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
-from mnhs_ompl.search import SearchStopped
+from mnhs_ompl.hierarchy import HMNHSParams, hmnhs, warm_up
 from mnhs_ompl.worlds import load_world
 
 VARIANTS = {
     "default": HMNHSParams(),
-    "depth1": HMNHSParams(refine_depth=1),
+    "refine_depth=1": HMNHSParams(refine_depth=1),
     "refine_free": HMNHSParams(refine_free=True),
-    "literal_fitness": HMNHSParams(fitness="literal"),
+    "fitness=literal": HMNHSParams(fitness="literal"),
+    "fitness=literal,octile": HMNHSParams(fitness="literal", literal_fmax="octile"),
+    "shorten=False": HMNHSParams(shorten=False),
+    "waypoints=centres": HMNHSParams(waypoints="centres", shorten=False),
+    "enter_blocked": HMNHSParams(enter_blocked=True),
+    "corner_rule=False": HMNHSParams(corner_rule=False),
+    "endpoints=centres": HMNHSParams(endpoints="centres"),
+    "beta_spacing=cost": HMNHSParams(beta_spacing="cost"),
+    "local_search=entire": HMNHSParams(local_search="entire"),
     "paper": HMNHSParams.paper_literal(),
+    "paper+octile": HMNHSParams.paper_literal(literal_fmax="octile"),
 }
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--time-limit", type=float, default=20.0)
+    ap.add_argument("--time-limit", type=float, default=5.0)
     ap.add_argument("--worlds", default="free,single,scalability,scatter,maze")
+    ap.add_argument("--variants", default=",".join(VARIANTS))
     args = ap.parse_args()
-    console = Console(width=150)
-    t = Table(title=f"paper-literal vs default HMNHS (time limit {args.time_limit:g} s per run)")
-    for c in ("world", "variant", "status", "generations", "time (ms)", "length (m)"):
+    console = Console(width=160)
+    warm_up()
+    t = Table(title=f"paper-literal settings vs the default (time limit {args.time_limit:g} s per run)")
+    for c in ("world", "variant", "end", "verified", "generations", "time (ms)", "length (m)", "/ default",
+              "last gen. raw (m)"):
         t.add_column(c)
     for name in args.worlds.split(","):
         world = load_world(name)
         grid = world.cspace
         s = grid.to_units(*world.start.xy)
         g = grid.to_units(*world.goal.xy)
-        hmnhs(grid, s, g)  # warm the kernels
-        for vname, params in VARIANTS.items():
+        base = None
+        for vname in args.variants.split(","):
+            params = VARIANTS[vname]
             end = time.perf_counter() + args.time_limit
             t0 = time.perf_counter()
             try:
                 r = hmnhs(grid, s, g, params, stop=lambda: time.perf_counter() > end)
-                status = "final" if r.certain else "stopped (best so far)"
-                t.add_row(name, vname, status, str(len(r.generations)), f"{(time.perf_counter() - t0) * 1e3:.1f}",
-                          f"{r.length * world.resolution:.2f}")
-            except (SearchStopped, MnhsError) as e:
-                t.add_row(name, vname, type(e).__name__, "-", f"{(time.perf_counter() - t0) * 1e3:.1f}", "-")
-            console.print(f"{name} {vname} done")
+            except MnhsError as e:
+                t.add_row(name, vname, type(e).__name__, "-", "-", f"{(time.perf_counter() - t0) * 1e3:.0f}", "-",
+                          "-", "-")
+                continue
+            ms = (time.perf_counter() - t0) * 1e3
+            length = r.length * world.resolution
+            if vname == "default":
+                base = length
+            ratio = f"{length / base:.3f}" if base else "-"
+            how = "stopped" if r.stopped else ("certainty" if r.reached_certainty else "final")
+            t.add_row(name, vname, how, "yes" if r.certain else "NO", str(len(r.generations)), f"{ms:.0f}",
+                      f"{length:.2f}", ratio, f"{r.generations[-1].length * world.resolution:.2f}")
+        console.print(f"{name} done")
     console.print(t)
 
 

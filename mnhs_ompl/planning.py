@@ -100,9 +100,26 @@ def _hmnhs_outcome(grid, start, goal, p: HMNHSParams, stop, name: str, t0: float
     return PlanOutcome(status="exact" if res.certain else "approximate", planner=name,
                        waypoints=_waypoints(grid, res.path_uv), length=res.length * r,
                        raw_length=res.raw_length * r, time_s=time.perf_counter() - t0,
-                       generations=[t.to_json(r) for t in res.generations],
-                       message="" if res.certain else "stopped before the path was final; not verified",
-                       extra={"result": res, "time_to_first_s": res.time_to_first_s, "expanded": res.expanded})
+                       generations=[t.to_json(r) for t in res.generations], message=_hmnhs_message(res),
+                       extra={"result": res, "time_to_first_s": res.time_to_first_s, "expanded": res.expanded,
+                              "final": res.certain and not res.stopped})
+
+
+def _hmnhs_message(res) -> str:
+    """What the answer is, when it is not simply the final, verified path."""
+    last = len(res.generations)
+    if res.stopped:
+        head = f"stopped after generation {last} before the path was final"
+        if res.certain:
+            return (f"{head}; the best verified path so far (generation {res.from_generation}), "
+                    "collision-free, not final")
+        return f"{head}; no generation's path is verified: the raw path of generation {last}, not collision-free"
+    if not res.certain:
+        return (f"the final path (generation {last}) fails the exact segment test (it crosses a blocked cell "
+                "or cuts a corner) and no earlier generation's path passes it: not collision-free")
+    if res.from_generation != last:
+        return f"the final path fails the exact segment test; the verified path of generation {res.from_generation}"
+    return ""
 
 
 def _unit_outcome(grid, start, goal, key: str, alpha: int, stop, name: str, t0: float) -> PlanOutcome:

@@ -19,12 +19,22 @@ def _check_path(b, res, s, g):
     assert res.length <= res.raw_length + 1e-9
 
 
+def _check_honest(b, res, s, g):
+    """A paper-literal answer may cross blocked cells or cut corners; it may only claim what it is."""
+    assert np.allclose(res.path_uv[0], s) and np.allclose(res.path_uv[-1], g)
+    assert res.certain == polyline_free(b, res.path_uv)
+    if res.certain:
+        assert polyline_free_sampled(b, res.path_uv)
+
+
 @pytest.mark.parametrize("kind", ["random", "blocks", "wall", "maze"])
 @pytest.mark.parametrize("chunk", [4, 7, 16])
 def test_resolution_complete_on_random_maps(kind, chunk):
-    """Whenever unit-grid search finds a path HMNHS returns a free one; when none exists, NoPathError."""
+    """Whenever unit-grid search finds a path HMNHS returns a free one; when none exists, NoPathError.
+    The paper-literal reading keeps blocked cells as vertices, so it always returns a path, and says
+    whether it is collision-free (never when none exists)."""
     rng = np.random.default_rng(100 + chunk)
-    n_path = n_none = 0
+    n_path = n_none = n_lit_free = 0
     for _ in range(10):
         ny, nx = int(rng.integers(8, 48)), int(rng.integers(8, 48))
         b = random_map(rng, ny, nx, kind)
@@ -37,7 +47,7 @@ def test_resolution_complete_on_random_maps(kind, chunk):
         ref = dijkstra(b, (int(s[0]), int(s[1])), (int(g[0]), int(g[1])))
         grid = CSpaceGrid(b)
         for params in (HMNHSParams(chunk=chunk), HMNHSParams(chunk=chunk, alpha=1, beta=0),
-                       HMNHSParams.paper_literal(chunk=chunk)):
+                       HMNHSParams(chunk=chunk, fitness="literal", refine_free=True, refine_depth=1)):
             if ref is None:
                 with pytest.raises(NoPathError):
                     hmnhs(grid, s, g, params)
@@ -45,6 +55,11 @@ def test_resolution_complete_on_random_maps(kind, chunk):
             else:
                 _check_path(b, hmnhs(grid, s, g, params), s, g)
                 n_path += 1
+        lit = hmnhs(grid, s, g, HMNHSParams.paper_literal(chunk=chunk))
+        _check_honest(b, lit, s, g)
+        if ref is None:
+            assert not lit.certain
+        n_lit_free += lit.certain
     assert n_path > 0
     if kind == "wall":
         assert n_none > 0
@@ -201,10 +216,15 @@ def test_beta_points_are_spread_from_best_to_worst_and_seed_the_next_generation(
 
 
 def test_paper_literal_sets_every_setting_to_the_paper():
+    from mnhs_ompl.hierarchy.planner import PAPER
+
     p, d = HMNHSParams.paper_literal(), HMNHSParams()
-    assert (p.fitness, p.refine_free, p.refine_depth) == ("literal", True, 1)
-    assert (d.fitness, d.refine_free, d.refine_depth) == ("log", False, None)
+    assert set(PAPER) >= {"fitness", "refine_free", "refine_depth", "shorten", "waypoints", "enter_blocked",
+                          "corner_rule", "endpoints", "beta_spacing", "local_search"}
+    for k, v in PAPER.items():
+        assert getattr(p, k) == v and getattr(d, k) != v, k
     assert HMNHSParams.paper_literal(chunk=7).chunk == 7
+    assert HMNHSParams.paper_literal(corner_rule=True).corner_rule is True
     _, grid, s, g = _scatter_120()
     lit = hmnhs(grid, s, g, HMNHSParams.paper_literal(chunk=30))
     dflt = hmnhs(grid, s, g, HMNHSParams(chunk=30))
@@ -229,3 +249,137 @@ def test_every_decomposable_path_cell_is_split_before_the_next_generation(litera
         assert not cm.alive[t.cells[todo]].any()
         if not literal:  # our default keeps fully free cells whole
             assert cm.alive[t.cells[big & ~gray]].all()
+
+
+# -- the paper-literal settings, one by one (README, "Where we deviate"; issue 13) ----------------------
+
+def test_waypoints_centres_put_each_generation_path_through_cell_centres():
+    _, grid, s, g = _scatter_120()
+    res = hmnhs(grid, s, g, HMNHSParams(chunk=30, waypoints="centres"))
+    cm = res.cellmap
+    for t in res.generations:
+        centres = np.stack([cm.x0[t.cells] + 0.5 * cm.w[t.cells], cm.y0[t.cells] + 0.5 * cm.h[t.cells]], 1)
+        pts = np.vstack([[s], centres, [g]])
+        pts = pts[np.r_[True, np.hypot(*np.diff(pts, axis=0).T) > 1e-12]]  # a unit start cell's centre is s
+        assert np.allclose(t.path_uv, pts)
+    dflt = hmnhs(grid, s, g, HMNHSParams(chunk=30))
+    assert not np.array_equal(dflt.generations[0].path_uv, res.generations[0].path_uv)
+
+
+def test_enter_blocked_keeps_blocked_cells_as_vertices_with_fitness_one():
+    b = np.zeros((40, 40), bool)
+    b[:, 20] = True  # no way across
+    grid = CSpaceGrid(b)
+    with pytest.raises(NoPathError):
+        hmnhs(grid, (2.5, 20.5), (37.5, 20.5), HMNHSParams(chunk=8))
+    for fitness in ("literal", "log"):
+        res = hmnhs(grid, (2.5, 20.5), (37.5, 20.5), HMNHSParams(chunk=8, enter_blocked=True, fitness=fitness))
+        last = res.generations[-1]
+        assert last.grayness == 0.0 and last.fitness == pytest.approx(1.0)  # eq. 5 with Grey(P) = 0
+        assert (res.cellmap.gray[last.cells] == 0.0).any()
+        assert not res.certain and not polyline_free(b, res.path_uv)
+
+
+def test_corner_rule_off_moves_between_diagonally_blocked_cells():
+    b = np.array([[0, 1], [1, 0]], bool)  # free (0, 0) and (1, 1) touch only at a corner
+    grid = CSpaceGrid(b)
+    with pytest.raises(NoPathError):
+        hmnhs(grid, (0.5, 0.5), (1.5, 1.5), HMNHSParams(chunk=1))
+    res = hmnhs(grid, (0.5, 0.5), (1.5, 1.5), HMNHSParams(chunk=1, corner_rule=False))
+    assert len(res.cells) == 2 and res.length == pytest.approx(np.sqrt(2.0))
+    assert not res.certain  # the exact test forbids the squeeze: the answer says so
+
+
+def test_endpoints_centres_measure_from_the_cell_centres():
+    grid = CSpaceGrid(np.zeros((20, 20), bool))
+    s, g = (1.0, 1.0), (19.0, 19.0)
+    exact = hmnhs(grid, s, g, HMNHSParams(chunk=10))
+    centres = hmnhs(grid, s, g, HMNHSParams(chunk=10, endpoints="centres"))
+    assert exact.generations[0].cost == pytest.approx(np.hypot(18.0, 18.0))
+    assert centres.generations[0].cost == pytest.approx(np.hypot(10.0, 10.0))  # (5, 5) to (15, 15)
+    assert np.allclose(centres.path_uv[[0, -1]], [s, g])  # the robot still starts and ends at its points
+
+
+def test_beta_spacing_by_cost_takes_the_first_vertex_at_each_equally_spaced_cost():
+    from mnhs_ompl.hierarchy.transfer import select_beta
+    from mnhs_ompl.search.mnhs import SearchState
+
+    _, grid, s, g = _scatter_120()
+    st = SearchState(CellMap(grid, 10), s, g, alpha=5, mode="log", fitness_scale=40.0)
+    st.seed_start()
+    st.run(max_rounds=40)
+    order = st.open_in_order()
+    order = order[order != st.goal_leaf]  # the goal is never a beta point
+    keys = st.key[order]
+    picks = select_beta(st, 6, "cost")
+    targets = np.linspace(keys[0], keys[-1], 6)
+    want = np.unique([order[min(int(np.searchsorted(keys, t)), order.size - 1)] for t in targets])
+    assert sorted(picks.tolist()) == sorted(want.tolist())
+    assert picks.tolist() != select_beta(st, 6, "rank").tolist()
+
+
+def test_local_search_entire_expands_outside_the_reduced_set():
+    from mnhs_ompl.search.mnhs import SearchState
+
+    _, grid, s, g = _scatter_120()
+    cm = CellMap(grid, 10)
+    first = SearchState(cm, s, g, alpha=5, mode="log", fitness_scale=40.0)
+    first.seed_start()
+    first.run()
+    path = first.path_to(first.goal_leaf)
+    reduced = path[: len(path) // 2]  # half the path: its other half lies outside the set
+    outside = np.setdiff1d(np.arange(cm.n), reduced)
+    runs = {}
+    for entire in (False, True):
+        st = SearchState(cm, s, g, alpha=5, mode="log", fitness_scale=40.0)
+        seeds = st.seed_from(reduced, entire=entire)
+        runs[entire] = (seeds, int((st.order[outside] > 0).sum()))
+    assert runs[False][1] == 0  # parked: nothing outside the set is expanded
+    assert runs[True][1] > 0 and runs[True][0].expanded > runs[False][0].expanded
+    assert runs[True][0].passed > runs[False][0].passed
+
+
+def test_certainty_ends_the_run_at_the_first_path_that_gray():
+    _, grid, s, g = _scatter_120()
+    full = hmnhs(grid, s, g, HMNHSParams.paper_literal(chunk=30))
+    grays = [t.grayness for t in full.generations]
+    level = 0.5 * (min(grays) + 1.0)
+    want = next(i for i, x in enumerate(grays, 1) if x >= level)
+    assert want < len(grays)
+    res = hmnhs(grid, s, g, HMNHSParams.paper_literal(chunk=30, certainty=level))
+    assert len(res.generations) == want and res.reached_certainty and not res.stopped
+    assert res.generations[-1].grayness >= level > max(t.grayness for t in res.generations[:-1])
+    with pytest.raises(ValueError):
+        HMNHSParams(certainty=0.0)
+
+
+def test_literal_fmax_octile_is_twice_the_octile_distance():
+    from mnhs_ompl.search.mnhs import fitness_bound
+
+    _, grid, s, g = _scatter_120()
+    dx, dy = abs(g[0] - s[0]), abs(g[1] - s[1])
+    octile = max(dx, dy) + (np.sqrt(2) - 1) * min(dx, dy)
+    for norm, fmax in (("octile", 2 * octile), ("free_cells", fitness_bound(grid))):
+        res = hmnhs(grid, s, g, HMNHSParams(chunk=30, fitness="literal", literal_fmax=norm))
+        for t in res.generations:
+            fn = min(1.0, t.cost / fmax)
+            assert t.fitness == pytest.approx(fn * t.grayness + 1 - t.grayness)
+
+
+def test_a_stopped_run_returns_its_best_verified_path_shortened():
+    b = np.zeros((400, 400), bool)
+    b[50:350, 200] = True
+    grid = CSpaceGrid(b)
+    p = HMNHSParams(chunk=50, fitness="literal", refine_free=True, refine_depth=1)
+    seen = []
+    res = hmnhs(grid, (1, 1), (399, 399), p, stop=lambda: len(seen) >= 4, on_generation=seen.append)
+    assert res.stopped and len(res.generations) == 4
+    assert res.generations[-1].grayness == 1.0  # a free raw path exists: return it shortened and verified
+    assert res.certain and polyline_free(b, res.path_uv) and polyline_free_sampled(b, res.path_uv)
+    assert res.length < res.generations[-1].length - 1.0
+    assert res.from_generation == 4
+    # stopped after generation 1, whose path is gray: nothing verified, the raw path says so
+    seen.clear()
+    one = hmnhs(grid, (1, 1), (399, 399), p, stop=lambda: len(seen) >= 1, on_generation=seen.append)
+    assert one.generations[0].grayness < 1.0
+    assert not one.certain and one.stopped

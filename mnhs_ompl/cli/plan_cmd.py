@@ -14,7 +14,12 @@ def add_parser(sub) -> None:
     add_planner_argument(p)
     add_hmnhs_arguments(p)
     p.add_argument("--time-limit", type=float, default=10.0, help="seconds (default 10)")
-    p.add_argument("--literal", action="store_true", help="the paper-literal variant (refine to unit cells, f/f_max)")
+    p.add_argument("--literal", action="store_true",
+                   help="the paper as written (HMNHSParams.paper_literal(); its paths may cross blocked cells or "
+                        "cut corners: the status is exact only when the path passes the exact segment test)")
+    p.add_argument("--certainty", type=float, default=None,
+                   help="stop when the path's grayness Grey(P) reaches this value in (0, 1] (default: run until "
+                        "no path cell can be decomposed)")
     p.add_argument("--query", type=int, default=0, help="Moving AI scenario query for start/goal")
     p.add_argument("--seed", type=int, default=None, help="random seed for OMPL planners")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -28,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from mnhs_ompl.registry import is_grid_planner
     from mnhs_ompl.worlds import load_world
 
-    params = hmnhs_params(args, literal=args.literal, record_leaves=bool(args.output))
+    params = hmnhs_params(args, literal=args.literal, record_leaves=bool(args.output), certainty=args.certainty)
     grid = is_grid_planner(args.planner)
     if not (args.time_limit > 0 and math.isfinite(args.time_limit)):
         raise MnhsError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
@@ -47,10 +52,14 @@ def run(args: argparse.Namespace) -> int:
               f"(raw {raw}); {len(out.waypoints)} waypoints; {len(out.generations)} generations")
         if out.message:
             print(f"  {out.message}")
+        if args.literal and grid:
+            print("  paper-literal: blocked cells are vertices and corner moves ignore obstacles, so the path may "
+                  "collide; the status is exact only when it passes the exact segment test")
     if args.output:
         from mnhs_ompl.plots import plot_plan
 
         plot_plan(world, out, args.output)
         if not args.json:
             print(f"wrote {args.output}")
-    return 0 if out.solved else 1
+    # 0 only for a final answer: a verified path that the run did not have to cut short
+    return 0 if out.status == "exact" and out.extra.get("final", True) else 1

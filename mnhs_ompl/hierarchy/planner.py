@@ -36,7 +36,7 @@ from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.hierarchy.fitness import path_fitness
 from mnhs_ompl.hierarchy.trace import GenerationTrace
 from mnhs_ompl.hierarchy.transfer import reduced_graph_set, select_beta, traced_cells
-from mnhs_ompl.pathgeom import geometric_path, polyline_length, raw_path
+from mnhs_ompl.pathgeom import geometric_path, polyline_free, polyline_length, raw_path
 from mnhs_ompl.search.mnhs import SearchResult, SearchState, Transfer, fitness_bound
 
 
@@ -58,6 +58,26 @@ class HMNHSParams:
     #: levels of decomposition applied to a gray path cell per generation (paper: 1). None: split its
     #: mixed descendants until every piece is fully free, fully blocked or a unit cell.
     refine_depth: int | None = None
+    #: stop rule of the abstract ("break after a certain degree of certainty"): end the run after the first
+    #: generation whose path has Grey(P) >= certainty (None: run until no path cell can be decomposed)
+    certainty: float | None = None
+    # -- how literally the paper is read (README, "Where we deviate"); paper_literal() sets the paper's --
+    #: per-generation path points: "portals" (start, portal midpoints, goal) or "centres" (cell centres)
+    waypoints: str = "portals"
+    #: fully blocked cells are vertices of the graph with C = 1 (paper 3.1, 5) instead of never entered
+    enter_blocked: bool = False
+    #: corner moves need both side cells free (Moving AI rule); False: "irrespective of ... obstacles"
+    corner_rule: bool = True
+    #: the start and goal vertices are the exact points ("exact") or their cells' centres ("centres")
+    endpoints: str = "exact"
+    #: beta points spaced evenly by rank in the open list ("rank") or by cost ("cost")
+    beta_spacing: str = "rank"
+    #: the transfer's local A* parks vertices outside the reduced set ("reduced") or expands them too
+    #: ("entire": "we also expand the nodes in the entire graph") until the set is done
+    local_search: str = "reduced"
+    #: f_max of the literal normalisation f_n = min(1, f / f_max): "free_cells" (sqrt 2 x free cells, an
+    #: upper bound on any simple path) or "octile" (2 x the octile start-goal distance, much tighter)
+    literal_fmax: str = "free_cells"
 
     def __post_init__(self) -> None:
         if self.alpha < 1:
@@ -74,13 +94,21 @@ class HMNHSParams:
             raise ValueError(f"refine_depth must be >= 1 or None, got {self.refine_depth}")
         if self.max_generations < 1:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations}")
+        if self.certainty is not None and not 0.0 < self.certainty <= 1.0:
+            raise ValueError(f"certainty must be in (0, 1], got {self.certainty}")
+        for name, allowed in _CHOICES.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {', '.join(allowed)}, got {getattr(self, name)!r}")
 
     @classmethod
     def paper_literal(cls, **kw) -> HMNHSParams:
-        """The algorithm as the paper words it: refine every path cell to unit size, f_n = f / f_max."""
-        kw.setdefault("fitness", "literal")
-        kw.setdefault("refine_free", True)
-        kw.setdefault("refine_depth", 1)
+        """The algorithm as the paper words it (every setting of ``PAPER``): f_n = f / f_max, every path
+        cell split once per generation down to unit cells, blocked cells as vertices, corner moves
+        regardless of obstacles, vertices and paths at cell centres, beta spaced by cost, the local A*
+        over the entire graph, no path geometry. Its paths may cross blocked cells or cut corners: the
+        result is ``certain`` only when the returned path passes the exact segment test."""
+        for k, v in PAPER.items():
+            kw.setdefault(k, v)
         return cls(**kw)
 
     @property
@@ -89,13 +117,30 @@ class HMNHSParams:
 
     def tag(self) -> str:
         t = f"a{self.alpha},b{self.beta},c{self.chunk}"
+        if all(getattr(self, k) == v for k, v in PAPER.items()):
+            return t + ",paper"
         if self.fitness != "log":
             t += f",{self.fitness}"
         if self.refine_free:
             t += ",refine"
         if self.refine_depth is not None:
             t += f",depth{self.refine_depth}"
+        for k, v in PAPER.items():
+            if k not in ("fitness", "refine_free", "refine_depth") and getattr(self, k) == v:
+                t += f",{k}={v}"
+        if self.certainty is not None:
+            t += f",certainty{self.certainty:g}"
         return t
+
+
+_CHOICES = {"waypoints": ("portals", "centres"), "endpoints": ("exact", "centres"),
+            "beta_spacing": ("rank", "cost"), "local_search": ("reduced", "entire"),
+            "literal_fmax": ("free_cells", "octile")}
+
+#: the paper's reading of every setting where our default deviates (README, "Where we deviate")
+PAPER = {"fitness": "literal", "refine_free": True, "refine_depth": 1, "shorten": False, "waypoints": "centres",
+         "enter_blocked": True, "corner_rule": False, "endpoints": "centres", "beta_spacing": "cost",
+         "local_search": "entire"}
 
 
 @dataclass
@@ -106,14 +151,17 @@ class PlanResult:
     raw_uv: np.ndarray  # path through portal midpoints of the last generation's cells
     length: float
     raw_length: float
-    certain: bool  # every cell of the path is free and the polyline passed the exact grid check
+    certain: bool  # path_uv passed the exact segment test on the C-space grid
     stopped: bool  # the stop callback (or max_generations) ended the run before the path was final
-    cells: np.ndarray  # leaf ids of the last path
+    cells: np.ndarray  # leaf ids of the path returned (of generation ``from_generation``)
     generations: list[GenerationTrace] = field(default_factory=list)
     expanded: int = 0
     time_s: float = 0.0
     time_to_first_s: float = 0.0
     cellmap: CellMap | None = field(default=None, repr=False)
+    from_generation: int = 0  # the generation whose path was returned (an earlier one when that one was
+    # verified and the last was not)
+    reached_certainty: bool = False  # the run ended by the certainty rule
 
 
 def _decomposable(cmap: CellMap, cells: np.ndarray, p: HMNHSParams) -> np.ndarray:
@@ -151,12 +199,13 @@ def _search(run: _Run, stop: Callable[[], bool] | None) -> tuple[SearchState, Se
     """One generation's MNHS (section 2), seeded from the previous generation's transfer when there is one."""
     p = run.p
     st = SearchState(run.cmap, run.start, run.goal, alpha=p.alpha, mode=p.fitness, fitness_scale=p.scale,
-                     fmax=run.fmax)
+                     fmax=run.fmax, endpoints=p.endpoints, enter_blocked=p.enter_blocked,
+                     corner_rule=p.corner_rule)
     if run.reduced is None:
         st.seed_start()
         seeds = None
     else:
-        seeds = st.seed_from(run.reduced)
+        seeds = st.seed_from(run.reduced, entire=p.local_search == "entire", stop=stop)
     code = st.run_until(stop, budget=p.budget)
     run.expanded += st.expanded + (seeds.expanded if seeds is not None else 0)
     return st, code, seeds
@@ -166,7 +215,7 @@ def _trace(run: _Run, st: SearchState, seeds: Transfer | None) -> GenerationTrac
     """The found path of this generation and its fitness (eq. 4-5), as the trace records it."""
     cmap, p = run.cmap, run.p
     cells = st.path_to(st.goal_leaf)
-    raw = raw_path(cmap, cells, run.start, run.goal)
+    raw = _generation_path(run, cells)
     pf = path_fitness(float(st.g[st.goal_leaf]), cmap.gray[cells], mode=p.fitness, scale=p.scale, fmax=run.fmax)
     tr = GenerationTrace(
         index=len(run.traces) + 1, cells=cells.copy(),
@@ -198,29 +247,66 @@ def _refine(cmap: CellMap, todo: np.ndarray, p: HMNHSParams) -> None:
 def _refine_and_transfer(run: _Run, st: SearchState, tr: GenerationTrace, todo: np.ndarray) -> None:
     """Pick beta open points, refine the path cells, and keep the reduced graph set for the next
     generation (3.4): the traced cells are read on the old map, before the decomposition replaces them."""
-    picks = select_beta(st, run.p.beta)
+    picks = select_beta(st, run.p.beta, run.p.beta_spacing)
     tr.beta_points = np.stack([st.px[picks], st.py[picks]], 1) if picks.size else np.empty((0, 2))
     old = traced_cells(st, picks, tr.cells)
     _refine(run.cmap, todo, run.p)
     run.reduced = reduced_graph_set(run.cmap, old)
 
 
-def _result(run: _Run, stopped: bool) -> PlanResult:
-    """The best path: as found when the run was stopped, else through the final geometry (funnel,
-    line-of-sight shortening, exact check on the unit grid)."""
+def _generation_path(run: _Run, cells: np.ndarray) -> np.ndarray:
+    """A generation's path: start, portal midpoints (or cell centres, ``waypoints="centres"``), goal."""
+    if run.p.waypoints == "portals":
+        return raw_path(run.cmap, cells, run.start, run.goal)
+    c = run.cmap
+    centres = np.stack([c.x0[cells] + 0.5 * c.w[cells], c.y0[cells] + 0.5 * c.h[cells]], 1)
+    pts = np.vstack([[run.start], centres, [run.goal]])
+    keep = np.r_[True, np.hypot(*np.diff(pts, axis=0).T) > 1e-12]
+    return pts[keep]
+
+
+def _geometry(run: _Run, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """(raw, final, verified) for a leaf path: the final geometry (funnel, line-of-sight shortening,
+    corner tightening) when ``shorten``, else the generation's own path; checked with the exact test."""
+    raw = _generation_path(run, cells)
+    if run.p.shorten:
+        _, path, ok = geometric_path(run.cmap, cells, run.start, run.goal, shorten_los=True)
+        if ok:
+            return raw, path, True
+    return raw, raw, polyline_free(run.cmap.grid.blocked, raw)
+
+
+#: earlier generations tried for a verified path when the last one's fails the exact test
+_FALLBACKS = 3
+
+
+def _result(run: _Run, stopped: bool, reached: bool = False) -> PlanResult:
+    """The best verified path: the last generation's through the final geometry; if that one fails the
+    exact segment test (stopped early, or a paper-literal path through blocked cells or cut corners), the
+    newest earlier generation whose path passes it (anytime, section 3: "the best path generated so
+    far"), else the last generation's path, not verified."""
     if run.best_cells is None:
         raise SearchStopped(f"stopped before the first path ({run.expanded} expansions)")
     assert run.best_raw is not None
-    if stopped:
-        raw = path = run.best_raw
-        certain = False
-    else:
-        raw, path, certain = geometric_path(run.cmap, run.best_cells, run.start, run.goal,
-                                            shorten_los=run.p.shorten)
+    raw, path, certain = _geometry(run, run.best_cells)
+    cells, gen = run.best_cells, len(run.traces)
+    if not certain:
+        tried = {tuple(cells)}
+        for tr in reversed(run.traces):
+            if len(tried) > _FALLBACKS:
+                break
+            key = tuple(tr.cells)
+            if key in tried or tr.grayness < 1.0:  # a path through gray cells has no free geometry to find
+                continue
+            tried.add(key)
+            r2, p2, ok = _geometry(run, tr.cells)
+            if ok:
+                raw, path, certain, cells, gen = r2, p2, True, tr.cells, tr.index
+                break
     return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
-                      certain=certain, stopped=stopped, cells=run.best_cells, generations=run.traces,
+                      certain=certain, stopped=stopped, cells=cells, generations=run.traces,
                       expanded=run.expanded, time_s=time.perf_counter() - run.t0, time_to_first_s=run.t_first,
-                      cellmap=run.cmap)
+                      cellmap=run.cmap, from_generation=gen, reached_certainty=reached)
 
 
 def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None, *,
@@ -236,7 +322,7 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
     start = (float(start_uv[0]), float(start_uv[1]))
     goal = (float(goal_uv[0]), float(goal_uv[1]))
     check_endpoints(grid, start, goal)
-    run = _Run(start, goal, p, CellMap(grid, p.chunk), fitness_bound(grid), t0)
+    run = _Run(start, goal, p, CellMap(grid, p.chunk), _fmax(grid, start, goal, p), t0)
     while True:
         tg = time.perf_counter()
         st, code, seeds = _search(run, stop)
@@ -247,7 +333,8 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
                               f"{len(run.traces) + 1} ({run.expanded} expansions)")
         tr = _trace(run, st, seeds)
         todo = _decomposable(run.cmap, tr.cells, p)
-        final = todo.size == 0
+        reached = p.certainty is not None and tr.grayness >= p.certainty
+        final = todo.size == 0 or reached
         if not final and len(run.traces) + 1 < p.max_generations:
             _refine_and_transfer(run, st, tr, todo)
         now = time.perf_counter()
@@ -257,9 +344,18 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
         if on_generation is not None:
             on_generation(tr)
         if final:
-            return _result(run, stopped=False)
+            return _result(run, stopped=False, reached=reached)
         if len(run.traces) >= p.max_generations or (stop is not None and stop()):
             return _result(run, stopped=True)
+
+
+def _fmax(grid: CSpaceGrid, start, goal, p: HMNHSParams) -> float:
+    """f_max of the literal normalisation (``literal_fmax``); the paper only says f is "normalized to lie
+    between 0 and 1", so both bounds are our choice."""
+    if p.literal_fmax == "octile":
+        dx, dy = abs(goal[0] - start[0]), abs(goal[1] - start[1])
+        return max(2.0 * (max(dx, dy) + (np.sqrt(2.0) - 1.0) * min(dx, dy)), 1.0)
+    return fitness_bound(grid)
 
 
 _warm = {"done": False}

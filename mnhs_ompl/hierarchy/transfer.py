@@ -17,14 +17,21 @@ from mnhs_ompl.cells import CellMap
 from mnhs_ompl.search.mnhs import SearchState
 
 
-def select_beta(state: SearchState, beta: int) -> np.ndarray:
-    """beta open vertices spread evenly over the open list ordered from best to worst key."""
+def select_beta(state: SearchState, beta: int, spacing: str = "rank") -> np.ndarray:
+    """beta open vertices from the best to the worst key, spread evenly by rank (``spacing="rank"``, our
+    default) or by cost (``"cost"``: the first vertex at or above each of beta equally spaced keys between
+    the best and the worst, the paper's "beta populations of varying costs from the best to the worst";
+    fewer than beta when keys cluster)."""
     order = state.open_in_order()
     order = order[order != state.goal_leaf]
     if beta <= 0 or order.size == 0:
         return np.empty(0, np.int32)
     if order.size <= beta:
         return order
+    if spacing == "cost":
+        keys = state.key[order]
+        idx = np.searchsorted(keys, np.linspace(keys[0], keys[-1], beta), side="left")
+        return order[np.unique(np.minimum(idx, order.size - 1))]
     idx = np.unique(np.round(np.linspace(0, order.size - 1, beta)).astype(np.int64))
     return order[idx]
 

@@ -73,7 +73,8 @@ class SearchState:
     """Per-vertex search arrays sized to a CellMap's capacity (ids are leaf ids)."""
 
     def __init__(self, cmap: CellMap, start_uv, goal_uv, *, alpha: int = 1, mode: str = "distance",
-                 fitness_scale: float = 1.0, fmax: float = 1.0):
+                 fitness_scale: float = 1.0, fmax: float = 1.0, endpoints: str = "exact",
+                 enter_blocked: bool = False, corner_rule: bool = True):
         if alpha < 1:
             raise ValueError(f"alpha must be >= 1, got {alpha}")
         if mode not in MODES:
@@ -105,23 +106,47 @@ class SearchState:
         self.sel = np.empty(self.alpha, np.int32)
         self.start_leaf = cmap.leaf_at(self.sx, self.sy)
         self.goal_leaf = cmap.leaf_at(self.gx, self.gy)
+        # settings of the paper-literal reading (HMNHSParams): each swaps one input of the kernel
+        if endpoints not in ("exact", "centres"):
+            raise ValueError(f"endpoints must be exact or centres, got {endpoints!r}")
+        if endpoints == "centres":  # the start and goal vertices sit at their cells' centres (paper 5)
+            self.sx, self.sy = cmap.center(self.start_leaf)
+            self.gx, self.gy = cmap.center(self.goal_leaf)
+        # a fully blocked cell is a vertex with Grey = 0, so C = 1 (paper 5); the kernel skips gray <= 0, so
+        # it reads a floor far below any real grayness (literal: C rounds to exactly 1; log: -ln = 690)
+        self._gray = np.maximum(cmap.gray, 1e-300) if enter_blocked else cmap.gray
+        # the corner rule reads the blocked raster only; an all-free raster allows every corner move
+        # ("irrespective of presence or absence of obstacles", paper 3.1)
+        self._corner_blocked = cmap.grid.blocked if corner_rule else np.zeros(cmap.grid.shape, bool)
 
     def seed_start(self) -> None:
         c = self.cmap
-        K.init_start(self.start_leaf, c.x0, c.y0, c.w, c.h, c.gray, self.goal_leaf, self.sx, self.sy,
+        K.init_start(self.start_leaf, c.x0, c.y0, c.w, c.h, self._gray, self.goal_leaf, self.sx, self.sy,
                      self.gx, self.gy, self.mode, self.invk, self.fmax, self.g, self.lg, self.key,
                      self.parent, self.state, self.tie, self.px, self.py, self.fwd, self.lvl, self.rng,
                      self.ctr)
 
-    def seed_from(self, reduced: np.ndarray) -> Transfer:
+    def seed_from(self, reduced: np.ndarray, *, entire: bool = False,
+                  stop: Callable[[], bool] | None = None) -> Transfer:
         """Seed the search from the previous generation (section 3.4): a local A* from the start over the
         cells ``reduced`` (the reduced graph set); vertices it generates outside the set are costed but
         parked, then every reached vertex becomes a seed of this search's open and closed lists. The local
-        A*'s expansions are returned, not counted in ``expanded``."""
+        A*'s expansions are returned, not counted in ``expanded``.
+
+        ``entire``: the paper's "we also expand the nodes in the entire graph": vertices outside the set
+        are expanded too, in best-first order, until no vertex of the set is left open (or ``stop`` fires:
+        the seeds so far are kept)."""
         self.seed_start()
-        mask = np.zeros(self.cmap.capacity, np.uint8)
-        mask[reduced] = 1
-        self.run(alpha=1, restrict=mask)
+        if entire:
+            everywhere = np.ones(self.cmap.capacity, np.uint8)  # restrict only to keep the goal out
+            in_set = np.asarray(reduced, dtype=np.int64)
+            while self.run(alpha=1, restrict=everywhere, max_rounds=64) == SearchResult.STOPPED:
+                if not (self.state[in_set] == 1).any() or (stop is not None and stop()):
+                    break
+        else:
+            mask = np.zeros(self.cmap.capacity, np.uint8)
+            mask[reduced] = 1
+            self.run(alpha=1, restrict=mask)
         local = self.expanded
         self.ctr[2] = 0
         seeded = np.flatnonzero(self.state[: self.cmap.n] != 0)
@@ -136,8 +161,8 @@ class SearchState:
         if a > self.sel.shape[0]:
             self.sel = np.empty(a, np.int32)
         mask = restrict if restrict is not None else self.state[:1]
-        return SearchResult(K.run(c.x0, c.y0, c.w, c.h, c.gray, c.alive, c.first_child, c.chunk[0], c.chunk[1], c.mx,
-                         c.grid.blocked, self.mark, self.start_leaf,
+        return SearchResult(K.run(c.x0, c.y0, c.w, c.h, self._gray, c.alive, c.first_child, c.chunk[0], c.chunk[1], c.mx,
+                         self._corner_blocked, self.mark, self.start_leaf,
                          self.goal_leaf, self.sx, self.sy, self.gx, self.gy, a, self.mode, self.invk,
                          self.fmax, restrict is not None, mask, max_rounds, self.g, self.lg, self.key,
                          self.parent, self.state, self.tie, self.px, self.py, self.order, self.fwd,
