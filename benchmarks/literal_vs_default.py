@@ -27,7 +27,7 @@ VARIANTS = {
     "refine_depth=1": HMNHSParams(refine_depth=1),
     "refine_free": HMNHSParams(refine_free=True),
     "fitness=literal": HMNHSParams(fitness="literal"),
-    "fitness=literal,octile": HMNHSParams(fitness="literal", literal_fmax="octile"),
+    "fitness=literal+octile": HMNHSParams(fitness="literal", literal_fmax="octile"),
     "shorten=False": HMNHSParams(shorten=False),
     "waypoints=centres": HMNHSParams(waypoints="centres", shorten=False),
     "enter_blocked": HMNHSParams(enter_blocked=True),

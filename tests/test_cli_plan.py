@@ -87,3 +87,28 @@ def test_movingai_command_on_a_written_scenario(tmp_path):
         # any-angle paths are never longer than the 8-connected optimum
         assert q["length"] <= q["optimal"] + 1e-6
         assert q["waypoints"][0] == [q["start"][0] + 0.5, q["start"][1] + 0.5]
+
+
+def test_plan_exits_1_when_the_answer_is_not_final():
+    """A run cut short by the time limit returns its best verified path, but the answer is not final."""
+    r = mnhs("plan", "scalability", "--literal", "--time-limit", "0.3", "--json")
+    assert r.returncode == 1, r.stderr
+    out = json.loads(r.stdout)
+    assert out["status"] in ("exact", "approximate") and "stopped" in out["message"]
+    assert ("verified path so far" in out["message"]) == (out["status"] == "exact")
+    text = mnhs("plan", "scalability", "--literal", "--time-limit", "0.3")
+    assert text.returncode == 1 and "paper-literal" in text.stdout and "exact segment test" in text.stdout
+
+
+def test_plan_certainty_stops_at_the_first_path_that_gray():
+    full = json.loads(mnhs("plan", "scatter", "--json").stdout)["generations"]
+    grays = [x["grayness"] for x in full]
+    level = 0.5 * (grays[0] + 1.0)
+    want = next(i for i, x in enumerate(grays, 1) if x >= level)
+    assert want < len(grays)  # the threshold ends the run early
+    r = mnhs("plan", "scatter", "--certainty", f"{level}", "--json")
+    out = json.loads(r.stdout)
+    assert len(out["generations"]) == want
+    assert r.returncode == (0 if out["status"] == "exact" else 1)
+    bad = mnhs("plan", "scatter", "--certainty", "1.5")
+    assert bad.returncode == 2 and "certainty" in bad.stderr and "Traceback" not in bad.stderr

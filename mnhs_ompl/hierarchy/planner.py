@@ -21,6 +21,13 @@ Deliberate deviations from the paper (the default; ``HMNHSParams.paper_literal()
   mixed descendants are split until each is fully free, fully blocked or a unit cell (a region quadtree
   of the cell). The paper splits once per generation (``refine_depth=1``); on mazes that took 200-670
   generations and 1-80 s per query on the Moving AI maze512 map, against 7-15 generations and 0.1-3 s.
+- The other readings (``shorten``, ``waypoints``, ``enter_blocked``, ``corner_rule``, ``endpoints``,
+  ``beta_spacing``, ``local_search``, ``literal_fmax``) are listed with ``PAPER`` and in the README.
+
+The answer is the best *verified* path: the last generation's through the final geometry, else the newest
+earlier generation's that passes the exact segment test (a stopped run, or a paper-literal path through a
+blocked cell or a cut corner), else the last raw path with ``certain=False``. ``certainty`` is the
+abstract's stop rule: end after the first generation whose path has Grey(P) >= certainty.
 """
 from __future__ import annotations
 
