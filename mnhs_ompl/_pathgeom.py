@@ -12,9 +12,14 @@ one diagonal blocked, the other two free). A segment (or polyline) is free iff i
 - it never touches a pinch vertex, not even with an endpoint, so no path squeezes between two diagonally
   blocked cells (the Moving AI rule);
 - running along an edge between a free and a blocked cell, or touching the corner of a single blocked
-  cell, is allowed (as in the any-angle planners on Moving AI maps, e.g. Theta*, ANYA). The 8-connected
-  no-corner-cutting moves of Moving AI are all free: a straight move along a free/blocked edge is
-  allowed there too, and a diagonal move, which needs its two side cells free, touches no blocked cell.
+  cell, is allowed: the convention of any-angle planning on Moving AI maps ("an agent can move along the
+  boundary of blocked cells but cannot squeeze between blocked cells that share only a corner", Uras and
+  Koenig 2015, the setting of Theta* and ANYA), and what the C-space rasterisation guarantees (a point of
+  a closed free cell has the robot's clearance). The 8-connected no-corner-cutting moves of Moving AI
+  are all free: a straight move along a free/blocked edge is allowed there too, and a diagonal move,
+  which needs its two side cells free, touches no blocked cell. The converse does not hold: a straight
+  segment through a vertex with one blocked side cell (a staircase corridor cut diagonally) is free
+  here, which is why any-angle paths can be much shorter than the 8-connected optimum in 1-2 cell mazes.
 F has the connectivity of 8-connected moves without corner cutting (4-connectivity of free cells), and a
 polyline lies in F iff each of its segments does, so the test composes.
 
@@ -293,17 +298,66 @@ def polyline_free(blocked, pts):
 
 
 @njit(cache=True)
-def shortcut(blocked, pts, keep):
-    """Greedy line-of-sight shortening: from each kept point jump to the farthest visible point."""
+def _visible(blocked, pts, i, j):
+    return segment_free(blocked, pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1])
+
+
+@njit(cache=True)
+def _last_visible(blocked, pts, i, lo, hi):
+    """Binary search for a visible point in (lo, hi), lo visible from i and hi hidden."""
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if _visible(blocked, pts, i, mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True)
+def shortcut(blocked, pts, keep, samples):
+    """Greedy line-of-sight shortening: from each kept point i jump to the farthest visible point j.
+
+    The end when visible; else the end of the first visible run (galloping i+2, i+4, ... then a binary
+    search), and then the points beyond it from the far end down: every one when at most ``samples``
+    remain (the exact farthest visible point, as a full scan finds it), else ``samples`` evenly spaced
+    ones, the farthest visible one refined by binary search against its hidden neighbour sample. So a
+    kept point costs O(samples + log n) segment tests, where the full scan cost O(n) (seconds on the
+    10^4-point paths of long maze routes), and a detour that comes back into view is still cut.
+    Consecutive points are assumed visible (the input is a free polyline).
+    """
     n = pts.shape[0]
     k = 0
     i = 0
     keep[k] = 0
     k += 1
     while i < n - 1:
-        j = n - 1
-        while j > i + 1 and not segment_free(blocked, pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1]):
-            j -= 1
+        if _visible(blocked, pts, i, n - 1):
+            j = n - 1
+        else:
+            lo = i + 1  # visible
+            step = 1
+            hi = n - 1  # hidden
+            while True:
+                t = i + 2 * step
+                if t >= hi:
+                    break
+                if _visible(blocked, pts, i, t):
+                    lo = t
+                    step *= 2
+                else:
+                    hi = t
+                    break
+            j = _last_visible(blocked, pts, i, lo, hi)
+            stride = max(1, (n - 2 - j) // samples) if n - 2 - j > samples else 1
+            above = n - 1  # hidden
+            t = n - 2
+            while t > j:
+                if _visible(blocked, pts, i, t):
+                    j = t if stride == 1 else _last_visible(blocked, pts, i, t, above)
+                    break
+                above = t
+                t -= stride
         keep[k] = j
         k += 1
         i = j

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
             print("  paper-literal: blocked cells are vertices and corner moves ignore obstacles, so the path may "
                   "collide; the status is exact only when it passes the exact segment test")
     if args.output:
-        from mnhs_ompl.plots import plot_plan
+        from mnhs_ompl.draw import plot_plan
 
         plot_plan(world, out, args.output)
         if not args.json:

@@ -12,7 +12,8 @@ from pathlib import Path
 
 from mnhs_ompl.errors import WorldError
 from mnhs_ompl.worlds.model import Obstacle, Pose, Robot, World
-from mnhs_ompl.worlds.yaml_world import load_yaml_world, parse_world, world_to_yaml
+from mnhs_ompl.worlds.yaml_world import parse_world, world_to_yaml
+from mnhs_ompl.yamlio import read_yaml
 
 __all__ = ["World", "Pose", "Robot", "Obstacle", "WorldError", "load_world", "bundled_worlds",
            "bundled_world_path", "parse_world", "world_to_yaml"]
@@ -21,11 +22,8 @@ _WORLD_SUFFIXES = (".yaml", ".yml", ".png", ".pgm", ".map")
 
 
 def _bundle_dir() -> Path:
-    try:
-        return Path(str(resources.files("mnhs_worlds")))
-    except ModuleNotFoundError:
-        # running from a source tree on PYTHONPATH without installing: worlds/ sits beside the package
-        return Path(__file__).resolve().parents[2] / "worlds"
+    # the top-level folder worlds/ is the package ``worlds``, installed or in a source checkout alike
+    return Path(str(resources.files("worlds")))
 
 
 def bundled_worlds() -> list[str]:
@@ -68,5 +66,10 @@ def load_world(spec: str | Path, *, query: int = 0) -> World:
 
         return load_image_world(p)
     if low.endswith((".yaml", ".yml")):
-        return load_yaml_world(p)
+        _, data = read_yaml(p, WorldError)
+        if isinstance(data, dict) and "image" in data:  # a ROS map_server map
+            from mnhs_ompl.worlds.ros_map import load_ros_map
+
+            return load_ros_map(p, data)
+        return parse_world(data, p)
     raise WorldError(p, None, p.suffix, "unknown world file type (expected .yaml, .png, .pgm, .map, .scen)")
