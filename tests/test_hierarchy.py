@@ -216,7 +216,7 @@ def test_beta_points_are_spread_from_best_to_worst_and_seed_the_next_generation(
 
 
 def test_paper_literal_sets_every_setting_to_the_paper():
-    from mnhs_ompl.hierarchy.planner import PAPER
+    from mnhs_ompl.hierarchy.generations import PAPER
 
     p, d = HMNHSParams.paper_literal(), HMNHSParams()
     assert set(PAPER) >= {"fitness", "refine_free", "refine_depth", "shorten", "waypoints", "enter_blocked",

@@ -52,3 +52,18 @@ def test_notebook_runs_in_the_small_setting(path: Path, tmp_path: Path, monkeypa
     assert not errors
     images = sum("image/png" in o.get("data", {}) for c in ran for o in c.get("outputs", []))
     assert images >= 1, f"{path.name} drew no figure"
+
+
+@pytest.mark.parametrize("path", _notebooks(), ids=lambda p: p.stem)
+def test_results_are_computed_not_typed(path: Path):
+    """Issue 13: the agreement with the paper is a table the code computes, and each notebook says its
+    run time at the top; no markdown cell carries a results table or a verdict."""
+    nb = nbformat.read(path, as_version=4)
+    md = [c.source for c in nb.cells if c.cell_type == "markdown"]
+    code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+    typed = [s for s in md if any(line.startswith("|") and ("agree" in line or "differ" in line)
+                                  for line in s.splitlines())]
+    assert not typed, f"{path.name}: a markdown cell holds a typed agreement table"
+    assert "**agree" in code and "**differ" in code, f"{path.name}: no computed verdicts"
+    assert "Run time" in md[0] and "RUNTIME_FULL" not in md[0], f"{path.name}: no run time at the top"
+    assert "notebook run time" in code

@@ -110,8 +110,10 @@ class SearchState:
         if endpoints not in ("exact", "centres"):
             raise ValueError(f"endpoints must be exact or centres, got {endpoints!r}")
         if endpoints == "centres":  # the start and goal vertices sit at their cells' centres (paper 5)
-            self.sx, self.sy = cmap.center(self.start_leaf)
-            self.gx, self.gy = cmap.center(self.goal_leaf)
+            for leaf, which in ((self.start_leaf, "s"), (self.goal_leaf, "g")):
+                x0, y0, w, h = cmap.rect(leaf)
+                setattr(self, which + "x", x0 + 0.5 * w)
+                setattr(self, which + "y", y0 + 0.5 * h)
         # a fully blocked cell is a vertex with Grey = 0, so C = 1 (paper 5); the kernel skips gray <= 0, so
         # it reads a floor far below any real grayness (literal: C rounds to exactly 1; log: -ln = 690)
         self._gray = np.maximum(cmap.gray, 1e-300) if enter_blocked else cmap.gray
