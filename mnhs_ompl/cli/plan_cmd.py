@@ -20,7 +20,7 @@ def add_parser(sub) -> None:
     p.add_argument("--certainty", type=float, default=None,
                    help="stop when the path's grayness Grey(P) reaches this value in (0, 1] (default: run until "
                         "no path cell can be decomposed)")
-    p.add_argument("--query", type=int, default=0, help="Moving AI scenario query for start/goal")
+    p.add_argument("--query", type=int, default=None, help="Moving AI scenario query for start/goal")
     p.add_argument("--seed", type=int, default=None, help="random seed for OMPL planners")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", help="PNG: the map and the paths of all generations")
