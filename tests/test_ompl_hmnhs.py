@@ -82,4 +82,5 @@ def test_solve_honours_the_termination_condition():
         assert res is None or getattr(res, "stopped", True)
     else:
         assert st.getStatus() in (ob.PlannerStatus.APPROXIMATE_SOLUTION, ob.PlannerStatus.EXACT_SOLUTION)
-        assert res.stopped and not res.certain
+        # stopped: its best verified path (certain, issue 13) or the last raw path (not certain)
+        assert res.stopped
