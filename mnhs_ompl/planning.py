@@ -140,7 +140,7 @@ def _hmnhs_message(res) -> str:
     if not res.certain:
         return (f"the final path (generation {last}) fails the exact segment test (it crosses a blocked cell "
                 "or cuts a corner) and no earlier generation's path passes it: not collision-free")
-    if res.from_generation != last:
+    if res.from_generation and res.from_generation != last:
         return f"the final path fails the exact segment test; the verified path of generation {res.from_generation}"
     return ""
 

@@ -47,7 +47,9 @@ def test_resolution_complete_on_random_maps(kind, chunk):
         ref = dijkstra(b, (int(s[0]), int(s[1])), (int(g[0]), int(g[1])))
         grid = CSpaceGrid(b)
         for params in (HMNHSParams(chunk=chunk), HMNHSParams(chunk=chunk, alpha=1, beta=0),
-                       HMNHSParams(chunk=chunk, fitness="literal", refine_free=True, refine_depth=1)):
+                       HMNHSParams(chunk=chunk, corridor_ring=0, corridor_weight=1.0, route_weight=1.0),
+                       HMNHSParams.leaves(chunk=chunk), HMNHSParams.leaves(chunk=chunk, alpha=1, beta=0),
+                       HMNHSParams.leaves(chunk=chunk, fitness="literal", refine_free=True, refine_depth=1)):
             if ref is None:
                 with pytest.raises(NoPathError):
                     hmnhs(grid, s, g, params)
@@ -73,7 +75,7 @@ def test_chunk_one_is_flat_mnhs():
     if dijkstra(b, (0, 0), (29, 29)) is None:
         b[:, :] = False
         grid = CSpaceGrid(b)
-    p = HMNHSParams(chunk=1, alpha=3)
+    p = HMNHSParams.leaves(chunk=1, alpha=3)
     res = hmnhs(grid, (0.5, 0.5), (29.5, 29.5), p)
     flat = mnhs(CellMap(grid, 1), (0.5, 0.5), (29.5, 29.5), alpha=3, mode="log", fitness_scale=p.scale)
     assert len(res.generations) == 1
@@ -104,8 +106,9 @@ def test_degenerate_maps_and_endpoints():
     with pytest.raises(InvalidEndpointError, match="outside"):
         hmnhs(grid, (1, 1), (25, 5))
     # start and goal in one coarse cell that is not free: it is refined until the path is certain
-    r = hmnhs(grid, (4.5, 4.5), (6.5, 6.5), HMNHSParams(chunk=20))
-    assert r.certain and polyline_free(b, r.path_uv)
+    for p in (HMNHSParams(chunk=20), HMNHSParams.leaves(chunk=20)):
+        r = hmnhs(grid, (4.5, 4.5), (6.5, 6.5), p)
+        assert r.certain and polyline_free(b, r.path_uv)
 
 
 def test_traces_record_each_generation():
@@ -116,7 +119,7 @@ def test_traces_record_each_generation():
     grid = CSpaceGrid(b)
     s, g = (1.5, 1.5), (118.5, 118.5)
     assert dijkstra(b, (1, 1), (118, 118)) is not None  # the seed gives a connected map
-    res = hmnhs(grid, s, g, HMNHSParams(chunk=30, record_leaves=True))
+    res = hmnhs(grid, s, g, HMNHSParams.leaves(chunk=30, record_leaves=True))
     gens = res.generations
     assert len(gens) >= 2
     assert [t.index for t in gens] == list(range(1, len(gens) + 1))
@@ -143,17 +146,20 @@ def test_stop_returns_best_so_far_or_raises():
         return len(seen) >= 1
 
     seen = []
-    res = hmnhs(grid, (1, 1), (399, 399), HMNHSParams(chunk=50), stop=after_first_generation,
-                on_generation=seen.append)
-    assert res.stopped and not res.certain
-    assert len(res.generations) == 1
-    assert res.path_uv.shape[0] >= 2
-    full = hmnhs(grid, (1, 1), (399, 399), HMNHSParams(chunk=50))
-    assert full.certain and len(full.generations) > 1
+    for p in (HMNHSParams(), HMNHSParams.leaves(chunk=50)):
+        seen = []
+        res = hmnhs(grid, (1, 1), (399, 399), p, stop=after_first_generation, on_generation=seen.append)
+        assert res.stopped and not res.certain
+        assert len(res.generations) == 1
+        assert res.path_uv.shape[0] >= 2
+        full = hmnhs(grid, (1, 1), (399, 399), p)
+        assert full.certain and len(full.generations) > 1
 
 
 def test_params_are_validated():
-    for bad in ({"alpha": 0}, {"beta": -1}, {"chunk": 0}, {"fitness": "x"}, {"fitness_scale": 0}):
+    for bad in ({"alpha": 0}, {"beta": -1}, {"chunk": 0}, {"fitness": "x"}, {"fitness_scale": 0},
+                {"engine": "x"}, {"chunk": 0}, {"corridor_ring": -1}, {"corridor_weight": 0.5},
+                {"route_weight": 0.9}):
         with pytest.raises(ValueError):
             HMNHSParams(**bad)
 
@@ -211,7 +217,7 @@ def test_beta_points_are_spread_from_best_to_worst_and_seed_the_next_generation(
     assert picks[0] == order[0] and picks[-1] == order[-1]
     assert np.all(np.diff(st.key[picks]) >= 0)
     assert select_beta(st, 0).size == 0
-    passed = [hmnhs(grid, s, g, HMNHSParams(chunk=30, beta=beta)).generations[1].passed for beta in (0, 3, 10)]
+    passed = [hmnhs(grid, s, g, HMNHSParams.leaves(chunk=30, beta=beta)).generations[1].passed for beta in (0, 3, 10)]
     assert passed[0] < passed[1] < passed[2]
 
 
@@ -227,7 +233,7 @@ def test_paper_literal_sets_every_setting_to_the_paper():
     assert HMNHSParams.paper_literal(corner_rule=True).corner_rule is True
     _, grid, s, g = _scatter_120()
     lit = hmnhs(grid, s, g, HMNHSParams.paper_literal(chunk=30))
-    dflt = hmnhs(grid, s, g, HMNHSParams(chunk=30))
+    dflt = hmnhs(grid, s, g, HMNHSParams.leaves(chunk=30))
     # one split per generation, free cells too: many more generations to reach unit-size path cells
     assert len(lit.generations) > 3 * len(dflt.generations)
 
@@ -237,7 +243,7 @@ def test_every_decomposable_path_cell_is_split_before_the_next_generation(litera
     """Section 3.3: the cells of a generation's path are decomposed into 4 (default: the gray ones,
     paper: all of them), so none of them is a leaf afterwards (splits are never undone)."""
     _, grid, s, g = _scatter_120()
-    p = HMNHSParams.paper_literal(chunk=30) if literal else HMNHSParams(chunk=30)
+    p = HMNHSParams.paper_literal(chunk=30) if literal else HMNHSParams.leaves(chunk=30)
     res = hmnhs(grid, s, g, p)
     cm = res.cellmap
     assert len(res.generations) >= 2
