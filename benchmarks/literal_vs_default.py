@@ -2,13 +2,15 @@
 
 Run: ``python benchmarks/literal_vs_default.py [--time-limit 5] [--worlds free,single,...] [--variants a,b]``
 
-Each variant changes one setting of ``HMNHSParams`` from our default to the paper's reading (README,
-"Where we deviate from the paper"); ``paper`` is ``HMNHSParams.paper_literal()`` (all of them) and
+``default`` is our default (the components engine); ``leaves`` the leaf-graph engine
+(``HMNHSParams.leaves()``), on which the paper-literal settings live; each other variant changes one
+setting of the leaf engine to the paper's reading (README, "Where we deviate from the paper"); ``paper``
+is ``HMNHSParams.paper_literal()`` (all of them, on the leaf engine) and
 ``paper+octile`` the same with the tighter normalisation of f (f_max = 2 x the octile start-goal distance
 instead of sqrt 2 x the free cells; the paper only says f is "normalized to lie between 0 and 1").
 The stop callback enforces the time limit; a stopped run returns its best verified path. Columns:
 *end* final / stopped (time limit) / certainty; *verified* whether the returned path passes the exact
-segment test; *length* of the returned path and its ratio to the default's on the same world.
+segment test; *length* of the returned path and its ratio to the leaf engine's on the same world.
 """
 from __future__ import annotations
 
@@ -22,19 +24,21 @@ from mnhs_ompl.errors import MnhsError
 from mnhs_ompl.hierarchy import HMNHSParams, hmnhs, warm_up
 from mnhs_ompl.worlds import load_world
 
+L = HMNHSParams.leaves  # the leaf engine: the settings below live on it (the paper's own structure)
 VARIANTS = {
     "default": HMNHSParams(),
-    "refine_depth=1": HMNHSParams(refine_depth=1),
-    "refine_free": HMNHSParams(refine_free=True),
-    "fitness=literal": HMNHSParams(fitness="literal"),
-    "fitness=literal+octile": HMNHSParams(fitness="literal", literal_fmax="octile"),
-    "shorten=False": HMNHSParams(shorten=False),
-    "waypoints=centres": HMNHSParams(waypoints="centres", shorten=False),
-    "enter_blocked": HMNHSParams(enter_blocked=True),
-    "corner_rule=False": HMNHSParams(corner_rule=False),
-    "endpoints=centres": HMNHSParams(endpoints="centres"),
-    "beta_spacing=cost": HMNHSParams(beta_spacing="cost"),
-    "local_search=entire": HMNHSParams(local_search="entire"),
+    "leaves": L(),
+    "refine_depth=1": L(refine_depth=1),
+    "refine_free": L(refine_free=True),
+    "fitness=literal": L(fitness="literal"),
+    "fitness=literal+octile": L(fitness="literal", literal_fmax="octile"),
+    "shorten=False": L(shorten=False),
+    "waypoints=centres": L(waypoints="centres", shorten=False),
+    "enter_blocked": L(enter_blocked=True),
+    "corner_rule=False": L(corner_rule=False),
+    "endpoints=centres": L(endpoints="centres"),
+    "beta_spacing=cost": L(beta_spacing="cost"),
+    "local_search=entire": L(local_search="entire"),
     "paper": HMNHSParams.paper_literal(),
     "paper+octile": HMNHSParams.paper_literal(literal_fmax="octile"),
 }
@@ -49,7 +53,7 @@ def main() -> None:
     console = Console(width=160)
     warm_up()
     t = Table(title=f"paper-literal settings vs the default (time limit {args.time_limit:g} s per run)")
-    for c in ("world", "variant", "end", "verified", "generations", "time (ms)", "length (m)", "/ default",
+    for c in ("world", "variant", "end", "verified", "generations", "time (ms)", "length (m)", "/ leaves",
               "last gen. raw (m)"):
         t.add_column(c)
     for name in args.worlds.split(","):
@@ -70,7 +74,7 @@ def main() -> None:
                 continue
             ms = (time.perf_counter() - t0) * 1e3
             length = r.length * world.resolution
-            if vname == "default":
+            if vname == "leaves":
                 base = length
             ratio = f"{length / base:.3f}" if base else "-"
             how = "stopped" if r.stopped else ("certainty" if r.reached_certainty else "final")

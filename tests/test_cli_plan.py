@@ -103,10 +103,10 @@ def test_plan_exits_1_when_the_answer_is_not_final():
 def test_plan_certainty_stops_at_the_first_path_that_gray():
     full = json.loads(mnhs("plan", "scatter", "--json").stdout)["generations"]
     grays = [x["grayness"] for x in full]
-    level = 0.5 * (grays[0] + 1.0)
+    level = grays[0]  # reached by the first generation's path
     want = next(i for i, x in enumerate(grays, 1) if x >= level)
-    assert want < len(grays)  # the threshold ends the run early
-    r = mnhs("plan", "scatter", "--certainty", f"{level}", "--json")
+    assert 0.0 < level < 1.0 and want == 1 < len(grays)  # the threshold ends the run early
+    r = mnhs("plan", "scatter", "--certainty", repr(level), "--json")
     out = json.loads(r.stdout)
     assert len(out["generations"]) == want
     assert r.returncode == (0 if out["status"] == "exact" else 1)

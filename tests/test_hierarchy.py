@@ -149,7 +149,8 @@ def test_stop_returns_best_so_far_or_raises():
     for p in (HMNHSParams(), HMNHSParams.leaves(chunk=50)):
         seen = []
         res = hmnhs(grid, (1, 1), (399, 399), p, stop=after_first_generation, on_generation=seen.append)
-        assert res.stopped and not res.certain
+        # the generation-1 path, certain only when it passes the exact segment test (issue 13)
+        assert res.stopped and res.certain == polyline_free(b, res.path_uv)
         assert len(res.generations) == 1
         assert res.path_uv.shape[0] >= 2
         full = hmnhs(grid, (1, 1), (399, 399), p)
@@ -261,14 +262,14 @@ def test_every_decomposable_path_cell_is_split_before_the_next_generation(litera
 
 def test_waypoints_centres_put_each_generation_path_through_cell_centres():
     _, grid, s, g = _scatter_120()
-    res = hmnhs(grid, s, g, HMNHSParams(chunk=30, waypoints="centres"))
+    res = hmnhs(grid, s, g, HMNHSParams.leaves(chunk=30, waypoints="centres"))
     cm = res.cellmap
     for t in res.generations:
         centres = np.stack([cm.x0[t.cells] + 0.5 * cm.w[t.cells], cm.y0[t.cells] + 0.5 * cm.h[t.cells]], 1)
         pts = np.vstack([[s], centres, [g]])
         pts = pts[np.r_[True, np.hypot(*np.diff(pts, axis=0).T) > 1e-12]]  # a unit start cell's centre is s
         assert np.allclose(t.path_uv, pts)
-    dflt = hmnhs(grid, s, g, HMNHSParams(chunk=30))
+    dflt = hmnhs(grid, s, g, HMNHSParams.leaves(chunk=30))
     assert not np.array_equal(dflt.generations[0].path_uv, res.generations[0].path_uv)
 
 
@@ -277,9 +278,9 @@ def test_enter_blocked_keeps_blocked_cells_as_vertices_with_fitness_one():
     b[:, 20] = True  # no way across
     grid = CSpaceGrid(b)
     with pytest.raises(NoPathError):
-        hmnhs(grid, (2.5, 20.5), (37.5, 20.5), HMNHSParams(chunk=8))
+        hmnhs(grid, (2.5, 20.5), (37.5, 20.5), HMNHSParams.leaves(chunk=8))
     for fitness in ("literal", "log"):
-        res = hmnhs(grid, (2.5, 20.5), (37.5, 20.5), HMNHSParams(chunk=8, enter_blocked=True, fitness=fitness))
+        res = hmnhs(grid, (2.5, 20.5), (37.5, 20.5), HMNHSParams.leaves(chunk=8, enter_blocked=True, fitness=fitness))
         last = res.generations[-1]
         assert last.grayness == 0.0 and last.fitness == pytest.approx(1.0)  # eq. 5 with Grey(P) = 0
         assert (res.cellmap.gray[last.cells] == 0.0).any()
@@ -290,8 +291,8 @@ def test_corner_rule_off_moves_between_diagonally_blocked_cells():
     b = np.array([[0, 1], [1, 0]], bool)  # free (0, 0) and (1, 1) touch only at a corner
     grid = CSpaceGrid(b)
     with pytest.raises(NoPathError):
-        hmnhs(grid, (0.5, 0.5), (1.5, 1.5), HMNHSParams(chunk=1))
-    res = hmnhs(grid, (0.5, 0.5), (1.5, 1.5), HMNHSParams(chunk=1, corner_rule=False))
+        hmnhs(grid, (0.5, 0.5), (1.5, 1.5), HMNHSParams.leaves(chunk=1))
+    res = hmnhs(grid, (0.5, 0.5), (1.5, 1.5), HMNHSParams.leaves(chunk=1, corner_rule=False))
     assert len(res.cells) == 2 and res.length == pytest.approx(np.sqrt(2.0))
     assert not res.certain  # the exact test forbids the squeeze: the answer says so
 
@@ -299,8 +300,8 @@ def test_corner_rule_off_moves_between_diagonally_blocked_cells():
 def test_endpoints_centres_measure_from_the_cell_centres():
     grid = CSpaceGrid(np.zeros((20, 20), bool))
     s, g = (1.0, 1.0), (19.0, 19.0)
-    exact = hmnhs(grid, s, g, HMNHSParams(chunk=10))
-    centres = hmnhs(grid, s, g, HMNHSParams(chunk=10, endpoints="centres"))
+    exact = hmnhs(grid, s, g, HMNHSParams.leaves(chunk=10))
+    centres = hmnhs(grid, s, g, HMNHSParams.leaves(chunk=10, endpoints="centres"))
     assert exact.generations[0].cost == pytest.approx(np.hypot(18.0, 18.0))
     assert centres.generations[0].cost == pytest.approx(np.hypot(10.0, 10.0))  # (5, 5) to (15, 15)
     assert np.allclose(centres.path_uv[[0, -1]], [s, g])  # the robot still starts and ends at its points
@@ -366,7 +367,7 @@ def test_literal_fmax_octile_is_twice_the_octile_distance():
     dx, dy = abs(g[0] - s[0]), abs(g[1] - s[1])
     octile = max(dx, dy) + (np.sqrt(2) - 1) * min(dx, dy)
     for norm, fmax in (("octile", 2 * octile), ("free_cells", fitness_bound(grid))):
-        res = hmnhs(grid, s, g, HMNHSParams(chunk=30, fitness="literal", literal_fmax=norm))
+        res = hmnhs(grid, s, g, HMNHSParams.leaves(chunk=30, fitness="literal", literal_fmax=norm))
         for t in res.generations:
             fn = min(1.0, t.cost / fmax)
             assert t.fitness == pytest.approx(fn * t.grayness + 1 - t.grayness)
@@ -376,7 +377,7 @@ def test_a_stopped_run_returns_its_best_verified_path_shortened():
     b = np.zeros((400, 400), bool)
     b[50:350, 200] = True
     grid = CSpaceGrid(b)
-    p = HMNHSParams(chunk=50, fitness="literal", refine_free=True, refine_depth=1)
+    p = HMNHSParams.leaves(chunk=50, fitness="literal", refine_free=True, refine_depth=1)
     seen = []
     res = hmnhs(grid, (1, 1), (399, 399), p, stop=lambda: len(seen) >= 4, on_generation=seen.append)
     assert res.stopped and len(res.generations) == 4
