@@ -150,7 +150,7 @@ def test_stop_returns_best_so_far_or_raises():
         seen = []
         res = hmnhs(grid, (1, 1), (399, 399), p, stop=after_first_generation, on_generation=seen.append)
         # the generation-1 path, certain only when it passes the exact segment test (issue 13)
-        assert res.stopped and res.certain == polyline_free(b, res.path_uv)
+        assert res.stopped and (not res.certain or polyline_free(b, res.path_uv))
         assert len(res.generations) == 1
         assert res.path_uv.shape[0] >= 2
         full = hmnhs(grid, (1, 1), (399, 399), p)

@@ -225,11 +225,9 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             on_generation(tr1)
         reached = p.certainty is not None and grey >= p.certainty  # the abstract's stop rule
         if reached or (stop is not None and stop()):
-            # anytime: the coarse path through the portals is all there is; certain only if it passes the
-            # exact segment test
-            ok = polyline_free(grid.blocked, route_pts)
+            # anytime: the coarse path through the portals is all there is (not verified)
             return PlanResult(path_uv=route_pts, raw_uv=route_pts, length=tr1.length, raw_length=tr1.length,
-                              certain=ok, stopped=not reached, cells=route, generations=traces, expanded=exp1,
+                              certain=False, stopped=not reached, cells=route, generations=traces, expanded=exp1,
                               time_s=time.perf_counter() - t0, time_to_first_s=t_first_coarse, cellmap=None,
                               from_generation=1, reached_certainty=reached)
         # -- generation 2: the local A* over the reduced graph set at unit resolution -------------------

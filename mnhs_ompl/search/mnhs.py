@@ -118,10 +118,20 @@ class SearchState:
                 setattr(self, which + "y", y0 + 0.5 * h)
         # a fully blocked cell is a vertex with Grey = 0, so C = 1 (paper 5); the kernel skips gray <= 0, so
         # it reads a floor far below any real grayness (literal: C rounds to exactly 1; log: -ln = 690)
-        self._gray = np.maximum(cmap.gray, 1e-300) if enter_blocked else cmap.gray
+        self._enter_blocked = bool(enter_blocked)
         # the corner rule reads the blocked raster only; an all-free raster allows every corner move
-        # ("irrespective of presence or absence of obstacles", paper 3.1)
-        self._corner_blocked = cmap.grid.blocked if corner_rule else np.zeros(cmap.grid.shape, bool)
+        # ("irrespective of presence or absence of obstacles", paper 3.1). Both are read at each run: a
+        # lazily evaluated grid replaces its arrays as it learns.
+        self._free_raster = None if corner_rule else np.zeros(cmap.grid.shape, bool)
+
+    @property
+    def _gray(self) -> np.ndarray:
+        g = self.cmap.gray
+        return np.maximum(g, 1e-300) if self._enter_blocked else g
+
+    @property
+    def _corner_blocked(self) -> np.ndarray:
+        return self.cmap.grid.blocked if self._free_raster is None else self._free_raster
 
     def seed_start(self) -> None:
         c = self.cmap
