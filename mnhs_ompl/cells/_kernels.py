@@ -41,6 +41,18 @@ def locate(ix, iy, x0, y0, w, h, alive, first_child, cx, cy, mx):
 
 
 @njit(cache=True)
+def _half(lo, size, k):
+    """Piece ``k`` (0 lower, 1 upper) of the extent [lo, lo + size) split floor/ceil: (start, length);
+    an extent of 1 has no upper piece (length 0)."""
+    low = size // 2 if size > 1 else size
+    if k == 0:
+        return lo, low
+    if size == 1:
+        return lo, low - low
+    return lo + low, size - low
+
+
+@njit(cache=True)
 def split_cells(ids, x0, y0, w, h, gray, alive, first_child, n_child, parent, sat, n):
     """Split every leaf in ``ids`` that is larger than one unit cell into (up to) 4 children.
 
@@ -55,28 +67,16 @@ def split_cells(ids, x0, y0, w, h, gray, alive, first_child, n_child, parent, sa
         ch = h[c]
         if cw == 1 and ch == 1:
             continue
-        wl = cw // 2
-        hb = ch // 2
         first_child[c] = n
         k = 0
         for j in range(2):
-            if j == 0:
-                yy = y0[c]
-                hh = hb if ch > 1 else ch
-            else:
-                if ch == 1:
-                    continue
-                yy = y0[c] + hb
-                hh = ch - hb
+            yy, hh = _half(y0[c], ch, j)
+            if hh == 0:
+                continue
             for i in range(2):
-                if i == 0:
-                    xx = x0[c]
-                    ww = wl if cw > 1 else cw
-                else:
-                    if cw == 1:
-                        continue
-                    xx = x0[c] + wl
-                    ww = cw - wl
+                xx, ww = _half(x0[c], cw, i)
+                if ww == 0:
+                    continue
                 x0[n] = xx
                 y0[n] = yy
                 w[n] = ww

@@ -24,6 +24,12 @@ from mnhs_ompl.errors import SearchStopped
 UNIT_SLICE = 1 << 16
 
 
+#: The per-cell arrays the kernels read: name, dtype, value of an unused slot.
+_FIELDS = (("x0", np.int32, 0), ("y0", np.int32, 0), ("w", np.int32, 0), ("h", np.int32, 0),
+           ("gray", np.float64, 0), ("alive", np.uint8, 0), ("first_child", np.int32, -1),
+           ("n_child", np.int8, 0), ("parent", np.int32, -1), ("mark", np.int64, 0))
+
+
 class CellMap:
     """Leaf cells over a ``CSpaceGrid``. Cheap to copy with ``copy()``; grids are shared, not copied."""
 
@@ -67,16 +73,7 @@ class CellMap:
         (filling them at once took ~0.6 s of CPU before the first expansion)."""
         ny, nx = grid.shape
         n = nx * ny
-        self.x0 = np.empty(n, np.int32)
-        self.y0 = np.empty(n, np.int32)
-        self.w = np.empty(n, np.int32)
-        self.h = np.empty(n, np.int32)
-        self.gray = np.empty(n, np.float64)
-        self.alive = np.empty(n, np.uint8)
-        self.first_child = np.empty(n, np.int32)
-        self.n_child = np.zeros(n, np.int8)  # zeros: untouched pages cost nothing
-        self.parent = np.empty(n, np.int32)
-        self.mark = np.zeros(n, np.int64)
+        self._alloc(n, lazy=True)
         flat = grid.blocked.reshape(-1)
         cols = np.arange(nx, dtype=np.int32)
         rows = max(1, UNIT_SLICE // max(nx, 1))
@@ -92,17 +89,11 @@ class CellMap:
             np.subtract(1.0, flat[a:b], out=self.gray[a:b])
 
     # -- storage -------------------------------------------------------------------------------------
-    def _alloc(self, cap: int) -> None:
-        self.x0 = np.zeros(cap, np.int32)
-        self.y0 = np.zeros(cap, np.int32)
-        self.w = np.zeros(cap, np.int32)
-        self.h = np.zeros(cap, np.int32)
-        self.gray = np.zeros(cap, np.float64)
-        self.alive = np.zeros(cap, np.uint8)
-        self.first_child = np.full(cap, -1, np.int32)
-        self.n_child = np.zeros(cap, np.int8)
-        self.parent = np.full(cap, -1, np.int32)
-        self.mark = np.zeros(cap, np.int64)
+    def _alloc(self, cap: int, lazy: bool = False) -> None:
+        """Per-cell arrays of ``cap`` slots; ``lazy``: all zeros (pages cost nothing until written, so a
+        caller filling them in slices under a time limit pays as it goes)."""
+        for name, dtype, unused in _FIELDS:
+            setattr(self, name, np.zeros(cap, dtype) if lazy or unused == 0 else np.full(cap, unused, dtype))
 
     def _reserve(self, extra: int) -> None:
         need = self.n + extra
@@ -110,11 +101,9 @@ class CellMap:
         if need <= cap:
             return
         new = max(need, 2 * cap)
-        for name in ("x0", "y0", "w", "h", "gray", "alive", "first_child", "n_child", "parent", "mark"):
+        for name, dtype, unused in _FIELDS:
             old = getattr(self, name)
-            arr = np.zeros(new, old.dtype)
-            if name in ("first_child", "parent"):
-                arr[:] = -1
+            arr = np.full(new, unused, dtype)
             arr[: old.shape[0]] = old
             setattr(self, name, arr)
 
@@ -127,7 +116,7 @@ class CellMap:
         new.grid = self.grid
         new.chunk = self.chunk
         new.mx = self.mx
-        for name in ("x0", "y0", "w", "h", "gray", "alive", "first_child", "n_child", "parent", "mark"):
+        for name, _, _ in _FIELDS:
             setattr(new, name, getattr(self, name).copy())
         new.n = self.n
         new._stamp = self._stamp

@@ -112,6 +112,23 @@ def tie_key(counter, lifo, cell):
 
 
 @njit(cache=True)
+def _sift_up(heap, pos, i, kf, kk):
+    """Move the entry (kf, kk) up from slot ``i`` to its place and record the slots of what it passes."""
+    while i > 0:
+        p = (i - 1) >> 1
+        if _less(kf, kk, heap[2 * p], heap[2 * p + 1]):
+            heap[2 * i] = heap[2 * p]
+            heap[2 * i + 1] = heap[2 * p + 1]
+            pos[heap[2 * i + 1] & _IDX_MASK] = i
+            i = p
+        else:
+            break
+    heap[2 * i] = kf
+    heap[2 * i + 1] = kk
+    pos[kk & _IDX_MASK] = i
+
+
+@njit(cache=True)
 def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, diag_cost, cut_corners,
                  g, f, parent, pos, heap, order, ctr, budget):
     """A* from flat index s to t over the nx * ny grid whose ``state`` (uint8) is UNSEEN or BLOCKED.
@@ -195,18 +212,7 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, diag_cost, cut
             i = c
             c = 2 * i + 1
         if size > 0:
-            while i > 0:
-                p = (i - 1) >> 1
-                if _less(lf, lk, heap[2 * p], heap[2 * p + 1]):
-                    heap[2 * i] = heap[2 * p]
-                    heap[2 * i + 1] = heap[2 * p + 1]
-                    pos[heap[2 * i + 1] & _IDX_MASK] = i
-                    i = p
-                else:
-                    break
-            heap[2 * i] = lf
-            heap[2 * i + 1] = lk
-            pos[lk & _IDX_MASK] = i
+            _sift_up(heap, pos, i, lf, lk)
 
         state[n] = CLOSED
         expanded += 1
@@ -253,18 +259,7 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, diag_cost, cut
             kf = fb[m]
             kk = tie_key(counter, lifo, m)
             counter += 1
-            while i > 0:
-                p = (i - 1) >> 1
-                if _less(kf, kk, heap[2 * p], heap[2 * p + 1]):
-                    heap[2 * i] = heap[2 * p]
-                    heap[2 * i + 1] = heap[2 * p + 1]
-                    pos[heap[2 * i + 1] & _IDX_MASK] = i
-                    i = p
-                else:
-                    break
-            heap[2 * i] = kf
-            heap[2 * i + 1] = kk
-            pos[m] = i
+            _sift_up(heap, pos, i, kf, kk)  # kk's low 32 bits are m
         peak = max(peak, size)
     ctr[0] = size
     ctr[1] = counter
