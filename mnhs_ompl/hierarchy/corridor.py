@@ -157,6 +157,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     dx, dy = abs(sx - gx), abs(sy - gy)
     if max(dx, dy) + (math.sqrt(2.0) - 1.0) * min(dx, dy) < p.flat_below:
         return _flat(grid, start, goal, (sx, sy), (gx, gy), p, on_generation, t0, fmax)
+    if stop is not None and stop():  # the component map is O(cells) to build on a map's first query
+        raise SearchStopped("stopped before the first path (0 expansions)")
     cm = component_map(grid, p.chunk, cache=p.keep_map)
     nx = grid.nx
     ncells = grid.nx * grid.ny
@@ -179,7 +181,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             if stop is not None and stop():
                 raise SearchStopped(f"stopped before the first path ({int(rs.ctr[1])} expansions)")
             code = K.route_search(cm.indptr, cm.nbr, cm.pid, cm.pmx, cm.pmy, cm.cx, cm.cy, cm.gray, sc, tc, start[0],
-                                  start[1], goal[0], goal[1], p.alpha, mode, invk, fmax, p.route_weight, budget, rs.g, rs.lg,
+                                  start[1], goal[0], goal[1], p.alpha, mode, invk, fmax, p.route_weight, p.goal_neuron == "best",
+                                  budget, rs.g, rs.lg,
                                   rs.key, rs.parent, rs.ppar, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl,
                                   rs.rng, rs.ctr, sel)
             if code != K.BUDGET:
@@ -271,7 +274,9 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     raw = centres.copy()
     raw[0] = start
     raw[-1] = goal
-    path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten, p.tighten_max_vertices)
+    # out of time after the local A*: the taut path without line-of-sight shortening (issue 15)
+    shorten_now = p.shorten and not (stop is not None and stop())
+    path, certain = _any_angle(grid, flat, start, goal, raw, shorten_now, p.tighten_max_vertices)
     now = time.perf_counter()
     tr2 = GenerationTrace(index=2, cells=flat, cell_rects=np.concatenate([cells_xy, np.ones_like(cells_xy)], 1),
                           path_uv=raw, length=polyline_length(raw), cost=ulen, grayness=1.0,
