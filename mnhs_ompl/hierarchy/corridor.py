@@ -150,7 +150,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             on_generation(tr)
         return PlanResult(path_uv=seg, raw_uv=seg, length=tr.length, raw_length=tr.length, certain=True,
                           stopped=False, cells=np.empty((0, 2), np.int64), generations=[tr], expanded=0,
-                          time_s=now - t0, time_to_first_s=now - t0, cellmap=None, time_to_first_free_s=now - t0)
+                          time_s=now - t0, time_to_first_s=now - t0, cellmap=None, time_to_first_free_s=now - t0,
+                          from_generation=1)
     sx, sy = _cell_of(grid, start)
     gx, gy = _cell_of(grid, goal)
     dx, dy = abs(sx - gx), abs(sy - gy)
@@ -180,7 +181,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             if stop is not None and stop():
                 raise SearchStopped(f"stopped before the first path ({int(rs.ctr[1])} expansions)")
             code = K.route_search(cm.indptr, cm.nbr, cm.pid, cm.pmx, cm.pmy, cm.cx, cm.cy, cm.gray, sc, tc, start[0],
-                                  start[1], goal[0], goal[1], p.alpha, mode, invk, fmax, p.route_weight, budget, rs.g, rs.lg,
+                                  start[1], goal[0], goal[1], p.alpha, mode, invk, fmax, p.route_weight, p.goal_neuron == "best",
+                                  budget, rs.g, rs.lg,
                                   rs.key, rs.parent, rs.ppar, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl,
                                   rs.rng, rs.ctr, sel)
             if code != K.BUDGET:
@@ -224,11 +226,13 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         traces.append(tr1)
         if on_generation is not None:
             on_generation(tr1)
-        if stop is not None and stop():
+        reached = p.certainty is not None and grey >= p.certainty  # the abstract's stop rule
+        if reached or (stop is not None and stop()):
             # anytime: the coarse path through the portals is all there is (not verified)
             return PlanResult(path_uv=route_pts, raw_uv=route_pts, length=tr1.length, raw_length=tr1.length,
-                              certain=False, stopped=True, cells=route, generations=traces, expanded=exp1,
-                              time_s=time.perf_counter() - t0, time_to_first_s=t_first_coarse, cellmap=None)
+                              certain=False, stopped=not reached, cells=route, generations=traces, expanded=exp1,
+                              time_s=time.perf_counter() - t0, time_to_first_s=t_first_coarse, cellmap=None,
+                              from_generation=1, reached_certainty=reached)
         # -- generation 2: the local A* over the reduced graph set at unit resolution -------------------
         tg = time.perf_counter()
         if p.corridor_heuristic == "auto":
@@ -284,7 +288,7 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
                       certain=certain, stopped=False, cells=cells_xy, generations=traces, expanded=exp1 + exp2,
                       time_s=now - t0, time_to_first_s=now - t0, cellmap=None,
-                      time_to_first_free_s=(now - t0) if certain else None)
+                      time_to_first_free_s=(now - t0) if certain else None, from_generation=len(traces))
 
 
 def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, on_generation, t0: float, fmax: float) -> PlanResult:

@@ -48,7 +48,7 @@ class PlanResult:
     raw_uv: np.ndarray  # path through portal midpoints of the last generation's cells
     length: float
     raw_length: float
-    certain: bool  # every cell of the path is free and the polyline passed the exact grid check
+    certain: bool  # path_uv passed the exact segment test on the C-space grid
     stopped: bool  # the stop callback (or max_generations) ended the run before the path was final
     cells: np.ndarray  # leaf ids of the last path (components engine: the (k, 2) unit cells ix, iy)
     generations: list[GenerationTrace] = field(default_factory=list)
@@ -58,3 +58,6 @@ class PlanResult:
     cellmap: CellMap | None = field(default=None, repr=False)  # the leaf engine's refined map
     #: when the first verified collision-free path was ready (s since the call; None: never before the end)
     time_to_first_free_s: float | None = None
+    from_generation: int = 0  # the generation whose path was returned (leaf engine: an earlier one when
+    # that one passes the exact segment test and the last does not)
+    reached_certainty: bool = False  # the run ended by the ``certainty`` rule
