@@ -26,6 +26,51 @@ BUDGET = 2
 SQRT2 = math.sqrt(2.0)
 
 
+@njit(cache=True)
+def _heap_push(hkey, hnode, size, key, node):
+    """Binary min-heap on ``hkey`` (payload ``hnode``; duplicates allowed, stale ones skipped by the
+    caller): insert and return the new size."""
+    i = size
+    while i > 0:
+        pp = (i - 1) >> 1
+        if key < hkey[pp]:
+            hkey[i] = hkey[pp]
+            hnode[i] = hnode[pp]
+            i = pp
+        else:
+            break
+    hkey[i] = key
+    hnode[i] = node
+    return size + 1
+
+
+@njit(cache=True)
+def _heap_pop(hkey, hnode, size):
+    """Remove the minimum: (key, node, new size)."""
+    kk = hkey[0]
+    c = hnode[0]
+    size -= 1
+    if size > 0:
+        lk = hkey[size]
+        ln = hnode[size]
+        i = 0
+        while True:
+            ch = 2 * i + 1
+            if ch >= size:
+                break
+            if ch + 1 < size and hkey[ch + 1] < hkey[ch]:
+                ch += 1
+            if hkey[ch] < lk:
+                hkey[i] = hkey[ch]
+                hnode[i] = hnode[ch]
+                i = ch
+            else:
+                break
+        hkey[i] = lk
+        hnode[i] = ln
+    return kk, c, size
+
+
 @njit(cache=True, inline="always")
 def _key(mode, g, lg, hh, invk, fmax):
     if mode == 0:
@@ -225,27 +270,7 @@ def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, 
     size = 1
     while size > 0:
         # pop min (lazy deletion: stale entries skipped)
-        kk = hkey[0]
-        c = hnode[0]
-        size -= 1
-        if size > 0:
-            lk = hkey[size]
-            ln = hnode[size]
-            i = 0
-            while True:
-                ch = 2 * i + 1
-                if ch >= size:
-                    break
-                if ch + 1 < size and hkey[ch + 1] < hkey[ch]:
-                    ch += 1
-                if hkey[ch] < lk:
-                    hkey[i] = hkey[ch]
-                    hnode[i] = hnode[ch]
-                    i = ch
-                else:
-                    break
-            hkey[i] = lk
-            hnode[i] = ln
+        kk, c, size = _heap_pop(hkey, hnode, size)
         if kk > hc[c]:
             continue
         if c == t:
@@ -269,18 +294,7 @@ def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, 
                 hrest[m] = rest
                 if size >= hkey.shape[0]:
                     continue  # cannot happen: one entry per portal side
-                i = size
-                size += 1
-                while i > 0:
-                    pp = (i - 1) >> 1
-                    if hm < hkey[pp]:
-                        hkey[i] = hkey[pp]
-                        hnode[i] = hnode[pp]
-                        i = pp
-                    else:
-                        break
-                hkey[i] = hm
-                hnode[i] = m
+                size = _heap_push(hkey, hnode, size, hm, m)
     # the exit of a component is its whole shared border with the next component towards the goal (all
     # portals between the two, not only the one the costs went through): in clutter a border is broken
     # into many short portals and a single one would pull the path sideways
@@ -331,40 +345,9 @@ def portal_heuristic(indptr, nbr, pid, portals, cmark, cstamp, t, gx, gy, hp, to
         if d < hp[p]:
             hp[p] = d
             toward[p] = t
-            i = size
-            size += 1
-            while i > 0:
-                pp = (i - 1) >> 1
-                if d < hkey[pp]:
-                    hkey[i] = hkey[pp]
-                    hnode[i] = hnode[pp]
-                    i = pp
-                else:
-                    break
-            hkey[i] = d
-            hnode[i] = p
+            size = _heap_push(hkey, hnode, size, d, p)
     while size > 0:
-        kk = hkey[0]
-        q = hnode[0]
-        size -= 1
-        if size > 0:
-            lk = hkey[size]
-            ln = hnode[size]
-            i = 0
-            while True:
-                ch = 2 * i + 1
-                if ch >= size:
-                    break
-                if ch + 1 < size and hkey[ch + 1] < hkey[ch]:
-                    ch += 1
-                if hkey[ch] < lk:
-                    hkey[i] = hkey[ch]
-                    hnode[i] = hnode[ch]
-                    i = ch
-                else:
-                    break
-            hkey[i] = lk
-            hnode[i] = ln
+        kk, q, size = _heap_pop(hkey, hnode, size)
         if kk > hp[q]:
             continue
         # the component on the far side of q (away from the goal) is crossed to q
@@ -387,18 +370,7 @@ def portal_heuristic(indptr, nbr, pid, portals, cmark, cstamp, t, gx, gy, hp, to
                 toward[r] = c
                 if size >= hkey.shape[0]:
                     continue
-                i = size
-                size += 1
-                while i > 0:
-                    pp = (i - 1) >> 1
-                    if d < hkey[pp]:
-                        hkey[i] = hkey[pp]
-                        hnode[i] = hnode[pp]
-                        i = pp
-                    else:
-                        break
-                hkey[i] = d
-                hnode[i] = r
+                size = _heap_push(hkey, hnode, size, d, r)
 
 
 @njit(cache=True, inline="always")
