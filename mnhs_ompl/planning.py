@@ -18,7 +18,7 @@ from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, Searc
 from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
 from mnhs_ompl.hierarchy import warm_up as _warm_up_hmnhs
 from mnhs_ompl.outcome import PlanOutcome
-from mnhs_ompl.pathgeom import polyline_free, polyline_length, shorten, yaw_along
+from mnhs_ompl.pathgeom import polyline_free, polyline_length, segment_free, shorten, yaw_along
 from mnhs_ompl.registry import GRID_PLANNERS, planner_key
 from mnhs_ompl.search.astar import grid_astar
 from mnhs_ompl.search.mnhs import mnhs_grid
@@ -136,13 +136,37 @@ def plan_grid(grid, start_uv, goal_uv, planner: str = "hmnhs", *, time_limit: fl
         return PlanOutcome(status="timeout", planner=name, time_s=time.perf_counter() - t0, message=str(e))
 
 
+def valid_prefix(blocked: np.ndarray, pts) -> np.ndarray:
+    """The longest prefix of a polyline (grid units) whose every segment passes the exact segment test:
+    what an unverified answer may still honestly offer as an approximate (valid, short) path."""
+    pts = np.asarray(pts, dtype=float)
+    k = 1
+    while k < len(pts) and segment_free(blocked, pts[k - 1], pts[k]):
+        k += 1
+    return pts[:k]
+
+
+def _status_and_path(grid, path_uv: np.ndarray, certain: bool, stopped: bool) -> tuple[str, np.ndarray, str]:
+    """A status is a promise: "exact" = the whole path passes the exact test; "approximate" = a valid path
+    that stops short of the goal (the valid prefix of an unverified path); "timeout" = nothing valid."""
+    if certain:
+        return "exact", path_uv, ""
+    prefix = valid_prefix(grid.blocked, path_uv)
+    if len(prefix) >= 2 or not stopped:
+        gap = float(np.hypot(*(path_uv[-1] - prefix[-1]))) * grid.resolution
+        return "approximate", prefix, (f"; returned: its valid prefix of {len(prefix)} waypoints, ending "
+                                       f"{gap:.3f} from the goal")
+    return "timeout", prefix, "; no valid prefix to return"
+
+
 def _hmnhs_outcome(grid, start, goal, p: HMNHSParams, stop, name: str, t0: float) -> PlanOutcome:
     res = hmnhs(grid, start, goal, p, stop=stop)
     r = grid.resolution
-    return PlanOutcome(status="exact" if res.certain else "approximate", planner=name,
-                       waypoints=_waypoints(grid, res.path_uv), length=res.length * r,
+    status, path, note = _status_and_path(grid, np.asarray(res.path_uv, dtype=float), res.certain, res.stopped)
+    return PlanOutcome(status=status, planner=name,
+                       waypoints=_waypoints(grid, path), length=polyline_length(path) * r,
                        raw_length=res.raw_length * r, time_s=time.perf_counter() - t0,
-                       generations=[t.to_json(r) for t in res.generations], message=_hmnhs_message(res),
+                       generations=[t.to_json(r) for t in res.generations], message=_hmnhs_message(res) + note,
                        extra={"result": res, "time_to_first_s": res.time_to_first_s, "expanded": res.expanded,
                               "final": res.certain and not res.stopped})
 
@@ -185,7 +209,8 @@ def _unit_outcome(grid, start, goal, key: str, alpha: int, stop, name: str, t0: 
             final = raw
             ok = polyline_free(grid.blocked, raw)
     res_m = grid.resolution
-    return PlanOutcome(status="exact" if ok else "approximate", planner=name,
+    status, final, _ = _status_and_path(grid, final, ok, stop is not None and stop())
+    return PlanOutcome(status=status, planner=name,
                        waypoints=_waypoints(grid, final), length=polyline_length(final) * res_m,
                        raw_length=polyline_length(raw) * res_m, time_s=time.perf_counter() - t0,
                        extra={"expanded": int(r.expanded)})
