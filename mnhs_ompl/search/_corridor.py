@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-from mnhs_ompl.search._openlist import sl_ceiling, sl_first, sl_insert, sl_last, sl_remove
+from mnhs_ompl.search._openlist import sl_first, sl_insert, sl_neurons, sl_remove
 
 FOUND = 0
 EXHAUSTED = 1
@@ -104,28 +104,7 @@ def route_search(indptr, nbr, pid, pmx, pmy, cx, cy, gray, s, t, sx, sy, gx, gy,
         if rounds >= max_rounds:
             return BUDGET
         rounds += 1
-        ns = 1
-        sel[0] = first
-        if alpha > 1:
-            last = sl_last(fwd, lvl)
-            kmin = key[first]
-            kmax = key[last]
-            width = (kmax - kmin) / alpha
-            if width > 0.0:
-                for b in range(1, alpha):
-                    lo = kmin + b * width
-                    x = sl_ceiling(fwd, lvl, key, lo)
-                    if x == -1:
-                        break
-                    if b < alpha - 1 and key[x] >= lo + width:
-                        continue
-                    dup = False
-                    for q in range(ns):
-                        if sel[q] == x:
-                            dup = True
-                    if not dup:
-                        sel[ns] = x
-                        ns += 1
+        ns = sl_neurons(fwd, lvl, key, first, alpha, sel)
         for q in range(ns):
             if sel[q] == t and (q == 0 or not goal_best):
                 return FOUND

@@ -23,7 +23,7 @@ import math
 from numba import njit
 
 from mnhs_ompl.cells._kernels import neighbors
-from mnhs_ompl.search._openlist import sl_ceiling, sl_first, sl_insert, sl_last, sl_remove
+from mnhs_ompl.search._openlist import sl_first, sl_insert, sl_neurons, sl_remove
 
 FOUND = 0
 EXHAUSTED = 1
@@ -97,28 +97,7 @@ def run(x0, y0, w, h, gray, alive, first_child, cx, cy, mx, blocked, mark, start
             return BUDGET
         rounds += 1
         # step 5: n1 is the best vertex; n2..n_alpha are the best of the other alpha-1 equal cost bands
-        ns = 1
-        sel[0] = first
-        if alpha > 1:
-            last = sl_last(fwd, lvl)
-            kmin = key[first]
-            kmax = key[last]
-            width = (kmax - kmin) / alpha
-            if width > 0.0:
-                for b in range(1, alpha):
-                    lo = kmin + b * width
-                    x = sl_ceiling(fwd, lvl, key, lo)
-                    if x == -1:
-                        break
-                    if b < alpha - 1 and key[x] >= lo + width:
-                        continue
-                    dup = False
-                    for t in range(ns):
-                        if sel[t] == x:
-                            dup = True
-                    if not dup:
-                        sel[ns] = x
-                        ns += 1
+        ns = sl_neurons(fwd, lvl, key, first, alpha, sel)
         # step 6: stop when any neuron holds the goal
         for t in range(ns):
             if sel[t] == goal_leaf:

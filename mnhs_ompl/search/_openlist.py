@@ -134,3 +134,34 @@ def sl_to_array(fwd, out):
         n += 1
         cur = fwd[cur, 0]
     return n
+
+
+@njit(cache=True)
+def sl_neurons(fwd, lvl, key, first, alpha, sel):
+    """MNHS step 5 (paper section 2): ``sel[0]`` = the best vertex ``first``; then for each of the other
+    alpha - 1 equal cost bands of [k_min, k_max] the best vertex lying in that band (a band whose best
+    key falls in a later band is empty; a vertex already selected is not taken twice). Returns the
+    number of neurons selected."""
+    ns = 1
+    sel[0] = first
+    if alpha > 1:
+        last = sl_last(fwd, lvl)
+        kmin = key[first]
+        kmax = key[last]
+        width = (kmax - kmin) / alpha
+        if width > 0.0:
+            for b in range(1, alpha):
+                lo = kmin + b * width
+                x = sl_ceiling(fwd, lvl, key, lo)
+                if x == -1:
+                    break
+                if b < alpha - 1 and key[x] >= lo + width:
+                    continue
+                dup = False
+                for q in range(ns):
+                    if sel[q] == x:
+                        dup = True
+                if not dup:
+                    sel[ns] = x
+                    ns += 1
+    return ns
