@@ -52,6 +52,10 @@ RunCallback = Callable[[str, str, int, bool], None]
 PlannerConfig = tuple[str, dict[str, Any], str | None]
 
 
+#: seconds the untimed warm-up solve of a grid planner may take (a cold numba cache compiles in it)
+WARM_UP_LIMIT_S = 60.0
+
+
 def load_factory(spec: str) -> Callable[..., Any]:
     """The planner factory ``"module:callable"`` of a campaign entry (the module on the Python path of
     the process that reads the campaign and of every task's process). It is called as
@@ -114,7 +118,9 @@ def benchmark_experiment(world: Any, planners: Sequence[PlannerConfig], log: str
                 ss_w = make_problem(world, checker)
                 p_w = factory(k, ss_w.getSpaceInformation(), world, dict(st), nm)
                 ss_w.setPlanner(p_w)
-                ss_w.solve(float(time_limit))
+                # not timed, so it runs to the end: kernels it did not reach (compiled lazily on a
+                # cold cache) would otherwise be charged to the first recorded run
+                ss_w.solve(max(float(time_limit), WARM_UP_LIMIT_S))
                 keep += [ss_w, p_w]
     timed = [factory(k, si, world, dict(st), nm) for k, st, nm in planners]
     keep += timed
