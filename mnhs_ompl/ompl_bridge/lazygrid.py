@@ -100,15 +100,31 @@ class LazyValidityGrid(CSpaceGrid):
     @classmethod
     def from_space_information(cls, si: Any, **kw: Any) -> LazyValidityGrid:
         """Grid over the planar bounds of ``si``'s space (SE2 or R^2), checked with ``si.isValid``."""
-        from mnhs_ompl.ompl_bridge.spaces import planar_bounds, state_setter
+        from mnhs_ompl.ompl_bridge.spaces import is_se2, planar_bounds
 
         space = si.getStateSpace()
         state = space.allocState()
-        put = state_setter(space)
+        bx0, by0, bx1, by1 = planar_bounds(space)
+        is_valid = si.isValid
+        # the hot loop of the map: one call per unit cell, so the state is set directly and the bounds
+        # test (what si.satisfiesBounds checks of a planar state with a normalised yaw) is done here
+        if is_se2(space):
+            set_xy, set_yaw = state.setXY, state.setYaw
+            two_pi = 2.0 * math.pi
 
-        def valid(x: float, y: float, yaw: float) -> bool:
-            put(state, x, y, yaw)
-            return bool(si.satisfiesBounds(state) and si.isValid(state))
+            def valid(x: float, y: float, yaw: float) -> bool:
+                if not (bx0 <= x <= bx1 and by0 <= y <= by1):
+                    return False
+                set_xy(x, y)
+                set_yaw(math.remainder(yaw, two_pi))
+                return bool(is_valid(state))
+        else:
+            def valid(x: float, y: float, yaw: float) -> bool:
+                if not (bx0 <= x <= bx1 and by0 <= y <= by1):
+                    return False
+                state[0] = x
+                state[1] = y
+                return bool(is_valid(state))
 
         return cls(valid, planar_bounds(space), **kw)
 
@@ -158,32 +174,37 @@ class LazyValidityGrid(CSpaceGrid):
             iy, ix = np.divmod(flat, self._nx)
         ox, oy = self.origin
         res = self.resolution
+        xs = (ox + (ix + 0.5) * res).tolist()
+        ys = (oy + (iy + 0.5) * res).tolist()
         valid = self._valid
         yaws = self.yaws
         stop = self.stop
         poll = self.poll
-        for s in range(0, ix.size, poll):
-            if stop is not None and stop():
-                raise SearchStopped("stopped while evaluating the cell map")
-            bx, by = ix[s:s + poll], iy[s:s + poll]
-            out = np.empty(bx.size, dtype=bool)
-            calls = 0
-            for k in range(bx.size):
-                x = ox + (float(bx[k]) + 0.5) * res
-                y = oy + (float(by[k]) + 0.5) * res
-                free = True
-                for a in yaws:
-                    calls += 1
-                    if not valid(x, y, a):
-                        free = False
-                        break
-                out[k] = not free
+        out: list[bool] = []  # blocked?, one per cell evaluated so far
+        calls = 0
+        try:
+            for s in range(0, len(xs), poll):
+                if stop is not None and stop():
+                    raise SearchStopped("stopped while evaluating the cell map")
+                for x, y in zip(xs[s:s + poll], ys[s:s + poll]):
+                    free = True
+                    for a in yaws:
+                        calls += 1
+                        if not valid(x, y, a):
+                            free = False
+                            break
+                    out.append(not free)
+        finally:  # what was evaluated before a stop is kept
+            n = len(out)
             self.checks += calls
-            self._blocked[by, bx] = out
-            self._known[by, bx] = True
-            self._kdirty = min(self._kdirty, int(by.min()))
-            if out.any():
-                self._dirty = min(self._dirty, int(by[out].min()))
+            if n:
+                bx, by = ix[:n], iy[:n]
+                b = np.array(out, dtype=bool)
+                self._blocked[by, bx] = b
+                self._known[by, bx] = True
+                self._kdirty = min(self._kdirty, int(by.min()))
+                if b.any():
+                    self._dirty = min(self._dirty, int(by[b].min()))
 
     def ensure(self, x0: int, y0: int, w: int, h: int) -> int:
         """Evaluate every unit cell of the block [x0, x0+w) x [y0, y0+h); returns the cells evaluated."""
