@@ -194,3 +194,87 @@ def test_hmnhs_components_engine_skips_shortening_when_out_of_time():
     assert asked["geometry"] == 1
     assert res.certain and polyline_free(b, res.path_uv)
     assert res.length > ref.length + 1e-6  # the unshortened (taut) path: the maze makes it longer
+
+
+class StopAfterGeneration:
+    """A stop callback that says "stop" from its ``fire_at``-th call after generation ``gen`` was reported
+    (``on_generation``), and counts those calls."""
+
+    def __init__(self, gen: int, fire_at: int):
+        self.gen, self.fire_at, self.after = gen, fire_at, 0
+        self.seen: list[int] = []
+
+    def on_generation(self, tr) -> None:
+        self.seen.append(tr.index)
+
+    def __call__(self) -> bool:
+        if self.gen in self.seen:
+            self.after += 1
+        return self.after >= self.fire_at
+
+
+def test_hmnhs_components_local_astar_asks_stop_and_resumes_exactly(monkeypatch):
+    """Generation 2 (the unit-resolution local A*) runs in budgets of CELL_BUDGET expansions, asking stop()
+    between them; cut into budgets it finds what the uncut search finds."""
+    import mnhs_ompl.hierarchy.corridor as corridor
+    from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+
+    b = _maze()
+    p = HMNHSParams(engine="components")
+    ref = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), p)
+    exp2 = ref.generations[1].local_expanded
+    monkeypatch.setattr(corridor, "CELL_BUDGET", 64)
+    assert exp2 > 10 * 64
+    stop = StopAfterGeneration(1, fire_at=10**9)
+    cut = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), p, stop=stop, on_generation=stop.on_generation)
+    # after generation 1: once before generation 2, once per budget, once before the shortening
+    assert stop.after >= 1 + exp2 // 64
+    assert cut.generations[1].local_expanded == exp2 and np.array_equal(cut.cells, ref.cells)
+    assert cut.certain and np.allclose(cut.path_uv, ref.path_uv)
+
+
+@pytest.mark.parametrize("fire_at", [2, 5])
+def test_hmnhs_components_stopped_in_the_local_astar_returns_a_valid_prefix(monkeypatch, fire_at):
+    """Out of time inside generation 2: a valid path that stops short of the goal, never a colliding one,
+    and plan_grid calls it approximate."""
+    import mnhs_ompl.hierarchy.corridor as corridor
+    from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+    import mnhs_ompl.planning as planning
+
+    b = _maze()
+    monkeypatch.setattr(corridor, "CELL_BUDGET", 64)
+    stop = StopAfterGeneration(1, fire_at)
+    res = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), HMNHSParams(engine="components"), stop=stop,
+                on_generation=stop.on_generation)
+    assert stop.after == fire_at  # no call after the one that said stop
+    assert res.stopped and not res.certain and stop.seen == [1, 2]
+    assert 0 < res.generations[1].local_expanded <= (fire_at - 1) * 64
+    assert polyline_free(b, res.path_uv) and np.allclose(res.path_uv[0], (0.5, 0.5))
+    assert not np.allclose(res.path_uv[-1], (239.5, 239.5))
+    stop2 = StopAfterGeneration(1, fire_at)
+    real = planning.hmnhs
+
+    def with_hook(*a, **k):
+        return real(*a, on_generation=stop2.on_generation, **k)
+
+    monkeypatch.setattr(planning, "hmnhs", with_hook)
+    monkeypatch.setattr(planning, "_deadline", lambda limit: stop2)
+    out = plan_grid(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), "hmnhs", time_limit=5.0)
+    assert out.status == "approximate" and len(out.waypoints) >= 2
+    pts = np.array([CSpaceGrid(b).to_units(x, y) for x, y, _ in out.waypoints])
+    assert polyline_free(b, pts)
+
+
+def test_hmnhs_components_short_query_asks_stop():
+    """A query short as the crow flies (``flat_below``) but long to walk: the flat A* asks stop()."""
+    from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+
+    b = np.zeros((300, 300), bool)
+    b[:-1, 150] = True  # a wall with its only gap at the far end
+    p = HMNHSParams(engine="components")
+    ref = hmnhs(CSpaceGrid(b), (145.5, 0.5), (155.5, 0.5), p)  # 10 cells apart, ~600 to walk
+    assert ref.certain and ref.expanded > 3 * STOP_EVERY
+    stop = CountingStop(2)
+    with pytest.raises(SearchStopped, match=f"after {STOP_EVERY} expansions"):
+        hmnhs(CSpaceGrid(b), (145.5, 0.5), (155.5, 0.5), p, stop=stop)
+    assert stop.calls == 2

@@ -42,6 +42,8 @@ from mnhs_ompl.search._openlist import LEVELS, sl_to_array
 
 
 _MODES = {"distance": 0, "log": 1, "literal": 2}
+#: unit-cell expansions of the local A* between two calls of stop() (about a millisecond)
+CELL_BUDGET = 1 << 13
 
 
 class _RouteSpace:
@@ -95,7 +97,7 @@ class _CellSpace:
         self.pos = np.empty(n, np.int32)
         self.hkey = np.empty(n)
         self.hcell = np.empty(n, np.int32)
-        self.ctr = np.zeros(1, np.int64)
+        self.ctr = np.zeros(4, np.int64)
         self.out = np.empty(n, np.int32)
 
     def next_stamp(self) -> int:
@@ -156,7 +158,7 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     gx, gy = _cell_of(grid, goal)
     dx, dy = abs(sx - gx), abs(sy - gy)
     if max(dx, dy) + (math.sqrt(2.0) - 1.0) * min(dx, dy) < p.flat_below:
-        return _flat(grid, start, goal, (sx, sy), (gx, gy), p, on_generation, t0, fmax)
+        return _flat(grid, start, goal, (sx, sy), (gx, gy), p, stop, on_generation, t0, fmax)
     if stop is not None and stop():  # the component map is O(cells) to build on a map's first query
         raise SearchStopped("stopped before the first path (0 expansions)")
     cm = component_map(grid, p.chunk, cache=p.keep_map)
@@ -256,14 +258,25 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
                               rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.succ, rs.dkey,
                               rs.dnode)
         stamp = cs.next_stamp()
-        cs.ctr[0] = 0
-        found = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
-                                 p.corridor_weight, guided, p.route_guide, rs.exit_box, rs.hrest, tc, goal[0],
-                                 goal[1], cm.indptr, cm.pid, cm.portals, rs.hp, rs.toward, cs.seen, stamp, cs.closed,
-                                 cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr)
-        if not found:  # cannot happen (the route's components are connected); keep the promise anyway
-            raise RuntimeError(f"local A* found no path inside a connected corridor ({start} -> {goal})")
+        cs.ctr[:] = 0
+        cbudget = 1 << 62 if stop is None else CELL_BUDGET
+        while True:
+            code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
+                                    p.corridor_weight, guided, p.route_guide, rs.exit_box, rs.hrest, tc, goal[0],
+                                    goal[1], cm.indptr, cm.pid, cm.portals, rs.hp, rs.toward, cs.seen, stamp,
+                                    cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, cbudget)
+            if code != K.BUDGET or (stop is not None and stop()):
+                break
         exp2 = int(cs.ctr[0])
+        if code == K.EXHAUSTED:  # cannot happen (the route's components are connected); keep the promise anyway
+            raise RuntimeError(f"local A* found no path inside a connected corridor ({start} -> {goal})")
+        if code == K.BUDGET:
+            # out of time in the local A*: the taut path to the expanded cell nearest the goal, a valid
+            # path that stops short (the caller checks it and calls it approximate)
+            kc = K.trace_cells(cs.parent, s_cell, int(cs.ctr[2]), cs.out)
+            part = cs.out[:kc].copy()
+            pts = _taut(grid, part, start, (part[-1] % nx + 0.5, part[-1] // nx + 0.5))
+            return _stopped(traces, pts, route, exp1 + exp2, t0, t_first_coarse, tg, tr1, p, fmax, on_generation)
         kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
         flat = cs.out[:kc].copy()
         ulen = float(cs.g[t_cell])
@@ -291,10 +304,13 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
                       time_to_first_free_s=(now - t0) if certain else None, from_generation=len(traces))
 
 
-def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, on_generation, t0: float, fmax: float) -> PlanResult:
-    """A short query: the unit-resolution search alone (A*, i.e. MNHS with alpha = 1), then any-angle."""
+def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, stop, on_generation, t0: float,
+          fmax: float) -> PlanResult:
+    """A short query: the unit-resolution search alone (A*, i.e. MNHS with alpha = 1), then any-angle.
+
+    Short as the crow flies, not always to walk (a maze): the A* asks ``stop`` (``SearchStopped``)."""
     try:
-        gp = grid_astar(grid.blocked, s_cell, g_cell)
+        gp = grid_astar(grid.blocked, s_cell, g_cell, stop=stop)
     except NoPathError:
         raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal")
     cells_xy = gp.cells
@@ -302,7 +318,8 @@ def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, on_generation, 
     raw = cells_xy + 0.5
     raw[0] = start
     raw[-1] = goal
-    path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten, p.tighten_max_vertices)
+    path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten and not (stop is not None and stop()),
+                               p.tighten_max_vertices)
     now = time.perf_counter()
     tr = GenerationTrace(index=1, cells=flat, cell_rects=np.concatenate([cells_xy, np.ones_like(cells_xy)], 1),
                          path_uv=raw, length=polyline_length(raw), cost=gp.length, grayness=1.0,
@@ -316,19 +333,40 @@ def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, on_generation, 
                       time_to_first_free_s=(now - t0) if certain else None)
 
 
+def _taut(grid: CSpaceGrid, flat: np.ndarray, start, goal) -> np.ndarray:
+    """The funnel's shortest path from ``start`` to ``goal`` through the chain of unit cells ``flat``."""
+    m = flat.size
+    if m < 2:
+        return np.array([start, goal], float)
+    left = np.empty((2 * (m - 1), 2))
+    right = np.empty((2 * (m - 1), 2))
+    npor = A.chain_portals(flat, grid.nx, grid.blocked, left, right)
+    out = np.empty((npor + 2, 2))
+    k = A.funnel(float(start[0]), float(start[1]), float(goal[0]), float(goal[1]), left, right, npor, out)
+    return out[:k].copy()
+
+
+def _stopped(traces: list, pts: np.ndarray, route: np.ndarray, expanded: int, t0: float, t_first: float, tg: float,
+             tr1: GenerationTrace, p: Any, fmax: float, on_generation) -> PlanResult:
+    """Out of time inside generation 2: ``pts`` (a path that stops short of the goal) as its raw path."""
+    now = time.perf_counter()
+    ln = polyline_length(pts)
+    tr2 = GenerationTrace(index=2, cells=np.empty(0, np.int32), cell_rects=np.empty((0, 4), np.int64), path_uv=pts,
+                          length=ln, cost=ln, grayness=1.0, fitness=_fitness(ln, 1.0, p, fmax),
+                          leaves=int(tr1.passed), passed=0, expanded=expanded - tr1.expanded,
+                          local_expanded=expanded - tr1.expanded, time_s=now - tg, elapsed_s=now - t0)
+    traces.append(tr2)
+    if on_generation is not None:
+        on_generation(tr2)
+    return PlanResult(path_uv=pts, raw_uv=pts, length=ln, raw_length=ln, certain=False, stopped=True, cells=route,
+                      generations=traces, expanded=expanded, time_s=now - t0, time_to_first_s=t_first,
+                      cellmap=None, from_generation=2)
+
+
 def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray, do_shorten: bool,
                tighten_max: int):
     blocked = grid.blocked
-    m = flat.size
-    if m >= 2:
-        left = np.empty((2 * (m - 1), 2))
-        right = np.empty((2 * (m - 1), 2))
-        npor = A.chain_portals(flat, grid.nx, blocked, left, right)
-        out = np.empty((npor + 2, 2))
-        k = A.funnel(float(start[0]), float(start[1]), float(goal[0]), float(goal[1]), left, right, npor, out)
-        taut = out[:k].copy()
-    else:
-        taut = np.array([start, goal], float)
+    taut = _taut(grid, flat, start, goal)
     candidates = []
     if do_shorten:
         keep = np.empty(taut.shape[0], np.int64)

@@ -374,7 +374,7 @@ def _portal_estimate(x, y, lm, t, gx, gy, indptr, pid, portals, hp, toward):
 
 @njit(cache=True)
 def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, exit_box, hrest, tcomp, gxf, gyf,
-                   indptr, pid, portals, hp, toward, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr):
+                   indptr, pid, portals, hp, toward, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr, budget):
     """A* from flat cell s to t over the free cells whose component has ``cmark == cstamp``.
 
     8-connected, straight steps 1, diagonal sqrt 2, no corner cutting (judged on the grid itself, so a
@@ -387,14 +387,21 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
     re-opened and the path is near, not at, the corridor optimum.
     The open list is an indexed binary heap holding each open cell once (decrease-key), keys stored
     in the heap itself; among equal keys the deeper cell (larger g) comes first.
-    ``seen[i] == sstamp`` says the other per-cell arrays hold this query's values. Returns found;
-    ``ctr[0]`` += expansions.
+    ``seen[i] == sstamp`` says the other per-cell arrays hold this query's values.
+    Resumable (issue 15: a time limit holds in this phase too): at most ``budget`` expansions per call,
+    then BUDGET; call again with the same arrays to go on. ``ctr`` = [expansions, open-list size, the
+    expanded cell nearest the goal (octile), started]; set it to zeros for a new search. Returns FOUND,
+    EXHAUSTED or BUDGET.
     """
     ny, nx = blocked.shape
     gxc = t % nx
     gyc = t // nx
     sxc = s % nx
     syc = s // nx
+    if ctr[3] != 0:
+        return _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit_box, hrest, tcomp, gxf,
+                              gyf, indptr, pid, portals, hp, toward, seen, sstamp, closed, g, parent, pos, hkey,
+                              hcell, ctr, budget)
     ax = abs(sxc - gxc)
     ay = abs(syc - gyc)
     seen[s] = sstamp
@@ -413,9 +420,33 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
         hkey[0] = max(hkey[0], guide * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + hrest[ls]))
     hcell[0] = s
     pos[s] = 0
-    size = 1
+    ctr[1] = 1
+    ctr[2] = s
+    ctr[3] = 1
+    return _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit_box, hrest, tcomp, gxf, gyf,
+                          indptr, pid, portals, hp, toward, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr,
+                          budget)
+
+
+@njit(cache=True)
+def _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit_box, hrest, tcomp, gxf, gyf,
+                   indptr, pid, portals, hp, toward, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr, budget):
+    ny, nx = blocked.shape
+    gxc = t % nx
+    gyc = t // nx
+    size = ctr[1]
+    best = ctr[2]
+    by = best // nx
+    ax = abs(best - by * nx - gxc)
+    ay = abs(by - gyc)
+    hbest = max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay)
     expanded = 0
     while size > 0:
+        if expanded >= budget:
+            ctr[0] += expanded
+            ctr[1] = size
+            ctr[2] = best
+            return BUDGET
         n = hcell[0]
         size -= 1
         if size > 0:
@@ -442,10 +473,18 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
         expanded += 1
         if n == t:
             ctr[0] += expanded
-            return True
+            ctr[1] = size
+            ctr[2] = n
+            return FOUND
         gn = g[n]
         y = n // nx
         x = n - y * nx
+        ax = abs(x - gxc)
+        ay = abs(y - gyc)
+        hn = max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay)
+        if hn < hbest:
+            hbest = hn
+            best = n
         for k in range(8):
             if k == 0:
                 dx, dy = -1, -1
@@ -512,7 +551,9 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
             hcell[i] = m
             pos[m] = i
     ctr[0] += expanded
-    return False
+    ctr[1] = 0
+    ctr[2] = best
+    return EXHAUSTED
 
 
 @njit(cache=True)
