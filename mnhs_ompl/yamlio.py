@@ -8,6 +8,7 @@ parsed mapping field by field (a mistake names the dotted field path such as ``o
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +24,22 @@ def _as_float(x: Any) -> float:
         return math.inf if x > 0 else -math.inf
 
 
+class _Loader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that also reads YAML 1.2 floats such as ``1e-9`` and ``5E3`` as numbers.
+
+    PyYAML follows YAML 1.1, where an exponent without a dot (``1e-9``) is a *string*; an engineer writing
+    ``resolution: 1e-3`` means a number, and would otherwise get "expected a number".
+    """
+
+
+_Loader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+
+                    |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?)$""", re.X),
+    list("-+0123456789."))
+
+
 #: ``default=REQUIRED`` (the default of every ``FieldReader`` accessor): the field must be present
 REQUIRED: Any = ...
 
@@ -36,7 +53,7 @@ def read_yaml(path: Path, error: type[FileFieldError]) -> tuple[str, Any]:
     except OSError as e:
         raise error(path, None, str(path), f"cannot read file: {e.strerror or e}") from None
     try:
-        return text, yaml.safe_load(text)
+        return text, yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader)
     except RecursionError:
         # the parser and composer recurse once per nesting level: a file nested thousands deep
         raise error(path, None, str(path), "malformed YAML: nested too deeply") from None

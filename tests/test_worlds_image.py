@@ -156,6 +156,23 @@ def test_unreadable_images(tmp_path):
         load_world(tmp_path / "none.png")
 
 
+def test_an_image_refused_by_the_size_cap_is_closed(tmp_path):
+    import gc
+    import warnings
+
+    from mnhs_ompl.worlds.fields import MAX_CELLS_PER_SIDE
+
+    tall = tmp_path / "tall.png"
+    Image.fromarray(np.full((MAX_CELLS_PER_SIDE + 1, 1), 255, np.uint8)).save(tall)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        with pytest.raises(WorldError, match="per side") as ei:
+            load_world(tall)
+        del ei
+        gc.collect()
+    assert not [w for w in seen if issubclass(w.category, ResourceWarning)]
+
+
 # ---------------------------------------------------------------- ROS map_server
 def _ros(tmp_path, pixels, mode_img, **keys):
     sub = tmp_path / "maps"

@@ -209,3 +209,16 @@ def test_bundled_world_path_and_scales():
         w = load_world(name)
         assert w.resolution == 0.05 and 0.2 <= w.robot.radius <= 0.3
         assert (w.nx, w.ny) == ((100, 100) if name == "small" else (1000, 1000))
+
+
+def test_exponent_floats_without_a_dot_are_numbers(tmp_path):
+    # YAML 1.1 (PyYAML) reads ``5e-2`` as a string; a world file means the number
+    text = bundled_world_path("free").read_text().replace("resolution: 0.05", "resolution: 5e-2")
+    text = text.replace("width: 50.0", "width: 5E1")
+    p = tmp_path / "exp.yaml"
+    p.write_text(text)
+    w = load_world(p)
+    assert w.resolution == pytest.approx(0.05) and w.width == pytest.approx(50.0)
+    # a quoted exponent stays a string and is refused, naming the field
+    p.write_text(text.replace("resolution: 5e-2", "resolution: '5e-2'"))
+    _expect_error(p, "workspace.resolution", "5e-2", match="expected a number")

@@ -140,10 +140,12 @@ class Campaign:
 
     def timeout_for(self, task: Task) -> float:
         """Wall-clock seconds before a task's process is killed: generous, since OMPL itself enforces the
-        time limit of every run; it only catches a hung binding."""
+        time limit of every run; it only catches a hung binding. The base covers a task's first process
+        on a cold numba cache: compiling the grid planners' kernels (a minute or more on a loaded 2-core
+        machine) and the untimed warm-up solve (up to ``WARM_UP_LIMIT_S``)."""
         if self.task_timeout is not None:
             return self.task_timeout
-        return 120.0 + 3.0 * task.runs * task.time_limit
+        return 600.0 + 3.0 * task.runs * task.time_limit
 
     def to_data(self) -> dict[str, Any]:
         d: dict[str, Any] = {"name": self.name}

@@ -41,12 +41,16 @@ def read_image(path: str | Path, *, file: str | Path | None = None, field: str =
             # error below, the warning is noise on a run that succeeds (our own caps: fields.check_grid_size)
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
             img = Image.open(path)
-            # the size is in the header: refuse a huge picture before decoding it
-            w, h = img.size
-            if w == 0 or h == 0:
-                raise WorldError(where, field, str(path), f"image has no pixels ({w}x{h})")
-            check_grid_size(where, field, w, h, what="pixels")
-            img.load()
+            try:
+                # the size is in the header: refuse a huge picture before decoding it
+                w, h = img.size
+                if w == 0 or h == 0:
+                    raise WorldError(where, field, str(path), f"image has no pixels ({w}x{h})")
+                check_grid_size(where, field, w, h, what="pixels")
+                img.load()
+            except BaseException:
+                img.close()  # a refused image must not leave its file open (ResourceWarning)
+                raise
     except FileNotFoundError:
         raise WorldError(where, field, str(path), "image file not found") from None
     except IsADirectoryError:
