@@ -38,7 +38,8 @@ from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
 from mnhs_ompl.pathgeom import polyline_free, polyline_length, segment_free, tighten
 from mnhs_ompl.search import _corridor as K
 from mnhs_ompl.search.astar import grid_astar
-from mnhs_ompl.search._openlist import LEVELS, sl_to_array
+from mnhs_ompl.search._openlist import sl_to_array
+from mnhs_ompl.search.vertex_arrays import VertexArrays
 
 
 _MODES = {"distance": 0, "log": 1, "literal": 2}
@@ -46,23 +47,12 @@ _MODES = {"distance": 0, "log": 1, "literal": 2}
 CELL_BUDGET = 1 << 13
 
 
-class _RouteSpace:
+class _RouteSpace(VertexArrays):
     """Per-component arrays of the generation-1 search, kept with the ComponentMap between queries."""
 
     def __init__(self, n: int):
-        self.g = np.empty(n)
-        self.lg = np.empty(n)
-        self.key = np.empty(n)
-        self.parent = np.empty(n, np.int32)
+        super().__init__(n, 2)
         self.ppar = np.empty(n, np.int32)
-        self.state = np.zeros(n, np.uint8)
-        self.tie = np.empty(n, np.int64)
-        self.px = np.empty(n)
-        self.py = np.empty(n)
-        self.fwd = np.full((n + 1, LEVELS), -1, np.int32)
-        self.lvl = np.zeros(n + 1, np.int8)
-        self.rng = np.zeros(LEVELS + 1, np.int64)
-        self.ctr = np.zeros(2, np.int64)
         self.cmark = np.zeros(n, np.int32)
         self.cstamp = 0
         self.touched = np.empty(n, np.int32)
@@ -75,14 +65,6 @@ class _RouteSpace:
         self.hp = np.empty(0)
         self.toward = np.empty(0, np.int32)
         self.dnode = np.empty(0, np.int32)
-
-    def reset(self) -> None:
-        # only the list head and the states are read before being written (see route_search)
-        self.state[:] = 0
-        self.fwd[-1, :] = -1
-        self.lvl[-1] = 0
-        self.rng[0] = 0x9E3779B97F4A7C15 & 0x7FFFFFFFFFFFFFFF
-        self.ctr[:] = 0
 
 
 class _CellSpace:

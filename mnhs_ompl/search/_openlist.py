@@ -14,6 +14,8 @@ import numpy as np
 from numba import njit
 
 LEVELS = 24
+#: the xorshift state of a new list (any non-zero value; fixed, so searches are reproducible)
+RNG_SEED = 0x9E3779B97F4A7C15 & 0x7FFFFFFFFFFFFFFF
 
 
 def new_skiplist(cap: int):
@@ -30,7 +32,7 @@ def new_skiplist(cap: int):
     fwd[cap, :] = -1
     lvl = np.zeros(cap + 1, np.int8)
     rng = np.zeros(LEVELS + 1, np.int64)
-    rng[0] = 0x9E3779B97F4A7C15 & 0x7FFFFFFFFFFFFFFF
+    rng[0] = RNG_SEED
     return fwd, lvl, rng
 
 

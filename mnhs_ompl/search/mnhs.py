@@ -30,7 +30,8 @@ from mnhs_ompl.cells import CellMap
 from mnhs_ompl.cspace import CSpaceGrid, check_endpoints
 from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.search import _mnhs as K
-from mnhs_ompl.search._openlist import new_skiplist, sl_to_array
+from mnhs_ompl.search._openlist import sl_to_array
+from mnhs_ompl.search.vertex_arrays import VertexArrays
 
 MODES = {"distance": 0, "log": 1, "literal": 2}
 
@@ -69,7 +70,7 @@ class LeafPath:
     order: np.ndarray | None = None  # expansion step per cell id (0 = never), for figure 8
 
 
-class SearchState:
+class SearchState(VertexArrays):
     """Per-vertex search arrays sized to a CellMap's capacity (ids are leaf ids)."""
 
     def __init__(self, cmap: CellMap, start_uv, goal_uv, *, alpha: int = 1, mode: str = "distance",
@@ -89,20 +90,9 @@ class SearchState:
         self.sx, self.sy = float(start_uv[0]), float(start_uv[1])
         self.gx, self.gy = float(goal_uv[0]), float(goal_uv[1])
         cap = cmap.capacity
-        self.g = np.zeros(cap)
-        self.lg = np.zeros(cap)
-        self.key = np.zeros(cap)
-        # written when a vertex is first generated and read only along traced paths: left unfilled,
-        # so a 16 M-cell unit map costs no O(cells) pass here before the first expansion
-        self.parent = np.empty(cap, np.int32)
-        self.state = np.zeros(cap, np.uint8)
-        self.tie = np.zeros(cap, np.int64)
-        self.px = np.zeros(cap)
-        self.py = np.zeros(cap)
+        super().__init__(cap, 4)
         self.order = np.zeros(cap, np.int32)
         self.mark = np.zeros(cap, np.int64)
-        self.fwd, self.lvl, self.rng = new_skiplist(cap)
-        self.ctr = np.zeros(4, np.int64)
         self.nbuf = np.empty(2 * (max(cmap.w[: cmap.n].max(), 1) + max(cmap.h[: cmap.n].max(), 1)) + 8,
                              np.int32)
         self.sel = np.empty(self.alpha, np.int32)
