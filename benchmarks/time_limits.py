@@ -10,6 +10,7 @@ the fcl scene of the OMPL planners and HMNHS's component map, each cached per wo
 expansions; a stop that fires at once returns "timeout"); this is the wall-clock check.
 
     python benchmarks/time_limits.py [--side 4000] [--limits 0.001,0.1,1] [--planners astar,mnhs,...]
+        [--kind city|caves|maze|rooms|clutter] [--fresh-map]
 """
 from __future__ import annotations
 
@@ -24,13 +25,18 @@ from _common import load_note  # noqa: E402
 from maps import generate  # noqa: E402
 
 DEFAULT_PLANNERS = "astar,mnhs,hmnhs,rrtconnect,rrtstar,prm"
+#: the parameters of each kind (those of the tune set's largest maps of the kind)
+KIND_PARAMS = {"city": {}, "caves": {}, "maze": {"w": 8}, "rooms": {"k": 32}, "clutter": {"density": 0.25}}
 SLACK_S = 0.05
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--side", type=int, default=4000)
-    ap.add_argument("--kind", default="city")
+    ap.add_argument("--kind", default="city", help=f"a map kind of benchmarks/maps.py: {', '.join(KIND_PARAMS)}")
+    ap.add_argument("--fresh-map", action="store_true",
+                    help="no HMNHS component map built beforehand: each hmnhs run starts with an empty map "
+                         "cache, so the build is inside its time limit (the phase issue 15 asks to honour it too)")
     ap.add_argument("--limits", default="0.001,0.1,1")
     ap.add_argument("--planners", default=DEFAULT_PLANNERS)
     args = ap.parse_args(argv)
@@ -42,7 +48,9 @@ def main(argv: list[str] | None = None) -> int:
     from mnhs_ompl.worlds.gridworld import make_grid_world
     from mnhs_ompl.worlds.model import Pose, Robot
 
-    blocked = generate(args.kind, args.side, seed=15)
+    if args.kind not in KIND_PARAMS:
+        ap.error(f"--kind {args.kind!r}: one of {', '.join(KIND_PARAMS)}")
+    blocked = generate(args.kind, args.side, seed=15, **KIND_PARAMS[args.kind])
     t0 = time.perf_counter()
     # start and goal: the cells of the largest free component nearest two opposite corners
     lab, size = components(blocked)
@@ -62,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
         world_checker(world)  # the fcl scene of the OMPL planners: per-map work as well
     t_fcl = time.perf_counter() - t0
     t0 = time.perf_counter()
-    if "hmnhs" in args.planners.split(","):
+    if "hmnhs" in args.planners.split(",") and not args.fresh_map:
         from mnhs_ompl.cells.components import component_map
         from mnhs_ompl.hierarchy import HMNHSParams
 
@@ -70,7 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     t_cm = time.perf_counter() - t0
     warm_up()
     print(f"{world.name}: {args.side}x{args.side} cells, C-space grid and default endpoints in {t_cs:.2f} s "
-          f"(per map, before any planner), fcl scene in {t_fcl:.2f} s, HMNHS component map in {t_cm:.2f} s; {load_note()}")
+          f"(per map, before any planner), fcl scene in {t_fcl:.2f} s, HMNHS component map "
+          f"{'built inside each hmnhs run (--fresh-map)' if args.fresh_map else f'in {t_cm:.2f} s'}; {load_note()}")
     print("overshoot = wall time - limit; cpu = this process's CPU time (the machine is shared: a wall "
           "overshoot with a small CPU time is load); gap = the longest wall time between two calls of the "
           "grid planners' stop callback, or from the last call to the return")
@@ -79,6 +88,10 @@ def main(argv: list[str] | None = None) -> int:
     for planner in args.planners.split(","):
         for limit in (float(x) for x in args.limits.split(",")):
             calls: list[float] = []
+            if planner == "hmnhs" and args.fresh_map:
+                from mnhs_ompl.cells.components import clear_cache
+
+                clear_cache()
             t0 = time.perf_counter()
             c0 = time.process_time()
             with _recording(calls):

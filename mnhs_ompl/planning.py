@@ -120,7 +120,10 @@ def plan_grid(grid, start_uv, goal_uv, planner: str = "hmnhs", *, time_limit: fl
     p = grid_params(params, **settings)
     start = (float(start_uv[0]), float(start_uv[1]))
     goal = (float(goal_uv[0]), float(goal_uv[1]))
-    warm_up((key,))  # kernel loading/compiling happens before the time limit starts
+    if key == "hmnhs":  # kernel loading/compiling happens before the time limit starts
+        _warm_up_hmnhs(p)  # only the engine and settings this query runs (a cold cache compiles less)
+    else:
+        warm_up((key,))
     stop = _deadline(time_limit)
     t0 = time.perf_counter()
     name = {"hmnhs": f"hmnhs[{p.tag()}]", "mnhs": f"mnhs[a{p.alpha}]"}.get(key, key)

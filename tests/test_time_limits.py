@@ -278,3 +278,69 @@ def test_hmnhs_components_short_query_asks_stop():
     with pytest.raises(SearchStopped, match=f"after {STOP_EVERY} expansions"):
         hmnhs(CSpaceGrid(b), (145.5, 0.5), (155.5, 0.5), p, stop=stop)
     assert stop.calls == 2
+
+
+def _same_map(a, b) -> None:
+    for name in ("label", "size", "cx", "cy", "gray", "comp_chunk", "portals", "indptr", "nbr", "pid"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+def test_component_map_is_built_in_slices_under_stop(monkeypatch):
+    import mnhs_ompl.cells.components as components
+
+    monkeypatch.setattr(components, "BUILD_SLICE", 4096)
+    grid = CSpaceGrid(_maze())
+    stop = CountingStop()
+    cm = components.ComponentMap(grid, 16, stop=stop)
+    chunks, lines = 15 * 15, 14 + 14
+    per_chunks, per_lines = 4096 // 256, 4096 // 240
+    assert stop.calls == -(-chunks // per_chunks) + -(-lines // per_lines)
+    _same_map(cm, components.ComponentMap(grid, 16))
+    with pytest.raises(SearchStopped, match="component map"):
+        components.ComponentMap(grid, 16, stop=CountingStop(3))
+
+
+@pytest.mark.parametrize("fire_at", [1, 2, 9, 15, 16])
+def test_an_interrupted_component_map_is_resumed_not_cached_half_built(monkeypatch, fire_at):
+    """A stopped build never lands half-built in the per-grid cache; the next query goes on from where
+    it stopped (each slice is done once) and ends with the map an uninterrupted build makes."""
+    import mnhs_ompl.cells.components as components
+
+    monkeypatch.setattr(components, "BUILD_SLICE", 4096)
+    components.clear_cache()
+    grid = CSpaceGrid(_maze())
+    whole = CountingStop()
+    ref = components.ComponentMap(grid, 16, stop=whole)
+    first = CountingStop(fire_at)
+    with pytest.raises(SearchStopped):
+        components.component_map(grid, 16, stop=first)
+    assert first.calls == fire_at
+    assert 16 not in components._cache.get(grid, {})
+    rest = CountingStop()
+    cm = components.component_map(grid, 16, stop=rest)
+    assert rest.calls == whole.calls - fire_at + 1
+    _same_map(cm, ref)
+    assert components.component_map(grid, 16) is cm  # now cached
+    components.clear_cache()
+
+
+def test_hmnhs_stopped_while_building_its_map_resumes_it_next_query(monkeypatch):
+    import mnhs_ompl.cells.components as components
+    from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+
+    monkeypatch.setattr(components, "BUILD_SLICE", 4096)
+    components.clear_cache()
+    grid = CSpaceGrid(_maze())
+    p = HMNHSParams(engine="components")
+    with pytest.raises(SearchStopped, match=r"\(0 expansions\).*component map"):
+        hmnhs(grid, (0.5, 0.5), (239.5, 239.5), p, stop=CountingStop(4))  # call 1 is before the build
+    assert components._partial and p.chunk not in components._cache.get(grid, {})
+    res = hmnhs(grid, (0.5, 0.5), (239.5, 239.5), p)
+    ref = hmnhs(CSpaceGrid(_maze()), (0.5, 0.5), (239.5, 239.5), HMNHSParams(engine="components", keep_map=False))
+    assert res.certain and np.allclose(res.path_uv, ref.path_uv)
+    assert not components._partial
+    with pytest.raises(SearchStopped):
+        hmnhs(CSpaceGrid(_maze()), (0.5, 0.5), (239.5, 239.5), HMNHSParams(engine="components", keep_map=False),
+              stop=CountingStop(4))
+    assert not components._partial  # keep_map=False keeps nothing
+    components.clear_cache()

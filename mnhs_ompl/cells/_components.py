@@ -20,167 +20,157 @@ from numba import njit
 
 
 @njit(cache=True)
-def label_chunks(blocked, sat, c, label, stack):
-    """Label the free 4-connected components of every ``c x c`` chunk; return per-component records.
+def label_chunks(blocked, sat, c, label, stack, k0, k1, ncomp, size, sx, sy, chunk_of, area):
+    """Label the free 4-connected components of chunks ``k0 .. k1 - 1`` (row-major chunk index).
 
-    Components are numbered chunk by chunk (chunks row-major, cells row-major inside a chunk), so the
+    Resumable: the map is labelled in slices of chunks, ``stop()`` asked between them (issue 15).
+    Components are numbered chunk by chunk from ``ncomp`` (cells row-major inside a chunk), so the
     components of one chunk have consecutive ids. A chunk the summed-area table ``sat`` shows fully free
     is one component without a flood fill; a fully blocked one has none. ``stack`` needs c * c entries.
-    Returns (ncomp, size, sx, sy, chunk_of, area): cell count, sums of cell-centre coordinates, chunk
-    index and chunk area (unit cells) per component.
+    Per component: ``size`` cell count, ``sx``/``sy`` sums of cell-centre coordinates, ``chunk_of``
+    chunk index, ``area`` chunk area (unit cells). Stops before a chunk when fewer than c * c entries of
+    those arrays are left (the caller grows them and calls again). Returns (next chunk, ncomp).
     """
     ny, nx = blocked.shape
     mx = (nx + c - 1) // c
-    cap = 1024
-    size = np.empty(cap, np.int64)
-    sx = np.empty(cap)
-    sy = np.empty(cap)
-    chunk_of = np.empty(cap, np.int32)
-    area = np.empty(cap, np.int64)
-    ncomp = 0
-    for cy0 in range(0, ny, c):
+    cap = size.shape[0]
+    for ck in range(k0, k1):
+        if ncomp + c * c > cap:
+            return ck, ncomp
+        cy0 = (ck // mx) * c
+        cx0 = (ck % mx) * c
         cy1 = min(cy0 + c, ny)
-        for cx0 in range(0, nx, c):
-            cx1 = min(cx0 + c, nx)
-            ck = (cy0 // c) * mx + cx0 // c
-            nb = sat[cy1, cx1] - sat[cy0, cx1] - sat[cy1, cx0] + sat[cy0, cx0]
-            ar = (cx1 - cx0) * (cy1 - cy0)
-            if nb == ar:
-                for y in range(cy0, cy1):
-                    label[y * nx + cx0:y * nx + cx1] = -1
-                continue
-            if ncomp + c * c >= cap:
-                cap = max(2 * cap, ncomp + c * c + 1)
-                size2 = np.empty(cap, np.int64)
-                sx2 = np.empty(cap)
-                sy2 = np.empty(cap)
-                ch2 = np.empty(cap, np.int32)
-                ar2 = np.empty(cap, np.int64)
-                size2[:ncomp] = size[:ncomp]
-                sx2[:ncomp] = sx[:ncomp]
-                sy2[:ncomp] = sy[:ncomp]
-                ch2[:ncomp] = chunk_of[:ncomp]
-                ar2[:ncomp] = area[:ncomp]
-                size, sx, sy, chunk_of, area = size2, sx2, sy2, ch2, ar2
-            if nb == 0:
-                for y in range(cy0, cy1):
-                    label[y * nx + cx0:y * nx + cx1] = ncomp
-                size[ncomp] = ar
-                sx[ncomp] = ar * 0.5 * (cx0 + cx1)
-                sy[ncomp] = ar * 0.5 * (cy0 + cy1)
+        cx1 = min(cx0 + c, nx)
+        nb = sat[cy1, cx1] - sat[cy0, cx1] - sat[cy1, cx0] + sat[cy0, cx0]
+        ar = (cx1 - cx0) * (cy1 - cy0)
+        if nb == ar:
+            for y in range(cy0, cy1):
+                label[y * nx + cx0:y * nx + cx1] = -1
+            continue
+        if nb == 0:
+            for y in range(cy0, cy1):
+                label[y * nx + cx0:y * nx + cx1] = ncomp
+            size[ncomp] = ar
+            sx[ncomp] = ar * 0.5 * (cx0 + cx1)
+            sy[ncomp] = ar * 0.5 * (cy0 + cy1)
+            chunk_of[ncomp] = ck
+            area[ncomp] = ar
+            ncomp += 1
+            continue
+        for y in range(cy0, cy1):
+            for x in range(cx0, cx1):
+                label[y * nx + x] = -1 if blocked[y, x] else -2  # -2: free, not yet labelled
+        for y in range(cy0, cy1):
+            for x in range(cx0, cx1):
+                i = y * nx + x
+                if label[i] != -2:
+                    continue
+                label[i] = ncomp
+                top = 0
+                stack[top] = i
+                top += 1
+                cnt = 0
+                ax = 0.0
+                ay = 0.0
+                while top > 0:
+                    top -= 1
+                    j = stack[top]
+                    jy = j // nx
+                    jx = j - jy * nx
+                    cnt += 1
+                    ax += jx + 0.5
+                    ay += jy + 0.5
+                    if jx > cx0 and label[j - 1] == -2:
+                        label[j - 1] = ncomp
+                        stack[top] = j - 1
+                        top += 1
+                    if jx + 1 < cx1 and label[j + 1] == -2:
+                        label[j + 1] = ncomp
+                        stack[top] = j + 1
+                        top += 1
+                    if jy > cy0 and label[j - nx] == -2:
+                        label[j - nx] = ncomp
+                        stack[top] = j - nx
+                        top += 1
+                    if jy + 1 < cy1 and label[j + nx] == -2:
+                        label[j + nx] = ncomp
+                        stack[top] = j + nx
+                        top += 1
+                size[ncomp] = cnt
+                sx[ncomp] = ax
+                sy[ncomp] = ay
                 chunk_of[ncomp] = ck
                 area[ncomp] = ar
                 ncomp += 1
-                continue
-            for y in range(cy0, cy1):
-                for x in range(cx0, cx1):
-                    label[y * nx + x] = -1 if blocked[y, x] else -2  # -2: free, not yet labelled
-            for y in range(cy0, cy1):
-                for x in range(cx0, cx1):
-                    i = y * nx + x
-                    if label[i] != -2:
-                        continue
-                    label[i] = ncomp
-                    top = 0
-                    stack[top] = i
-                    top += 1
-                    cnt = 0
-                    ax = 0.0
-                    ay = 0.0
-                    while top > 0:
-                        top -= 1
-                        j = stack[top]
-                        jy = j // nx
-                        jx = j - jy * nx
-                        cnt += 1
-                        ax += jx + 0.5
-                        ay += jy + 0.5
-                        if jx > cx0 and label[j - 1] == -2:
-                            label[j - 1] = ncomp
-                            stack[top] = j - 1
-                            top += 1
-                        if jx + 1 < cx1 and label[j + 1] == -2:
-                            label[j + 1] = ncomp
-                            stack[top] = j + 1
-                            top += 1
-                        if jy > cy0 and label[j - nx] == -2:
-                            label[j - nx] = ncomp
-                            stack[top] = j - nx
-                            top += 1
-                        if jy + 1 < cy1 and label[j + nx] == -2:
-                            label[j + nx] = ncomp
-                            stack[top] = j + nx
-                            top += 1
-                    size[ncomp] = cnt
-                    sx[ncomp] = ax
-                    sy[ncomp] = ay
-                    chunk_of[ncomp] = ck
-                    area[ncomp] = ar
-                    ncomp += 1
-    return ncomp, size[:ncomp].copy(), sx[:ncomp].copy(), sy[:ncomp].copy(), chunk_of[:ncomp].copy(), \
-        area[:ncomp].copy()
+    return k1, ncomp
 
 
 @njit(cache=True)
-def border_portals(label, nx, ny, c, out):
-    """Portals across every chunk border: rows (a, b, x0, y0, x1, y1) of ``out``; returns their count.
+def border_portals(label, nx, ny, c, out, k, l0, l1):
+    """Portals across chunk border lines ``l0 .. l1 - 1``: rows (a, b, x0, y0, x1, y1) of ``out`` from
+    row ``k``; returns the new row count.
 
+    Lines 0 .. (nx - 1) // c - 1 are the vertical borders (x = c, 2c, ...), the next (ny - 1) // c the
+    horizontal ones (y = c, 2c, ...): resumable line by line like ``label_chunks``.
     (x0, y0)-(x1, y1) is the shared boundary segment in grid units (a vertical border at x = x0 = x1,
     a horizontal one at y = y0 = y1). ``out`` needs one row per border cell pair.
     """
-    k = 0
-    # vertical borders between columns x - 1 and x
-    for x in range(c, nx, c):
-        pa = -1
-        pb = -1
-        start = 0
-        for y in range(ny + 1):
-            a = -1
-            b = -1
-            if y < ny:
-                a = label[y * nx + x - 1]
-                b = label[y * nx + x]
-                if a < 0 or b < 0:
-                    a = -1
-                    b = -1
-            if a != pa or b != pb:
-                if pa >= 0:
-                    out[k, 0] = pa
-                    out[k, 1] = pb
-                    out[k, 2] = x
-                    out[k, 3] = start
-                    out[k, 4] = x
-                    out[k, 5] = y
-                    k += 1
-                pa = a
-                pb = b
-                start = y
-    # horizontal borders between rows y - 1 and y
-    for y in range(c, ny, c):
-        pa = -1
-        pb = -1
-        start = 0
-        for x in range(nx + 1):
-            a = -1
-            b = -1
-            if x < nx:
-                a = label[(y - 1) * nx + x]
-                b = label[y * nx + x]
-                if a < 0 or b < 0:
-                    a = -1
-                    b = -1
-            if a != pa or b != pb:
-                if pa >= 0:
-                    out[k, 0] = pa
-                    out[k, 1] = pb
-                    out[k, 2] = start
-                    out[k, 3] = y
-                    out[k, 4] = x
-                    out[k, 5] = y
-                    k += 1
-                pa = a
-                pb = b
-                start = x
+    nvert = (nx - 1) // c
+    for line in range(l0, l1):
+        if line < nvert:
+            # vertical border between columns x - 1 and x
+            x = (line + 1) * c
+            pa = -1
+            pb = -1
+            start = 0
+            for y in range(ny + 1):
+                a = -1
+                b = -1
+                if y < ny:
+                    a = label[y * nx + x - 1]
+                    b = label[y * nx + x]
+                    if a < 0 or b < 0:
+                        a = -1
+                        b = -1
+                if a != pa or b != pb:
+                    if pa >= 0:
+                        out[k, 0] = pa
+                        out[k, 1] = pb
+                        out[k, 2] = x
+                        out[k, 3] = start
+                        out[k, 4] = x
+                        out[k, 5] = y
+                        k += 1
+                    pa = a
+                    pb = b
+                    start = y
+        else:
+            # horizontal border between rows y - 1 and y
+            y = (line - nvert + 1) * c
+            pa = -1
+            pb = -1
+            start = 0
+            for x in range(nx + 1):
+                a = -1
+                b = -1
+                if x < nx:
+                    a = label[(y - 1) * nx + x]
+                    b = label[y * nx + x]
+                    if a < 0 or b < 0:
+                        a = -1
+                        b = -1
+                if a != pa or b != pb:
+                    if pa >= 0:
+                        out[k, 0] = pa
+                        out[k, 1] = pb
+                        out[k, 2] = start
+                        out[k, 3] = y
+                        out[k, 4] = x
+                        out[k, 5] = y
+                        k += 1
+                    pa = a
+                    pb = b
+                    start = x
     return k
 
 

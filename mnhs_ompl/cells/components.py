@@ -20,38 +20,107 @@ from __future__ import annotations
 import math
 import threading
 import weakref
+from typing import Callable
 
 import numpy as np
 
 from mnhs_ompl.cells import _components as K
 from mnhs_ompl.cspace import CSpaceGrid
+from mnhs_ompl.errors import SearchStopped
+
+
+#: unit cells labelled (or border cells scanned) between two calls of stop() (a few milliseconds)
+BUILD_SLICE = 1 << 16
+
+
+class _Build:
+    """A ComponentMap under construction: labelling, then borders, in slices of about ``BUILD_SLICE``
+    cells with ``stop()`` asked between them; an interrupted build goes on where it stopped."""
+
+    def __init__(self, grid: CSpaceGrid, chunk: int):
+        self.grid = grid
+        self.chunk = chunk
+        ny, nx = grid.blocked.shape
+        self.nx, self.ny = nx, ny
+        self.mx = -(-nx // chunk)
+        self.nchunks = self.mx * -(-ny // chunk)
+        self.label = np.empty(nx * ny, np.int32)
+        self.stack = np.empty(chunk * chunk, np.int64)
+        cap = max(1024, 2 * chunk * chunk)
+        self.size = np.empty(cap, np.int64)
+        self.sx = np.empty(cap)
+        self.sy = np.empty(cap)
+        self.chunk_of = np.empty(cap, np.int32)
+        self.area = np.empty(cap, np.int64)
+        self.ncomp = 0
+        self.next_chunk = 0
+        self.nlines = (nx - 1) // chunk + (ny - 1) // chunk
+        nb = ((nx - 1) // chunk) * ny + ((ny - 1) // chunk) * nx
+        self.out = np.empty((max(nb, 1), 6), np.int32)
+        self.npor = 0
+        self.next_line = 0
+
+    @property
+    def done(self) -> bool:
+        return self.next_line >= self.nlines and self.next_chunk >= self.nchunks
+
+    @property
+    def progress(self) -> float:
+        return (self.next_chunk + self.next_line) / max(1, self.nchunks + self.nlines)
+
+    def run(self, stop: Callable[[], bool] | None) -> None:
+        """Build on until done; ``SearchStopped`` (the work so far kept) when ``stop()`` says so."""
+        c = self.chunk
+        per = max(1, BUILD_SLICE // (c * c))
+        while self.next_chunk < self.nchunks:
+            if stop is not None and stop():
+                raise SearchStopped(f"stopped while labelling the component map ({self.progress:.0%} built)")
+            k1 = self.nchunks if stop is None else min(self.nchunks, self.next_chunk + per)
+            self.next_chunk, self.ncomp = K.label_chunks(self.grid.blocked, self.grid.sat, c, self.label, self.stack,
+                                                         self.next_chunk, k1, self.ncomp, self.size, self.sx, self.sy,
+                                                         self.chunk_of, self.area)
+            if self.next_chunk < k1:  # the per-component arrays are full: grow them and go on
+                for name in ("size", "sx", "sy", "chunk_of", "area"):
+                    old = getattr(self, name)
+                    new = np.empty(2 * old.shape[0] + c * c, old.dtype)
+                    new[:self.ncomp] = old[:self.ncomp]
+                    setattr(self, name, new)
+        per = max(1, BUILD_SLICE // max(self.nx, self.ny))
+        while self.next_line < self.nlines:
+            if stop is not None and stop():
+                raise SearchStopped(f"stopped while joining the component map ({self.progress:.0%} built)")
+            l1 = self.nlines if stop is None else min(self.nlines, self.next_line + per)
+            self.npor = int(K.border_portals(self.label, self.nx, self.ny, c, self.out, self.npor, self.next_line, l1))
+            self.next_line = l1
 
 
 class ComponentMap:
-    """The component graph of ``grid`` at chunk size ``chunk`` (flat arrays, CSR adjacency)."""
+    """The component graph of ``grid`` at chunk size ``chunk`` (flat arrays, CSR adjacency).
 
-    def __init__(self, grid: CSpaceGrid, chunk: int = 16):
+    ``stop`` is asked every ``BUILD_SLICE`` cells of the build (``SearchStopped`` when it says so).
+    """
+
+    def __init__(self, grid: CSpaceGrid, chunk: int = 16, *, stop: Callable[[], bool] | None = None,
+                 _build: _Build | None = None):
         chunk = int(chunk)
         if chunk < 1:
             raise ValueError(f"chunk size must be >= 1, got {chunk}")
+        b = _build if _build is not None else _Build(grid, chunk)
+        b.run(stop)
         self.grid = grid
         self.chunk = chunk
-        blocked = grid.blocked
-        ny, nx = blocked.shape
-        self.nx, self.ny = nx, ny
-        self.label = np.empty(nx * ny, np.int32)
-        stack = np.empty(chunk * chunk, np.int64)
-        n, self.size, sx, sy, self.comp_chunk, area = K.label_chunks(blocked, grid.sat, chunk, self.label, stack)
-        self.n = n = int(n)
-        self.mx = -(-nx // chunk)
-        self.cx = sx / self.size
-        self.cy = sy / self.size
+        self.nx, self.ny = b.nx, b.ny
+        self.label = b.label
+        n = self.n = int(b.ncomp)
+        self.size = b.size[:n].copy()
+        self.comp_chunk = b.chunk_of[:n].copy()
+        self.mx = b.mx
+        self.cx = b.sx[:n] / self.size
+        self.cy = b.sy[:n] / self.size
         # grayness per component (eq. 3 over the component): its unit cells over the chunk's
-        self.gray = self.size / area.astype(np.float64)
-        nb = ((nx - 1) // chunk) * ny + ((ny - 1) // chunk) * nx
-        out = np.empty((max(nb, 1), 6), np.int32)
-        npor = int(K.border_portals(self.label, nx, ny, chunk, out))
-        self.portals = out[:npor].copy()
+        self.gray = self.size / b.area[:n].astype(np.float64)
+        npor = b.npor
+        self.portals = b.out[:npor].copy()
         self.npor = npor
         p = self.portals
         self.pmx = 0.5 * (p[:, 2] + p[:, 4]).astype(np.float64)
@@ -90,21 +159,37 @@ CACHE_BYTES = 256 * 2**20
 _cache: "weakref.WeakKeyDictionary[CSpaceGrid, dict[int, ComponentMap]]" = weakref.WeakKeyDictionary()
 _order: list[tuple[weakref.ref, int, int]] = []
 _lock = threading.Lock()
+#: interrupted builds, by (id(grid), chunk); each holds its grid, so an id is not reused while kept
+PARTIAL_KEEP = 2
+_partial: "dict[tuple[int, int], _Build]" = {}
 
 
-def component_map(grid: CSpaceGrid, chunk: int, *, cache: bool = True) -> ComponentMap:
+def component_map(grid: CSpaceGrid, chunk: int, *, cache: bool = True,
+                  stop: Callable[[], bool] | None = None) -> ComponentMap:
     """The ComponentMap of ``grid`` at ``chunk``, from the cache when it was built before.
 
     The cache holds maps up to ``CACHE_BYTES`` in total (oldest dropped first) and forgets a grid when
     the grid is garbage-collected. ``grid.blocked`` must not change after a map of it was built.
+    ``stop`` is asked during the build (``SearchStopped``); with ``cache`` an interrupted build is kept
+    apart from the finished maps (the last ``PARTIAL_KEEP`` of them) and the next call resumes it.
     """
     if not cache:
-        return ComponentMap(grid, chunk)
+        return ComponentMap(grid, chunk, stop=stop)
     with _lock:
         per = _cache.get(grid)
         if per is not None and chunk in per:
             return per[chunk]
-    cm = ComponentMap(grid, chunk)
+        build = _partial.pop((id(grid), chunk), None)
+    if build is None or build.grid is not grid:
+        build = _Build(grid, int(chunk)) if int(chunk) >= 1 else None
+    try:
+        cm = ComponentMap(grid, chunk, stop=stop, _build=build)
+    except SearchStopped:
+        with _lock:
+            while len(_partial) >= PARTIAL_KEEP:
+                _partial.pop(next(iter(_partial)))
+            _partial[(id(grid), chunk)] = build
+        raise
     with _lock:
         _cache.setdefault(grid, {})[chunk] = cm
         _order.append((weakref.ref(grid), chunk, cm.nbytes))
@@ -122,5 +207,6 @@ def clear_cache() -> None:
     with _lock:
         _cache.clear()
         _order.clear()
+        _partial.clear()
 
 

@@ -143,7 +143,11 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         return _flat(grid, start, goal, (sx, sy), (gx, gy), p, stop, on_generation, t0, fmax)
     if stop is not None and stop():  # the component map is O(cells) to build on a map's first query
         raise SearchStopped("stopped before the first path (0 expansions)")
-    cm = component_map(grid, p.chunk, cache=p.keep_map)
+    try:
+        # built in slices under stop(); with keep_map an interrupted build is resumed by the next query
+        cm = component_map(grid, p.chunk, cache=p.keep_map, stop=stop)
+    except SearchStopped as e:
+        raise SearchStopped(f"stopped before the first path (0 expansions): {e}") from None
     nx = grid.nx
     ncells = grid.nx * grid.ny
     s_cell = sy * nx + sx

@@ -57,7 +57,7 @@ Deviations of the components engine (each a setting; ``engine="leaves"`` turns t
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -461,24 +461,45 @@ def _fmax(grid: CSpaceGrid, start, goal, p: HMNHSParams) -> float:
     return fitness_bound(grid)
 
 
-_warm = {"done": False}
+_warmed: set[str] = set()
 
 
-def warm_up() -> None:
-    """Load (or, on a cold cache, compile) every numba kernel the planner uses, once per process.
+def _warm_grid() -> CSpaceGrid:
+    """64 x 64 cells, three walls with their gaps at alternate ends: a winding query that runs both
+    generations of the components engine (longer than ``flat_below``, no straight segment)."""
+    b = np.zeros((64, 64), bool)
+    for i, x in enumerate((16, 32, 48)):
+        if i % 2 == 0:
+            b[:56, x] = True
+        else:
+            b[8:, x] = True
+    return CSpaceGrid(b)
 
-    Front ends call it before they start a time limit: compiling is not planning (a cold cache costs
-    several seconds once after installation; a warm one a few hundred milliseconds per process).
+
+def warm_up(params: HMNHSParams | None = None) -> None:
+    """Load (or, on a cold cache, compile) the numba kernels HMNHS runs with ``params``, once per process.
+
+    ``params`` None: the three engines' defaults (components, leaves, the paper-literal setting). Front
+    ends call it before they start a time limit: compiling is not planning (a cold cache costs several
+    seconds once after installation; a warm one a few hundred milliseconds per process). Every phase
+    is run on a small map with a stop callback, as a timed query runs it: a kernel loaded inside the time
+    limit costs tens of milliseconds even from a warm cache (issue 15), a compiled one seconds.
     """
-    if _warm["done"]:
-        return
-    b = np.zeros((24, 24), bool)
-    b[4:20, 11:13] = True
-    grid = CSpaceGrid(b)
-    for p in (HMNHSParams(chunk=6, alpha=2, beta=3), HMNHSParams.leaves(chunk=6, alpha=2, beta=3),
-              HMNHSParams.paper_literal(chunk=6, alpha=2, beta=3)):
-        hmnhs(grid, (1.5, 1.5), (22.5, 22.5), p)
-    _warm["done"] = True
+    todo = [params] if params is not None else [HMNHSParams(alpha=2, beta=3), HMNHSParams.leaves(alpha=2, beta=3),
+                                                 HMNHSParams.paper_literal(alpha=2, beta=3)]
+    for p in todo:
+        q = replace(p, chunk=6)
+        key = repr(q)
+        if key in _warmed:
+            continue
+        grid = _warm_grid()
+        for s, g in (((1.5, 1.5), (62.5, 62.5)), ((14.5, 60.5), (17.5, 60.5)), ((1.5, 60.5), (9.5, 62.5))):
+            # winding (both generations), short across a wall (the flat A*), straight (the direct segment)
+            try:
+                hmnhs(grid, s, g, q, stop=lambda: False)
+            except NoPathError:  # the paper-literal setting may miss; only the kernels matter here
+                pass
+        _warmed.add(key)
 
 
 __all__ = ["HMNHSParams", "PlanResult", "hmnhs", "warm_up"]
