@@ -117,60 +117,43 @@ def border_portals(label, nx, ny, c, out, k, l0, l1):
     """
     nvert = (nx - 1) // c
     for line in range(l0, l1):
-        if line < nvert:
-            # vertical border between columns x - 1 and x
+        if line < nvert:  # vertical border between columns x - 1 and x
             x = (line + 1) * c
-            pa = -1
-            pb = -1
-            start = 0
-            for y in range(ny + 1):
-                a = -1
-                b = -1
-                if y < ny:
-                    a = label[y * nx + x - 1]
-                    b = label[y * nx + x]
-                    if a < 0 or b < 0:
-                        a = -1
-                        b = -1
-                if a != pa or b != pb:
-                    if pa >= 0:
-                        out[k, 0] = pa
-                        out[k, 1] = pb
-                        out[k, 2] = x
-                        out[k, 3] = start
-                        out[k, 4] = x
-                        out[k, 5] = y
-                        k += 1
-                    pa = a
-                    pb = b
-                    start = y
-        else:
-            # horizontal border between rows y - 1 and y
+            k = _border_line(label, x - 1, nx, 1, ny, x, True, out, k)
+        else:  # horizontal border between rows y - 1 and y
             y = (line - nvert + 1) * c
-            pa = -1
-            pb = -1
-            start = 0
-            for x in range(nx + 1):
+            k = _border_line(label, (y - 1) * nx, 1, nx, nx, y, False, out, k)
+    return k
+
+
+@njit(cache=True)
+def _border_line(label, first, stride, across, count, at, vertical, out, k):
+    """The portals of one border line: cell pairs (first + i * stride, + across) for i < count, the
+    border at x = ``at`` (vertical) or y = ``at``; rows from ``k`` of ``out``, returns the new count."""
+    pa = -1
+    pb = -1
+    start = 0
+    for i in range(count + 1):
+        a = -1
+        b = -1
+        if i < count:
+            j = first + i * stride
+            a = label[j]
+            b = label[j + across]
+            if a < 0 or b < 0:
                 a = -1
                 b = -1
-                if x < nx:
-                    a = label[(y - 1) * nx + x]
-                    b = label[y * nx + x]
-                    if a < 0 or b < 0:
-                        a = -1
-                        b = -1
-                if a != pa or b != pb:
-                    if pa >= 0:
-                        out[k, 0] = pa
-                        out[k, 1] = pb
-                        out[k, 2] = start
-                        out[k, 3] = y
-                        out[k, 4] = x
-                        out[k, 5] = y
-                        k += 1
-                    pa = a
-                    pb = b
-                    start = x
+        if a != pa or b != pb:
+            if pa >= 0:
+                out[k, 0], out[k, 1] = pa, pb
+                if vertical:  # segment (x0, y0)-(x1, y1) on the border
+                    out[k, 2], out[k, 3], out[k, 4], out[k, 5] = at, start, at, i
+                else:
+                    out[k, 2], out[k, 3], out[k, 4], out[k, 5] = start, at, i, at
+                k += 1
+            pa = a
+            pb = b
+            start = i
     return k
 
 
