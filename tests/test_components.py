@@ -115,7 +115,7 @@ def test_engine_is_resolution_complete_and_never_shorter_than_possible(kind):
                                                                   corridor_weight=1.0, flat_below=0),
                   HMNHSParams(chunk=5, flat_below=0, corridor_heuristic="route"),
                   HMNHSParams(chunk=5, flat_below=0, corridor_heuristic="portals"),
-                  HMNHSParams(chunk=5, flat_below=0, goal_neuron="best"), HMNHSParams()):
+                  HMNHSParams(chunk=5, flat_below=0, goal_neuron="any", route_fitness=None), HMNHSParams()):
             if ref is None:
                 with pytest.raises(NoPathError):
                     hmnhs(grid, s, g, p)
@@ -134,6 +134,47 @@ def test_engine_is_resolution_complete_and_never_shorter_than_possible(kind):
                 assert r.length <= unit + 1e-9
             n_path += 1
     assert n_path > 0
+
+
+def _rooms(rng, side: int, k: int) -> np.ndarray:
+    """Rooms of side k between 1-cell walls; each wall between two rooms has a 1-cell door with p = 0.6."""
+    b = np.zeros((side, side), bool)
+    per = k + 1
+    b[per - 1::per, :] = True
+    b[:, per - 1::per] = True
+    n = -(-side // per)
+    for i in range(n):
+        for j in range(n):
+            if (i + 1) * per - 1 < side and rng.random() < 0.6:
+                b[(i + 1) * per - 1, int(rng.integers(j * per, min(j * per + k, side)))] = False
+            if (j + 1) * per - 1 < side and rng.random() < 0.6:
+                b[int(rng.integers(i * per, min(i * per + k, side))), (j + 1) * per - 1] = False
+    return b
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_rooms_route_is_no_detour(seed):
+    """Worst length <= 1.05 x the 8-connected optimum on rooms maps where the paper's step 6 (any neuron
+    holding the goal ends the search) with eq. 5's grayness made the coarse route a 1.13-1.26 x detour."""
+    rng = np.random.default_rng(seed)
+    b = _rooms(rng, 400, 32)
+    grid = CSpaceGrid(b)
+    free = np.argwhere(~b)
+    worst, n = 0.0, 0
+    for _ in range(10):
+        i, j = rng.choice(len(free), 2, replace=False)
+        s, g = (int(free[i][1]), int(free[i][0])), (int(free[j][1]), int(free[j][0]))
+        try:
+            a = grid_astar(b, s, g)
+        except NoPathError:
+            with pytest.raises(NoPathError):
+                hmnhs(grid, (s[0] + 0.5, s[1] + 0.5), (g[0] + 0.5, g[1] + 0.5))
+            continue
+        r = hmnhs(grid, (s[0] + 0.5, s[1] + 0.5), (g[0] + 0.5, g[1] + 0.5))
+        assert r.certain and polyline_free(b, r.path_uv)
+        worst = max(worst, r.length / a.length)
+        n += 1
+    assert n >= 3 and worst <= 1.05
 
 
 def test_corridor_optimum_on_a_maze_equals_astar():

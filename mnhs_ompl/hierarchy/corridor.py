@@ -5,9 +5,11 @@ again; on gray-heavy maps (mazes, clutter, game maps) the coarse graph claims cr
 not have, so generation after generation is refuted (issue 11). This engine keeps the scheme and makes
 the coarse graph honest:
 
-- *Generation 1* runs MNHS (alpha neurons, eq. 4-5 with the grayness of each component) over the
-  ``ComponentMap``: one vertex per free 4-connected component of a chunk, adjacent only through real
-  crossings. Its path is never refuted: every component is connected and every portal is a crossing.
+- *Generation 1* runs MNHS (alpha neurons) over the ``ComponentMap``: one vertex per free 4-connected
+  component of a chunk, adjacent only through real crossings. Its path is never refuted: every
+  component is connected and every portal is a crossing, so it ranks by distance (``route_fitness``;
+  eq. 4-5 with each component's grayness on request) and ends when neuron 1 holds the goal
+  (``goal_neuron``).
 - *Transfer* (3.4): beta open vertices spread from best to worst key are picked and their paths traced;
   the components on them, the found path's components (and with ``corridor_ring`` their neighbours)
   form the *reduced graph set*.
@@ -156,10 +158,10 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     tc = int(cm.label[t_cell])
     rs, cs = _take(cm, ncells)
     try:
-        # -- generation 1: MNHS over the component graph (eq. 4-5 with per-component grayness) -------
+        # -- generation 1: MNHS over the component graph (route_fitness: distance or eq. 4-5) --------
         tg = time.perf_counter()
         rs.reset()
-        mode = _MODES[p.fitness]
+        mode = _MODES[p.route_fitness or p.fitness]
         invk = 1.0 / p.scale
         K.route_init(sc, cm.gray[sc], start[0], start[1], goal[0], goal[1], mode, invk, fmax, rs.g, rs.lg,
                      rs.key, rs.parent, rs.ppar, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl, rs.rng, rs.ctr)

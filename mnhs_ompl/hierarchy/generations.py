@@ -46,6 +46,11 @@ Deviations of the components engine (each a setting; ``engine="leaves"`` turns t
   leaf engine's ``refine_depth=None`` taken to the end), since no refinement can refute their path.
 - *The reduced graph set is widened* by the neighbours of its components (``corridor_ring``), so the
   unit search can leave a coarse route that centroid distances chose badly (clutter).
+- *Generation 1 ranks by distance* (``route_fitness="distance"``): a component path always has a unit path
+  inside its components, so eq. 5's grayness product is no collision risk there, only a pull towards
+  big components that made the coarse route a detour (``route_fitness=None`` restores eq. 4-5).
+- *Only neuron 1 ends generation 1* (``goal_neuron="best"``): the paper's step 6 stops when any neuron
+  holds the goal, so a worse band's detour could become the route (tune rooms1024: 2.05 x the optimum).
 - *Weighted heuristics*: generation 1's MNHS uses ``route_weight`` x h, the unit-resolution local A*
   ``corridor_weight`` x octile (``corridor_heuristic="route"``/``"portals"``: guided by the generation-1
   route) and does not re-open closed cells; any-angle shortening follows.
@@ -135,10 +140,18 @@ class HMNHSParams:
     #: components engine: factor on the route estimate of ``corridor_heuristic="route"``
     route_guide: float = 1.0
     #: components engine: which MNHS neuron may end generation 1 by holding the goal: "any" (the paper's
-    #: step 6) or "best" (only neuron 1, the best key: a goal reached in a worse band waits, so the
-    #: coarse route is not a detour the corridor cannot undo: worst length on the generated rooms1024
-    #: map 2.05 -> 1.05 x the optimum, but bundled scatter 0.14 -> 0.51 x A*, so not the default)
-    goal_neuron: str = "any"
+    #: step 6) or "best" (only neuron 1, the best key: a goal reached in a worse band waits while the
+    #: other neurons go on expanding their bands, so the coarse route is not a detour the corridor cannot
+    #: undo; with ``route_fitness="distance"`` it costs few expansions: tune caves1024 worst length
+    #: 1.19 -> 1.05 x the optimum)
+    goal_neuron: str = "best"
+    #: components engine: the key of generation 1's MNHS over components: "distance" (g + route_weight
+    #: x h along portal midpoints and centroids) or None (``fitness``: eq. 4-5 with each component's
+    #: grayness). Every component path has a unit path inside its components, so the grayness product
+    #: is no collision risk there, only a pull towards big components: it made the coarse route a
+    #: detour the corridor could not undo (tune rooms1024 worst 2.05 x the optimum, clutter1024 1.06)
+    #: and cost 1.5-9 x the unit expansions on the tune rooms, clutter, city maps and bundled single
+    route_fitness: str | None = "distance"
     #: components engine: weight of the heuristic in the generation-1 MNHS over components (1: the paper)
     route_weight: float = 1.5
     #: components engine: keep the labelled component map of a grid for later queries (bounded cache,
@@ -180,6 +193,8 @@ class HMNHSParams:
             raise ValueError(f"corridor_ring must be >= 0, got {self.corridor_ring}")
         if self.goal_neuron not in ("any", "best"):
             raise ValueError(f"goal_neuron must be any or best, got {self.goal_neuron!r}")
+        if self.route_fitness not in (None, "log", "literal", "distance"):
+            raise ValueError(f"route_fitness must be None, log, literal or distance, got {self.route_fitness!r}")
         if self.corridor_heuristic not in ("auto", "octile", "route", "portals"):
             raise ValueError(f"corridor_heuristic must be auto, octile, route or portals, got "
                              f"{self.corridor_heuristic!r}")
@@ -229,7 +244,8 @@ class HMNHSParams:
                                 ("route_weight", "rw"), ("keep_map", "keep"),
                                 ("direct_check", "direct"), ("route_guide", "guide"),
                                 ("tighten_max_vertices", "tighten"), ("flat_below", "flat"),
-                                ("winding_above", "winding"), ("goal_neuron", "goal")):
+                                ("winding_above", "winding"), ("goal_neuron", "goal"),
+                                ("route_fitness", "rf")):
                 if getattr(self, name) != getattr(d, name):
                     t += f",{short}={getattr(self, name)}"
         if self.fitness != "log":
