@@ -31,6 +31,8 @@ from ompl_helpers import (
     user_setup,
 )
 
+from mnhs_ompl.cells.components import ComponentMap
+from mnhs_ompl.hierarchy import HMNHSParams
 from mnhs_ompl.ompl_bridge import HMNHS
 from mnhs_ompl.ompl_bridge.lazygrid import LazyValidityGrid
 
@@ -41,10 +43,10 @@ SLACK = 0.05
 CHECKERS = [PyBoxChecker, FclBoxChecker]
 
 
-def _hmnhs(bounds, boxes, start, goal, checker=PyBoxChecker, delay=0.0, **kw):
+def _hmnhs(bounds, boxes, start, goal, checker=PyBoxChecker, delay=0.0, params=None, **kw):
     chk = checker(boxes, 0.25, bounds, delay=delay)
     ss, state = user_setup(bounds, chk, start, goal, **kw)
-    planner = HMNHS(ss.getSpaceInformation())
+    planner = HMNHS(ss.getSpaceInformation(), params=params)
     ss.setPlanner(planner)
     return ss, planner, chk, state
 
@@ -327,12 +329,24 @@ def test_a_user_script_exits_quietly_like_rrtstar():
 # -- row 12: planner data --------------------------------------------------------------------------------------------
 
 def test_planner_data_holds_the_final_leaf_graph():
-    ss, planner, _, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19))
+    ss, planner, _, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19), params=HMNHSParams.leaves())
     assert ss.solve(2.0).getStatus() == S.EXACT_SOLUTION
     pd = planner.planner_data()
     cmap = planner.last_result.cellmap
     assert pd.numVertices() == cmap.n_leaves + 2  # every leaf, plus the start and goal vertices
     assert pd.numEdges() > cmap.n_leaves  # adjacency of the leaves (a connected map has >= n - 1)
+    assert pd.numStartVertices() == 1 and pd.numGoalVertices() == 1
+
+
+def test_planner_data_holds_the_component_graph_of_the_last_search():
+    ss, planner, _, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19))  # the default (components) engine
+    assert ss.solve(2.0).getStatus() == S.EXACT_SOLUTION
+    pd = planner.planner_data()
+    cm = ComponentMap(planner.last_map, planner.params.chunk)  # the snapshot the last search labelled
+    assert cm.n > 1
+    assert pd.numVertices() == cm.n + 2  # a vertex per (chunk, free component), plus start and goal
+    pairs = {tuple(sorted(r)) for r in cm.portals[:, :2].tolist()}
+    assert pd.numEdges() == len(pairs) + 2  # one per adjacent pair of components, plus the two ends
     assert pd.numStartVertices() == 1 and pd.numGoalVertices() == 1
 
 
@@ -343,8 +357,8 @@ def test_a_query_checks_a_small_fraction_of_the_cells():
     ss.setup()
     grid = planner.cell_source()
     assert isinstance(grid, LazyValidityGrid)
-    # the components engine labels the whole unit grid: a lazy grid runs the leaf engine
-    assert planner.params_for(grid).engine == "leaves"
+    # the components engine runs on snapshots of the knowledge (unknown cells free), never cached
+    assert planner.params_for(grid).engine == "components" and not planner.params_for(grid).keep_map
     sampled = grid.known_count
     assert sampled <= 0.1 * grid.nx * grid.ny  # setup: the grayness samples of the coarse cells
     n = chk.calls

@@ -93,18 +93,22 @@ _warm = {"lazy": False}
 
 
 def _warm_up_lazy() -> None:
-    """Load the kernels' float64 summed-area-table variants (the lazy grid's beliefs), once per process."""
+    """Load the kernels a lazy grid's solve runs (its outline walk, the leaf engine's float64 tables, the
+    components engine's route on a snapshot), once per process: ``hierarchy.warm_up`` covers only a short
+    query, which the components engine answers with a flat A*."""
     if _warm["lazy"]:
         return
-    g = LazyValidityGrid(lambda x, y, a: not (10.0 <= x <= 14.0 and y <= 18.0), (0.0, 0.0, 24.0, 24.0),
+    g = LazyValidityGrid(lambda x, y, a: not (30.0 <= x <= 34.0 and y <= 58.0), (0.0, 0.0, 80.0, 80.0),
                          resolution=1.0, samples=4)
-    for _ in range(3):
-        try:
-            res = hmnhs(g, (1.5, 1.5), (22.5, 1.5), HMNHSParams(chunk=6, alpha=2, beta=3, engine="leaves"))
-        except NoPathError:
-            break
-        if g.ensure_path(path_uv_of(res), margin=1) == 0:
-            break
+    for p in (HMNHSParams(chunk=10, alpha=2, beta=3, keep_map=False),
+              HMNHSParams(chunk=10, alpha=2, beta=3, engine="leaves")):
+        for _ in range(4):
+            try:
+                res = hmnhs(g.snapshot() if p.engine == "components" else g, (1.5, 1.5), (78.5, 1.5), p)
+            except NoPathError:
+                break
+            if g.ensure_corridor(path_uv_of(res), margin=0, trace_radius=20) == (0, 0):
+                break
     _warm["lazy"] = True
 
 
@@ -204,6 +208,8 @@ class GridPlanner(ob.Planner):
         self._approx_d = math.inf
         self._grid_checks = 0  # checker calls of grids dropped by halving
         self._verifier: PathVerifier | None = None  # made at the first solve (the checker is set by then)
+        #: the grid the last search ran on (for a lazy grid: the snapshot the components engine labelled)
+        self.last_map: Any = None
         if self._given_grid is None and self.world is None:
             # what a query learned from the checker is dropped; setup()'s map work is kept, so that every
             # Benchmark run (clear() before each) does the same work
@@ -523,7 +529,13 @@ class GridPlanner(ob.Planner):
         space = self._si.getStateSpace()
         cmap = getattr(res, "cellmap", None)
         uv = path_uv_of(res)
-        if cmap is not None:
+        comps = self._component_graph() if cmap is None else None
+        if comps is not None:
+            # the components engine's graph: a vertex per (chunk, free component), an edge per portal
+            nodes = np.c_[comps.cx, comps.cy]
+            pairs = np.unique(np.sort(comps.portals[:, :2].astype(np.int64), axis=1), axis=0)
+            edges = [(int(a), int(b)) for a, b in pairs]
+        elif cmap is not None:
             ids = cmap.leaf_ids()
             cx = cmap.x0[ids] + 0.5 * cmap.w[ids]
             cy = cmap.y0[ids] + 0.5 * cmap.h[ids]
@@ -544,7 +556,13 @@ class GridPlanner(ob.Planner):
         ends = [new_state(space, float(sx), float(sy)), new_state(space, float(gx), float(gy))]
         s_id = pd.addStartVertex(ob.PlannerDataVertex(ends[0]))
         g_id = pd.addGoalVertex(ob.PlannerDataVertex(ends[1]))
-        if cmap is not None:
+        if comps is not None:
+            for vertex, (u, v) in ((s_id, uv[0]), (g_id, uv[-1])):
+                k = comps.component_at(*_cell(grid, (float(u), float(v))))
+                if k >= 0:
+                    a, b = (vertex, vid[k]) if vertex == s_id else (vid[k], vertex)
+                    pd.addEdge(a, b)
+        elif cmap is not None:
             pd.addEdge(s_id, vid[index[int(cmap.leaf_at(float(uv[0, 0]), float(uv[0, 1])))]])
             pd.addEdge(vid[index[int(cmap.leaf_at(float(uv[-1, 0]), float(uv[-1, 1])))]], g_id)
         else:
@@ -552,6 +570,18 @@ class GridPlanner(ob.Planner):
             pd.addEdge(vid[-1], g_id)
         pd.decoupleFromPlanner()  # PlannerData copies the states: ours may be freed now
         return pd
+
+    def _component_graph(self) -> Any:
+        """The component map of the grid the last search ran on, if the components engine ran it."""
+        params = getattr(self, "params", None)
+        grid = getattr(self, "last_map", None)
+        if params is None or grid is None or self.params_for(self.cell_source()).engine != "components":
+            return None
+        from mnhs_ompl.cells.components import component_map
+
+        # a snapshot of a lazy grid is labelled once here; a fixed grid's map is in the engine's cache
+        return component_map(grid, params.chunk,
+                             cache=params.keep_map and not isinstance(self.cell_source(), LazyValidityGrid))
 
     def _path_geometric(self, poses: list[Pose3]) -> Any:
         import ompl.geometric as og
@@ -590,15 +620,21 @@ class HMNHS(GridPlanner):
         super().__init__(si, resolution=resolution, world=world, **kw)
 
     def run_search(self, grid, start_uv, goal_uv, stop):
-        return hmnhs(grid, start_uv, goal_uv, self.params_for(grid), stop=stop)
+        p = self.params_for(grid)
+        if isinstance(grid, LazyValidityGrid) and p.engine == "components":
+            # the components engine labels the whole grid it is given: give it the current knowledge
+            # (unknown cells free), a fixed grid; the planner evaluates the corridor it returns
+            grid = grid.snapshot()
+        self.last_map = grid
+        return hmnhs(grid, start_uv, goal_uv, p, stop=stop)
 
     def params_for(self, grid: Any) -> HMNHSParams:
         """The settings a search on ``grid`` runs with: on a lazy grid the leaf engine (grayness only),
         because the components engine labels (and caches) the free components of the whole unit grid,
         which a lazy grid does not know and which changes as the corridor is evaluated."""
         p = self.params
-        if isinstance(grid, LazyValidityGrid) and getattr(p, "engine", "leaves") != "leaves":
-            p = dataclasses.replace(p, engine="leaves")
+        if isinstance(grid, LazyValidityGrid) and p.engine == "components" and p.keep_map:
+            p = dataclasses.replace(p, keep_map=False)  # every snapshot is searched once
         return p
 
 

@@ -40,6 +40,7 @@ import numpy as np
 
 from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.errors import MnhsError, SearchStopped
+from mnhs_ompl.ompl_bridge import _trace
 
 DEFAULT_SAMPLES = 16
 #: unit cells of the largest grid the planner builds (memory: ~13 bytes per cell)
@@ -290,6 +291,11 @@ class LazyValidityGrid(CSpaceGrid):
         new.stop = None
         return new
 
+    def snapshot(self) -> CSpaceGrid:
+        """A plain ``CSpaceGrid`` of the current knowledge (unknown cells free), for engines that label
+        the whole grid (the components engine); it does not change when this grid learns more."""
+        return CSpaceGrid(self._blocked.copy(), self.resolution, self.origin, 0.0)
+
     def materialize(self) -> CSpaceGrid:
         """Evaluate every cell and return a plain ``CSpaceGrid`` with the same cells."""
         self.ensure(0, 0, self._nx, self._ny)
@@ -389,32 +395,22 @@ class LazyValidityGrid(CSpaceGrid):
         if ix.size == 0:
             return 0
         nx, ny = self._nx, self._ny
-        allowed = np.zeros((ny, nx), dtype=bool)
-        for x, y in zip(ix.tolist(), iy.tolist()):
-            allowed[max(y - radius, 0):y + radius + 1, max(x - radius, 0):x + radius + 1] = True
-        done = np.zeros((ny, nx), dtype=bool)
-        d = np.array([(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)], dtype=np.int64)
+        hits = _trace.hit_table(ix, iy, ny, nx)
+        done = np.zeros((ny, nx), dtype=np.bool_)
+        mark = np.zeros((ny, nx), dtype=np.int32)
         evaluated = 0
         fx, fy = ix, iy
+        wave = 0
         while fx.size:
-            done[fy, fx] = True
-            nbx = np.clip(fx[:, None] + d[None, :, 0], 0, nx - 1).ravel()
-            nby = np.clip(fy[:, None] + d[None, :, 1], 0, ny - 1).ravel()
-            ok = allowed[nby, nbx]
-            nbx, nby = nbx[ok], nby[ok]
-            evaluated += self.ensure_cells(nbx, nby)
-            cand = self._blocked[nby, nbx] & ~done[nby, nbx]
-            cx, cy = nbx[cand], nby[cand]
-            if cx.size == 0:
-                break
-            flat = np.unique(cy * nx + cx)
-            cy, cx = np.divmod(flat, nx)
-            # outline cells: a known free 8-neighbour
-            ax = np.clip(cx[:, None] + d[None, :, 0], 0, nx - 1)
-            ay = np.clip(cy[:, None] + d[None, :, 1], 0, ny - 1)
-            edge = (self._known[ay, ax] & ~self._blocked[ay, ax]).any(axis=1)
-            done[cy[~edge], cx[~edge]] = True
-            fx, fy = cx[edge], cy[edge]
+            wave += 1
+            cx = np.empty(8 * fx.size, np.int64)
+            cy = np.empty(8 * fx.size, np.int64)
+            n, u = _trace.expand(fx, fy, self._known, done, hits, int(radius), mark, wave, cx, cy)
+            if u:
+                self._evaluate(cx[:u], cy[:u])
+                evaluated += int(u)
+            m = _trace.advance(cx, cy, n, self._blocked, self._known, done, cx, cy)
+            fx, fy = cx[:m].copy(), cy[:m].copy()
         return evaluated
 
     def is_free_point(self, x: float, y: float) -> bool:
