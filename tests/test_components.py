@@ -255,3 +255,44 @@ def test_a_grid_that_learns_its_cells_runs_the_leaf_engine():
     learning = hmnhs(Learning(b), (1.5, 1.5), (118.5, 118.5))
     assert plain.cellmap is None and learning.cellmap is not None
     assert plain.certain and learning.certain
+
+
+def test_reduced_set_picks_beta_by_rank_and_marks_their_chains():
+    """The transfer kernel: beta open vertices at the ranks np.unique(np.round(np.linspace(0, n - 1, beta)))
+    of the open list (goal skipped); marked = route + the picks' parent chains + ring-1 neighbours."""
+    from mnhs_ompl.search import _corridor as K
+    from mnhs_ompl.search._openlist import new_skiplist, sl_insert
+
+    rng = np.random.default_rng(3)
+    for n_open, beta in ((0, 4), (3, 10), (40, 10), (41, 1), (25, 7)):
+        cap = 60
+        fwd, lvl, rstate = new_skiplist(cap)
+        key = rng.random(cap)
+        tie = np.arange(cap, dtype=np.int64)
+        opened = rng.choice(cap, n_open, replace=False)
+        for x in opened:
+            sl_insert(fwd, lvl, rstate, key, tie, int(x))
+        goal = int(opened[0]) if n_open else -2
+        parent = np.where(rng.random(cap) < 0.7, rng.integers(0, cap, cap), -1).astype(np.int32)
+        parent[parent >= np.arange(cap)] = -1  # chains run to lower ids: no cycles
+        ring_nbr = [(v + 1) % cap for v in range(cap)]  # one neighbour each
+        indptr = np.arange(cap + 1, dtype=np.int64)
+        nbr = np.array(ring_nbr, np.int32)
+        route = np.array([5, 6], np.int32)
+        cmark = np.zeros(cap, np.int32)
+        picks = np.empty(max(beta, 1), np.int32)
+        npk, nmark = K.reduced_set(fwd, parent, route, 2, goal, beta, indptr, nbr, 1, cmark, 1,
+                                   np.empty(cap, np.int32), np.empty(cap, np.int32), picks)
+        order = [int(v) for v in sorted(opened, key=lambda v: key[v]) if v != goal]
+        if len(order) <= beta:
+            want = order
+        else:
+            want = [order[i] for i in np.unique(np.round(np.linspace(0, len(order) - 1, beta)).astype(int))]
+        assert list(picks[:npk]) == want
+        marked = set(route.tolist())
+        for c in want:
+            while c != -1:
+                marked.add(c)
+                c = int(parent[c])
+        marked |= {ring_nbr[c] for c in marked}
+        assert set(np.flatnonzero(cmark == 1).tolist()) == marked and nmark == len(marked)

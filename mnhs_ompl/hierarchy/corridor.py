@@ -40,7 +40,6 @@ from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
 from mnhs_ompl.pathgeom import polyline_free, polyline_length, segment_free, tighten
 from mnhs_ompl.search import _corridor as K
 from mnhs_ompl.search.astar import grid_astar
-from mnhs_ompl.search._openlist import sl_to_array
 from mnhs_ompl.search.vertex_arrays import VertexArrays
 
 
@@ -67,6 +66,7 @@ class _RouteSpace(VertexArrays):
         self.hp = np.empty(0)
         self.toward = np.empty(0, np.int32)
         self.dnode = np.empty(0, np.int32)
+        self.picks = np.empty(16, np.int32)
 
 
 class _CellSpace:
@@ -184,34 +184,28 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         k = K.trace(rs.parent, tc, rs.buf)
         route = rs.buf[:k].copy()
         route_pts = np.empty((k + 1, 2))
-        route_pts[0] = start
-        for i in range(1, k):
-            pp = rs.ppar[route[i]]
-            route_pts[i] = (cm.pmx[pp], cm.pmy[pp])
-        route_pts[k] = goal
-        grey = float(np.prod(cm.gray[route]))
+        rects = np.empty((k, 4), np.int64)
+        grey, route_len = K.route_points(route, k, rs.ppar, cm.pmx, cm.pmy, cm.gray, cm.comp_chunk, cm.mx, cm.chunk,
+                                         cm.nx, cm.ny, start[0], start[1], goal[0], goal[1], route_pts, rects)
         cost = float(rs.g[tc])
         fit = _fitness(cost, grey, p, fmax)
         now = time.perf_counter()
         t_first_coarse = now - t0
         traces: list[GenerationTrace] = []
-        tr1 = GenerationTrace(index=1, cells=route.copy(), cell_rects=_comp_rects(cm, route), path_uv=route_pts,
-                              length=polyline_length(route_pts), cost=cost, grayness=grey, fitness=fit,
-                              leaves=cm.n, expanded=exp1, time_s=now - tg, elapsed_s=now - t0)
+        tr1 = GenerationTrace(index=1, cells=route, cell_rects=rects, path_uv=route_pts, length=route_len,
+                              cost=cost, grayness=grey, fitness=fit, leaves=cm.n, expanded=exp1, time_s=now - tg,
+                              elapsed_s=now - t0)
         # -- transfer: beta points spread over the open list, their paths join the reduced graph set ---
-        picks = _select_beta(rs, p.beta, tc)
-        parts = [route]
-        for b in picks:
-            kb = K.trace(rs.parent, int(b), rs.buf)
-            parts.append(rs.buf[:kb].copy())
-        reduced = np.concatenate(parts) if len(parts) > 1 else route
-        tr1.beta_points = np.stack([rs.px[picks], rs.py[picks]], 1) if picks.size else np.empty((0, 2))
         rs.cstamp += 1
         if rs.cstamp >= 2**31 - 1:
             rs.cmark[:] = 0
             rs.cstamp = 1
-        ncorr = K.mark_corridor(reduced.astype(np.int32), reduced.size, cm.indptr, cm.nbr, p.corridor_ring,
-                                rs.cmark, rs.cstamp, rs.touched)
+        if rs.picks.shape[0] < max(p.beta, 1):
+            rs.picks = np.empty(max(p.beta, 1), np.int32)
+        npk, ncorr = K.reduced_set(rs.fwd, rs.parent, route, k, tc, p.beta, cm.indptr, cm.nbr, p.corridor_ring,
+                                   rs.cmark, rs.cstamp, rs.touched, rs.buf, rs.picks)
+        picks = rs.picks[:npk]
+        tr1.beta_points = np.stack([rs.px[picks], rs.py[picks]], 1)
         tr1.passed = int(ncorr)
         traces.append(tr1)
         if on_generation is not None:
@@ -270,24 +264,23 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         ulen = float(cs.g[t_cell])
     finally:
         _give(cm, rs, cs, ncells)
-    cells_xy = np.stack([flat % nx, flat // nx], 1).astype(np.int64)
-    centres = cells_xy + 0.5
-    raw = centres.copy()
-    raw[0] = start
-    raw[-1] = goal
+    cells_xy = np.empty((kc, 2), np.int64)
+    raw = np.empty((kc, 2))
+    rects2 = np.empty((kc, 4), np.int64)
+    raw_len = K.cell_points(flat, nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects2)
     # out of time after the local A*: the taut path without line-of-sight shortening (issue 15)
     shorten_now = p.shorten and not (stop is not None and stop())
     path, certain = _any_angle(grid, flat, start, goal, raw, shorten_now, p.tighten_max_vertices)
     now = time.perf_counter()
-    tr2 = GenerationTrace(index=2, cells=flat, cell_rects=np.concatenate([cells_xy, np.ones_like(cells_xy)], 1),
-                          path_uv=raw, length=polyline_length(raw), cost=ulen, grayness=1.0,
+    tr2 = GenerationTrace(index=2, cells=flat, cell_rects=rects2, path_uv=raw, length=raw_len, cost=ulen, grayness=1.0,
                           fitness=_fitness(ulen, 1.0, p, fmax), leaves=int(tr1.passed), passed=0,
                           expanded=exp2, local_expanded=exp2, time_s=now - tg, elapsed_s=now - t0)
     traces.append(tr2)
     if on_generation is not None:
         on_generation(tr2)
-    return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=polyline_length(raw),
-                      certain=certain, stopped=False, cells=cells_xy, generations=traces, expanded=exp1 + exp2,
+    return PlanResult(path_uv=path, raw_uv=raw, length=raw_len if path is raw else polyline_length(path),
+                      raw_length=raw_len, certain=certain, stopped=False, cells=cells_xy, generations=traces,
+                      expanded=exp1 + exp2,
                       time_s=now - t0, time_to_first_s=now - t0, cellmap=None,
                       time_to_first_free_s=(now - t0) if certain else None, from_generation=len(traces))
 
@@ -369,28 +362,6 @@ def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray,
         if polyline_free(blocked, c):
             return c, True
     return raw, False
-
-
-def _select_beta(rs: _RouteSpace, beta: int, goal: int) -> np.ndarray:
-    if beta <= 0:
-        return np.empty(0, np.int32)
-    out = np.empty(rs.state.shape[0], np.int32)
-    k = sl_to_array(rs.fwd, out)
-    order = out[:k]
-    order = order[order != goal]
-    if order.size <= beta:
-        return order
-    idx = np.unique(np.round(np.linspace(0, order.size - 1, beta)).astype(np.int64))
-    return order[idx]
-
-
-def _comp_rects(cm: ComponentMap, comps: np.ndarray) -> np.ndarray:
-    ch = cm.comp_chunk[comps]
-    x0 = (ch % cm.mx) * cm.chunk
-    y0 = (ch // cm.mx) * cm.chunk
-    w = np.minimum(cm.chunk, cm.nx - x0)
-    h = np.minimum(cm.chunk, cm.ny - y0)
-    return np.stack([x0, y0, w, h], 1)
 
 
 def _fitness(cost: float, grey: float, p: Any, fmax: float) -> float:

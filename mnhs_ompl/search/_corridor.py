@@ -196,31 +196,6 @@ def trace(parent, node, out):
 
 
 @njit(cache=True)
-def mark_corridor(route, nroute, indptr, nbr, ring, cmark, stamp, touched):
-    """Mark the route's components (and, with ``ring`` >= 1, their neighbours ``ring`` steps out)."""
-    k = 0
-    for i in range(nroute):
-        c = route[i]
-        if cmark[c] != stamp:
-            cmark[c] = stamp
-            touched[k] = c
-            k += 1
-    lo = 0
-    for _r in range(ring):
-        hi = k
-        for i in range(lo, hi):
-            c = touched[i]
-            for e in range(indptr[c], indptr[c + 1]):
-                m = nbr[e]
-                if cmark[m] != stamp:
-                    cmark[m] = stamp
-                    touched[k] = m
-                    k += 1
-        lo = hi
-    return k
-
-
-@njit(cache=True)
 def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, t, gx, gy, hc, exit_box, hrest,
                     succ, hkey, hnode):
     """Cost-to-goal of every marked component over the marked components (Dijkstra from the goal's).
@@ -572,3 +547,116 @@ def trace_cells(parent, s, t, out):
         out[i] = out[k - 1 - i]
         out[k - 1 - i] = tmp
     return k
+
+
+@njit(cache=True)
+def reduced_set(fwd, parent, route, nroute, goal, beta, indptr, nbr, ring, cmark, stamp, touched, order, picks):
+    """The transfer (paper 3.4) in one pass: pick ``beta`` open vertices evenly spaced by rank from the
+    best key to the worst (the goal skipped) into ``picks``, and mark (``cmark = stamp``) the route's
+    components, the components on the picks' parent chains and, ``ring`` steps out, their neighbours:
+    the reduced graph set. Returns (picks, marked components)."""
+    n = 0
+    cur = fwd[fwd.shape[0] - 1, 0]
+    while cur != -1:
+        if cur != goal:
+            order[n] = cur
+            n += 1
+        cur = fwd[cur, 0]
+    npk = 0
+    if beta > 0 and n <= beta:
+        for i in range(n):
+            picks[i] = order[i]
+        npk = n
+    elif beta > 0:
+        # the ranks of np.unique(np.round(np.linspace(0, n - 1, beta)))
+        step = (n - 1) / (beta - 1) if beta > 1 else 0.0
+        last = -1
+        for i in range(beta):
+            j = n - 1 if (beta > 1 and i == beta - 1) else int(round(i * step))
+            if j != last:
+                picks[npk] = order[j]
+                npk += 1
+                last = j
+    k = 0
+    for i in range(nroute):
+        c = route[i]
+        if cmark[c] != stamp:
+            cmark[c] = stamp
+            touched[k] = c
+            k += 1
+    for i in range(npk):
+        c = picks[i]
+        while c != -1 and cmark[c] != stamp:
+            cmark[c] = stamp
+            touched[k] = c
+            k += 1
+            c = parent[c]
+    lo = 0
+    for _r in range(ring):
+        hi = k
+        for i in range(lo, hi):
+            c = touched[i]
+            for e in range(indptr[c], indptr[c + 1]):
+                m = nbr[e]
+                if cmark[m] != stamp:
+                    cmark[m] = stamp
+                    touched[k] = m
+                    k += 1
+        lo = hi
+    return npk, k
+
+
+@njit(cache=True)
+def route_points(route, k, ppar, pmx, pmy, gray, comp_chunk, mx, chunk, nx, ny, sx, sy, gx, gy, pts, rects):
+    """Generation 1's path and cells: ``pts`` (k + 1, 2) start, the midpoints of the portals crossed,
+    goal; ``rects`` (k, 4) each component's chunk (x0, y0, w, h). Returns (Grey(P), polyline length)."""
+    pts[0, 0] = sx
+    pts[0, 1] = sy
+    for i in range(1, k):
+        pp = ppar[route[i]]
+        pts[i, 0] = pmx[pp]
+        pts[i, 1] = pmy[pp]
+    pts[k, 0] = gx
+    pts[k, 1] = gy
+    grey = 1.0
+    for i in range(k):
+        c = route[i]
+        grey *= gray[c]
+        ch = comp_chunk[c]
+        x0 = (ch % mx) * chunk
+        y0 = (ch // mx) * chunk
+        rects[i, 0] = x0
+        rects[i, 1] = y0
+        rects[i, 2] = min(chunk, nx - x0)
+        rects[i, 3] = min(chunk, ny - y0)
+    length = 0.0
+    for i in range(k):
+        length += math.hypot(pts[i + 1, 0] - pts[i, 0], pts[i + 1, 1] - pts[i, 1])
+    return grey, length
+
+
+@njit(cache=True)
+def cell_points(flat, nx, sx, sy, gx, gy, cells, raw, rects):
+    """Generation 2's path: ``cells`` (m, 2) the unit cells (ix, iy) of ``flat``, ``raw`` their centres
+    with the first and last replaced by the start and goal, ``rects`` (m, 4) the unit cells as
+    rectangles. Returns the polyline length of ``raw``."""
+    m = flat.shape[0]
+    for i in range(m):
+        y = flat[i] // nx
+        x = flat[i] - y * nx
+        cells[i, 0] = x
+        cells[i, 1] = y
+        raw[i, 0] = x + 0.5
+        raw[i, 1] = y + 0.5
+        rects[i, 0] = x
+        rects[i, 1] = y
+        rects[i, 2] = 1
+        rects[i, 3] = 1
+    raw[0, 0] = sx
+    raw[0, 1] = sy
+    raw[m - 1, 0] = gx
+    raw[m - 1, 1] = gy
+    length = 0.0
+    for i in range(m - 1):
+        length += math.hypot(raw[i + 1, 0] - raw[i, 0], raw[i + 1, 1] - raw[i, 1])
+    return length
