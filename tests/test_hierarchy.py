@@ -160,7 +160,8 @@ def test_stop_returns_best_so_far_or_raises():
 def test_params_are_validated():
     for bad in ({"alpha": 0}, {"beta": -1}, {"chunk": 0}, {"fitness": "x"}, {"fitness_scale": 0},
                 {"engine": "x"}, {"chunk": 0}, {"corridor_ring": -1}, {"corridor_weight": 0.5},
-                {"route_weight": 0.9}, {"goal_neuron": "x"}, {"corridor_heuristic": "x"}):
+                {"route_weight": 0.9}, {"goal_neuron": "x"}, {"corridor_heuristic": "x"}, {"route_fitness": "x"},
+                {"tighten_passes": 0}):
         with pytest.raises(ValueError):
             HMNHSParams(**bad)
 

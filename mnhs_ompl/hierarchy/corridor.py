@@ -270,7 +270,7 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     raw_len = K.cell_points(flat, nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects2)
     # out of time after the local A*: the taut path without line-of-sight shortening (issue 15)
     shorten_now = p.shorten and not (stop is not None and stop())
-    path, certain = _any_angle(grid, flat, start, goal, raw, shorten_now, p.tighten_max_vertices)
+    path, certain = _any_angle(grid, flat, start, goal, raw, shorten_now, p.tighten_max_vertices, p.tighten_passes)
     now = time.perf_counter()
     tr2 = GenerationTrace(index=2, cells=flat, cell_rects=rects2, path_uv=raw, length=raw_len, cost=ulen, grayness=1.0,
                           fitness=_fitness(ulen, 1.0, p, fmax), leaves=int(tr1.passed), passed=0,
@@ -300,7 +300,7 @@ def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, stop, on_genera
     raw[0] = start
     raw[-1] = goal
     path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten and not (stop is not None and stop()),
-                               p.tighten_max_vertices)
+                               p.tighten_max_vertices, p.tighten_passes)
     now = time.perf_counter()
     tr = GenerationTrace(index=1, cells=flat, cell_rects=np.concatenate([cells_xy, np.ones_like(cells_xy)], 1),
                          path_uv=raw, length=polyline_length(raw), cost=gp.length, grayness=1.0,
@@ -345,7 +345,7 @@ def _stopped(traces: list, pts: np.ndarray, route: np.ndarray, expanded: int, t0
 
 
 def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray, do_shorten: bool,
-               tighten_max: int):
+               tighten_max: int, tighten_passes: int):
     blocked = grid.blocked
     taut = _taut(grid, flat, start, goal)
     candidates = []
@@ -354,7 +354,7 @@ def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray,
         ks = A.shortcut_forward(blocked, taut, keep)
         short = taut[keep[:ks]]
         if 0 < short.shape[0] - 2 <= tighten_max:
-            candidates.append(tighten(blocked, short))
+            candidates.append(tighten(blocked, short, passes=tighten_passes))
         candidates.append(short)
     candidates.append(taut)
     candidates.append(raw)

@@ -165,6 +165,11 @@ class HMNHSParams:
     #: this many interior vertices (0: never). Its cost grows with the vertices (about 15 exact segment
     #: tests per vertex and pass): on maze512 it would triple the query time for 2 % of length.
     tighten_max_vertices: int = 32
+    #: components engine: passes of that corner cutting (each pass cuts every corner once, by a binary
+    #: search of 14 exact segment tests). One pass gives most of the gain: tune clutter512 35 % median
+    #: length 0.847 against 0.846 with 12 passes, rooms512 0.920 against 0.916, at half the median
+    #: query time of short queries (where the tightening cost more than the search)
+    tighten_passes: int = 1
     #: components engine: a query whose ends are closer than this (octile distance, grid units) is
     #: answered by the unit-resolution search alone (A*, MNHS with alpha = 1): over such distances the
     #: coarse generation costs more than it saves
@@ -187,6 +192,8 @@ class HMNHSParams:
             raise ValueError(f"max_generations must be >= 1, got {self.max_generations}")
         if self.engine not in ("components", "leaves"):
             raise ValueError(f"engine must be components or leaves, got {self.engine!r}")
+        if self.tighten_passes < 1:
+            raise ValueError(f"tighten_passes must be >= 1, got {self.tighten_passes}")
         if self.tighten_max_vertices < 0:
             raise ValueError(f"tighten_max_vertices must be >= 0, got {self.tighten_max_vertices}")
         if self.corridor_ring < 0:
@@ -243,7 +250,7 @@ class HMNHSParams:
             for name, short in (("corridor_ring", "ring"), ("corridor_weight", "cw"), ("corridor_heuristic", "ch"),
                                 ("route_weight", "rw"), ("keep_map", "keep"),
                                 ("direct_check", "direct"), ("route_guide", "guide"),
-                                ("tighten_max_vertices", "tighten"), ("flat_below", "flat"),
+                                ("tighten_max_vertices", "tighten"), ("tighten_passes", "tpass"), ("flat_below", "flat"),
                                 ("winding_above", "winding"), ("goal_neuron", "goal"),
                                 ("route_fitness", "rf")):
                 if getattr(self, name) != getattr(d, name):
