@@ -11,6 +11,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
 import ompl.base as ob
 import pytest
 from ompl_helpers import (
@@ -366,3 +367,48 @@ def test_a_query_checks_a_small_fraction_of_the_cells():
     assert planner.last_info["known_fraction"] < 0.5
     assert planner.last_info["solve_checks"] == grid.known_count - sampled
     assert chk.calls - n >= planner.last_info["solve_checks"]  # the rest: si.checkMotion of the paths
+
+
+def test_the_outline_walk_evaluates_a_band_along_the_obstacle_not_its_inside():
+    # a 40 x 40 block in a 100 x 100 grid; the walk starts at one blocked cell of its left side
+    grid = LazyValidityGrid(lambda x, y, a: not (30 <= x < 70 and 30 <= y < 70), (0, 0, 100, 100), resolution=1.0)
+    grid.ensure_cells(np.array([29, 30]), np.array([50, 50]))  # a free cell next to a blocked one
+    n = grid.trace_obstacles(np.array([30]), np.array([50]), radius=100)
+    known = grid.known
+    ring = np.zeros((100, 100), bool)
+    ring[29:71, 29:71] = True
+    ring[32:68, 32:68] = False  # the band: one free layer, the outline and one inner layer
+    assert known[ring].all()  # the whole outline, all the way round
+    assert not known[~ring].any()  # nothing inside the band's inner edge, nothing away from the block
+    assert n == int(ring.sum()) - 2
+    # within a radius only the part of the outline near the hit
+    grid2 = LazyValidityGrid(lambda x, y, a: not (30 <= x < 70 and 30 <= y < 70), (0, 0, 100, 100), resolution=1.0)
+    grid2.ensure_cells(np.array([29, 30]), np.array([50, 50]))
+    grid2.trace_obstacles(np.array([30]), np.array([50]), radius=5)
+    assert grid2.known[45:56, 29:32].all() and grid2.known.sum() == 3 * 11  # rows 45-55 of the band
+
+
+def test_a_bundled_world_through_a_counting_python_checker_evaluates_under_5_percent_of_the_cells():
+    from mnhs_ompl.collision import FclChecker
+    from mnhs_ompl.ompl_bridge import make_problem
+    from mnhs_ompl.worlds import load_world
+
+    world = load_world("scatter")  # 600 scattered blocks: every obstacle the path meets is read lazily
+    fcl = FclChecker(world)
+    calls = [0]
+
+    def checker(state):  # the user's own Python function (not the project's wrapper)
+        calls[0] += 1
+        return fcl.is_valid(state.getX(), state.getY(), state.getYaw())
+
+    ss = make_problem(world)
+    ss.setStateValidityChecker(checker)
+    planner = HMNHS(ss.getSpaceInformation())
+    ss.setPlanner(planner)
+    ss.setup()
+    grid = planner.cell_source()
+    assert isinstance(grid, LazyValidityGrid) and grid.nx * grid.ny >= 250_000
+    assert ss.solve(60.0).getStatus() == S.EXACT_SOLUTION
+    assert planner.last_info["known_fraction"] <= 0.05  # setup's grayness samples included
+    assert planner.last_info["solve_checks"] <= 0.05 * grid.nx * grid.ny
+    assert calls[0] >= grid.checks  # the map's checks are calls of the user's function (the rest: checkMotion)

@@ -67,7 +67,9 @@ def expand(fx, fy, known, done, hits, radius, mark, stamp, nx_out, ny_out):
 @njit(cache=True)
 def advance(cx, cy, n, blocked, known, done, fx, fy):
     """The next wave from the neighbours (cx, cy)[:n]: blocked cells not done yet that have a known free
-    8-neighbour (outline cells); the other blocked ones are done (interior). Returns its size."""
+    8-neighbour (outline cells). A blocked cell whose 8-neighbours are all known and blocked is done
+    (inside); one with unknown neighbours stays undecided, so that a later wave that learns its free
+    neighbour takes it (the walk turns convex corners instead of stopping there). Returns the size."""
     ny, nx = blocked.shape
     m = 0
     for k in range(n):
@@ -76,16 +78,20 @@ def advance(cx, cy, n, blocked, known, done, fx, fy):
         if not blocked[y, x] or done[y, x]:
             continue
         edge = False
+        unknown = False
         for dy in range(-1, 2):
             for dx in range(-1, 2):
                 xx = x + dx
                 yy = y + dy
-                if 0 <= xx < nx and 0 <= yy < ny and known[yy, xx] and not blocked[yy, xx]:
-                    edge = True
+                if 0 <= xx < nx and 0 <= yy < ny:
+                    if not known[yy, xx]:
+                        unknown = True
+                    elif not blocked[yy, xx]:
+                        edge = True
         if edge:
             fx[m] = x
             fy[m] = y
             m += 1
-        else:
+        elif not unknown:
             done[y, x] = True
     return m

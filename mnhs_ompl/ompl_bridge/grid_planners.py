@@ -171,7 +171,7 @@ class GridPlanner(ob.Planner):
     """An OMPL planner that runs a grid search function (see the module docstring for the contract)."""
 
     def __init__(self, si: ob.SpaceInformation, search: SearchFn | None = None, *, name: str = "GridPlanner",
-                 world: Any = None, grid: Any = None, resolution: float | None = None, max_cells: int = 1000,
+                 world: Any = None, grid: Any = None, resolution: float | None = None, max_cells: int = 500,
                  samples: int = DEFAULT_SAMPLES, max_goal_samples: int = 8, snap_cells: int = 3,
                  chunk: int = 50):
         check_planar(si.getStateSpace(), name)

@@ -385,8 +385,10 @@ class LazyValidityGrid(CSpaceGrid):
         ``radius`` cells (Chebyshev) of one of them; returns the cells evaluated.
 
         A blocked cell with a known free 8-neighbour is on an outline; its unknown 8-neighbours are
-        evaluated and the outline cells among them expand in turn, so the cost is a band about three
-        cells wide along the outline, not the obstacle's area. After it, a search no longer tries to
+        evaluated and the outline cells among them expand in turn, so the cost is a band three cells
+        wide along the outline (one free layer, the outline, one inner layer), not the obstacle's area.
+        A blocked cell is taken as inside only once all its neighbours are known, so the walk goes
+        round convex corners (``_trace``: two numba kernels per wave, the checker called in between). After it, a search no longer tries to
         slip through the part of the obstacle it just ran into."""
         ix = np.asarray(ix, dtype=np.int64).ravel()
         iy = np.asarray(iy, dtype=np.int64).ravel()
