@@ -291,10 +291,16 @@ def segment_free(blocked, x0, y0, x1, y1):
 
 @njit(cache=True)
 def polyline_free(blocked, pts):
+    return first_blocked(blocked, pts) == -1
+
+
+@njit(cache=True)
+def first_blocked(blocked, pts):
+    """Index of the first segment of ``pts`` that fails ``segment_free``; -1 when none does."""
     for i in range(pts.shape[0] - 1):
         if not segment_free(blocked, pts[i, 0], pts[i, 1], pts[i + 1, 0], pts[i + 1, 1]):
-            return False
-    return True
+            return i
+    return -1
 
 
 @njit(cache=True)

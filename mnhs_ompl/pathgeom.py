@@ -68,6 +68,29 @@ def polyline_free(blocked: np.ndarray, pts) -> bool:
     return bool(K.polyline_free(b, p))
 
 
+def first_blocked(blocked: np.ndarray, pts) -> int:
+    """Index of the first segment of the polyline ``pts`` (k x 2, grid units) that fails
+    ``segment_free``; -1 when every segment passes."""
+    p = np.ascontiguousarray(pts, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ValueError(f"expected a (k, 2) array of points, got shape {p.shape}")
+    return int(K.first_blocked(np.ascontiguousarray(blocked, dtype=np.bool_), p))
+
+
+def drop_straight(pts: np.ndarray) -> np.ndarray:
+    """The polyline without the interior points of its straight runs (the same set of points in the
+    plane, so as valid as ``pts``): a unit-cell path has one point a cell, few of them turns."""
+    pts = np.asarray(pts, dtype=float)
+    if pts.shape[0] <= 2:
+        return pts
+    d = np.diff(pts, axis=0)
+    a, b = d[:-1], d[1:]
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    dot = (a * b).sum(1)
+    turn = (np.abs(cross) > 1e-12 * np.hypot(*a.T) * np.hypot(*b.T)) | (dot <= 0.0)
+    return pts[np.concatenate([[True], turn, [True]])]
+
+
 def portals(cmap: CellMap, cells) -> list[tuple[np.ndarray, np.ndarray]]:
     """(left, right) endpoints of each portal along the cell chain, as seen in the direction of travel."""
     left, right = cmap.portal_chain(cells)

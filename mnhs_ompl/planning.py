@@ -18,7 +18,7 @@ from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, Searc
 from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
 from mnhs_ompl.hierarchy import warm_up as _warm_up_hmnhs
 from mnhs_ompl.outcome import PlanOutcome
-from mnhs_ompl.pathgeom import polyline_free, polyline_length, segment_free, shorten, yaw_along
+from mnhs_ompl.pathgeom import first_blocked, polyline_free, polyline_length, shorten, yaw_along
 from mnhs_ompl.registry import GRID_PLANNERS, planner_key
 from mnhs_ompl.search.astar import grid_astar
 from mnhs_ompl.search.mnhs import mnhs_grid
@@ -143,18 +143,20 @@ def valid_prefix(blocked: np.ndarray, pts) -> np.ndarray:
     """The longest prefix of a polyline (grid units) whose every segment passes the exact segment test:
     what an unverified answer may still honestly offer as an approximate (valid, short) path."""
     pts = np.asarray(pts, dtype=float)
-    k = 1
-    while k < len(pts) and segment_free(blocked, pts[k - 1], pts[k]):
-        k += 1
-    return pts[:k]
+    if len(pts) < 2:
+        return pts
+    i = first_blocked(blocked, pts)  # one kernel call: a prefix of 10^5 points costs milliseconds
+    return pts if i < 0 else pts[:i + 1]
 
 
-def _status_and_path(grid, path_uv: np.ndarray, certain: bool, stopped: bool) -> tuple[str, np.ndarray, str]:
+def _status_and_path(grid, path_uv: np.ndarray, certain: bool, stopped: bool,
+                     valid_short: bool = False) -> tuple[str, np.ndarray, str]:
     """A status is a promise: "exact" = the whole path passes the exact test; "approximate" = a valid path
-    that stops short of the goal (the valid prefix of an unverified path); "timeout" = nothing valid."""
+    that stops short of the goal (the valid prefix of an unverified path, or ``valid_short``: a path
+    valid by construction that stops short); "timeout" = nothing valid."""
     if certain:
         return "exact", path_uv, ""
-    prefix = valid_prefix(grid.blocked, path_uv)
+    prefix = path_uv if valid_short else valid_prefix(grid.blocked, path_uv)
     if len(prefix) >= 2 or not stopped:
         gap = float(np.hypot(*(path_uv[-1] - prefix[-1]))) * grid.resolution
         return "approximate", prefix, (f"; returned: its valid prefix of {len(prefix)} waypoints, ending "
@@ -165,7 +167,8 @@ def _status_and_path(grid, path_uv: np.ndarray, certain: bool, stopped: bool) ->
 def _hmnhs_outcome(grid, start, goal, p: HMNHSParams, stop, name: str, t0: float) -> PlanOutcome:
     res = hmnhs(grid, start, goal, p, stop=stop)
     r = grid.resolution
-    status, path, note = _status_and_path(grid, np.asarray(res.path_uv, dtype=float), res.certain, res.stopped)
+    status, path, note = _status_and_path(grid, np.asarray(res.path_uv, dtype=float), res.certain, res.stopped,
+                                          res.valid_short)
     return PlanOutcome(status=status, planner=name,
                        waypoints=_waypoints(grid, path), length=polyline_length(path) * r,
                        raw_length=res.raw_length * r, time_s=time.perf_counter() - t0,
@@ -182,6 +185,8 @@ def _hmnhs_message(res) -> str:
         if res.certain:
             return (f"{head}; the best verified path so far (generation {res.from_generation}), "
                     "collision-free, not final")
+        if res.valid_short:
+            return f"{head}; the collision-free cell path of generation {last} to the cell nearest the goal it reached"
         return f"{head}; no generation's path is verified: the raw path of generation {last}, not collision-free"
     if not res.certain:
         return (f"the final path (generation {last}) fails the exact segment test (it crosses a blocked cell "

@@ -122,3 +122,37 @@ def test_an_enclosed_goal_is_proved_infeasible_by_the_certain_cells():
     assert cert is not None and cert.sum() < world.cspace.blocked.sum()  # certain cells are fewer
     assert proved_disconnected(world, (0.5, 0.5), (4.0, 4.0))
     assert not proved_disconnected(world, (0.5, 0.5), (0.5, 4.5))
+
+
+def test_stopped_inside_the_local_astar_is_approximate_never_exact(monkeypatch):
+    """The OMPL planner goes through the same stop callback: a termination condition that fires inside
+    generation 2 gives the valid beginning of its path as an approximate solution (a stopped search's
+    path used to be taken for a final one: its end pinned to the goal, rejected by checkMotion, a timeout)."""
+    import linecache
+    import sys
+
+    import mnhs_ompl.hierarchy.corridor as corridor
+
+    monkeypatch.setattr(corridor, "CELL_BUDGET", 16)
+    world = load_world("maze")
+    ss = make_problem(world)
+    si = ss.getSpaceInformation()
+    planner = HMNHS(si, world=world, chunk=10)
+    ss.setPlanner(planner)
+    asked = {"local": 0}
+
+    def ptc() -> bool:  # fires the second time the local A* asks (after one budget)
+        f = sys._getframe(2)
+        if "code != K.BUDGET" in linecache.getline(f.f_code.co_filename, f.f_lineno):
+            asked["local"] += 1
+        return asked["local"] >= 2
+
+    ss.setup()
+    st = planner.solve(ptc)
+    assert asked["local"] == 2
+    assert st.getStatus() == ob.PlannerStatus.APPROXIMATE_SOLUTION, st.asString()
+    assert planner.last_result.stopped and not planner.last_result.certain
+    path = ss.getProblemDefinition().getSolutionPath()
+    states = [path.getState(i) for i in range(path.getStateCount())]
+    assert len(states) >= 2 and all(si.checkMotion(a, b) for a, b in zip(states, states[1:]))
+    assert not ss.getProblemDefinition().getGoal().isSatisfied(states[-1])

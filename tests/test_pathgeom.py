@@ -259,3 +259,30 @@ def test_tighten_pulls_a_detour_taut_and_stays_free():
     taut = np.hypot(16, 10) + 4 + np.hypot(16, 10)
     assert polyline_length(t) <= polyline_length(pts)
     assert polyline_length(t) == pytest.approx(taut, rel=2e-3)
+
+
+def test_first_blocked_and_the_valid_prefix_agree_with_segment_by_segment_tests():
+    from mnhs_ompl.pathgeom import first_blocked
+    from mnhs_ompl.planning import valid_prefix
+
+    rng = np.random.default_rng(15)
+    seen = set()
+    for _ in range(300):
+        b = random_map(rng, 20, 24, "random")
+        pts = rng.uniform(0, 20, (int(rng.integers(1, 9)), 2))
+        ref = next((i for i in range(len(pts) - 1) if not segment_free(b, pts[i], pts[i + 1])), -1)
+        assert first_blocked(b, pts) == ref
+        assert np.array_equal(valid_prefix(b, pts), pts if ref < 0 else pts[:ref + 1])
+        seen.add(min(ref, 1))
+    assert seen == {-1, 0, 1}  # free polylines, a broken first segment and later ones all occur
+
+
+def test_drop_straight_keeps_the_turns_and_the_same_polyline():
+    from mnhs_ompl.pathgeom import drop_straight
+
+    pts = np.array([[0.2, 0.3], [1.5, 0.5], [2.5, 0.5], [3.5, 0.5], [4.5, 1.5], [5.5, 2.5], [5.5, 3.5],
+                    [5.5, 2.5], [6.0, 2.5]])
+    out = drop_straight(pts)
+    assert out.tolist() == [[0.2, 0.3], [1.5, 0.5], [3.5, 0.5], [5.5, 2.5], [5.5, 3.5], [5.5, 2.5], [6.0, 2.5]]
+    assert polyline_length(out) == pytest.approx(polyline_length(pts))
+    assert drop_straight(pts[:2]).tolist() == pts[:2].tolist()

@@ -344,3 +344,36 @@ def test_hmnhs_stopped_while_building_its_map_resumes_it_next_query(monkeypatch)
               stop=CountingStop(4))
     assert not components._partial  # keep_map=False keeps nothing
     components.clear_cache()
+
+
+def test_the_local_astars_memory_is_touched_in_slices_under_stop(monkeypatch):
+    """The first query on a large grid zero-fills ~21 bytes a cell of fresh memory for the local A*: in
+    blocks with stop() asked between them, resumed by the next query, and only the rows it needs."""
+    import mnhs_ompl.hierarchy.corridor as corridor
+
+    monkeypatch.setattr(corridor, "FAULT_SLICE", 1000)
+    cs = corridor._CellSpace(10_000)
+    stop = CountingStop(3)
+    assert not cs.fault_in(2500, 9000, stop)  # blocks 2..8; asked after blocks 2, 3, 4: stop at the third
+    assert stop.calls == 3 and cs.faulted.tolist() == [False, False, True, True, True] + [False] * 5
+    stop = CountingStop()
+    assert cs.fault_in(0, 9000, stop)
+    assert stop.calls == 5 and cs.faulted.tolist() == [True] * 9 + [False]  # 6 blocks left, asked between
+    stop = CountingStop(1)
+    assert cs.fault_in(0, 9000, stop) and stop.calls == 0  # nothing left to do: stop is not asked
+
+
+def test_hmnhs_components_out_of_time_in_the_geometry_returns_the_cell_path_unchecked():
+    """Stopped during the any-angle steps (each O(path length)): the cell path without its straight runs'
+    interior points, valid by construction, as the verified path (it is: checked here)."""
+    from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+
+    b = _maze()
+
+    def stop() -> bool:  # out of time as soon as the geometry asks
+        return sys._getframe(2).f_code.co_name == "_any_angle"
+
+    res = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), HMNHSParams(engine="components"), stop=stop)
+    assert res.certain and not res.stopped and polyline_free(b, res.path_uv)
+    assert res.length == pytest.approx(res.raw_length, rel=1e-12)  # the cell path, not shortened
+    assert len(res.path_uv) < len(res.raw_uv) / 2  # straight runs merged

@@ -37,7 +37,7 @@ from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.hierarchy import _anyangle as A
 from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
-from mnhs_ompl.pathgeom import polyline_free, polyline_length, segment_free, tighten
+from mnhs_ompl.pathgeom import drop_straight, polyline_free, polyline_length, segment_free, tighten
 from mnhs_ompl.search import _corridor as K
 from mnhs_ompl.search.astar import grid_astar
 from mnhs_ompl.search.vertex_arrays import VertexArrays
@@ -46,6 +46,8 @@ from mnhs_ompl.search.vertex_arrays import VertexArrays
 _MODES = {"distance": 0, "log": 1, "literal": 2}
 #: unit-cell expansions of the local A* between two calls of stop() (about a millisecond)
 CELL_BUDGET = 1 << 13
+#: entries of a per-cell array touched between two calls of stop() by ``_CellSpace.fault_in``
+FAULT_SLICE = 1 << 18
 
 
 class _RouteSpace(VertexArrays):
@@ -83,6 +85,29 @@ class _CellSpace:
         self.hcell = np.empty(n, np.int32)
         self.ctr = np.zeros(4, np.int64)
         self.out = np.empty(n, np.int32)
+        self.faulted = np.zeros(-(-n // FAULT_SLICE), bool)  # blocks ``fault_in`` touched
+
+    def fault_in(self, lo: int, hi: int, stop: Callable[[], bool]) -> bool:
+        """Touch the pages of entries ``lo .. hi - 1`` of the cell-indexed arrays, a block of
+        ``FAULT_SLICE`` entries at a time with ``stop()`` asked between them; False when it said stop.
+
+        Their first touch zero-fills fresh memory (numpy asks for huge pages: 2 MB at a time), ~21 bytes
+        a cell, about 0.15-0.5 s on a 16 M cell grid; left to the local A* it lands inside one of its
+        budgets (issue 15: +0.1-0.5 s over the limit on a 4000 x 4000 map's first query). Blocks done
+        stay done for later queries.
+        """
+        first = True
+        for blk in range(lo // FAULT_SLICE, -(-hi // FAULT_SLICE)):
+            if self.faulted[blk]:
+                continue
+            if not first and stop():  # the caller asked just before
+                return False
+            first = False
+            i, j = blk * FAULT_SLICE, min((blk + 1) * FAULT_SLICE, self.seen.shape[0])
+            for arr in (self.seen, self.closed, self.g, self.parent, self.pos):
+                arr[i:j] = 0  # contents do not matter (``seen`` must be 0, the others are stamped)
+            self.faulted[blk] = True
+        return True
 
     def next_stamp(self) -> int:
         self.stamp += 1
@@ -211,7 +236,10 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         if on_generation is not None:
             on_generation(tr1)
         reached = p.certainty is not None and grey >= p.certainty  # the abstract's stop rule
-        if reached or (stop is not None and stop()):
+        # the local A* touches cells of the marked components only: the rows of their chunks
+        crow = cm.comp_chunk[rs.touched[:ncorr]] // cm.mx
+        span = (int(crow.min()) * cm.chunk * nx, min(cm.ny, (int(crow.max()) + 1) * cm.chunk) * nx)
+        if reached or (stop is not None and (stop() or not cs.fault_in(span[0], span[1], stop))):
             # anytime: the coarse path through the portals is all there is (not verified)
             return PlanResult(path_uv=route_pts, raw_uv=route_pts, length=tr1.length, raw_length=tr1.length,
                               certain=False, stopped=not reached, cells=route, generations=traces, expanded=exp1,
@@ -253,11 +281,13 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         if code == K.EXHAUSTED:  # cannot happen (the route's components are connected); keep the promise anyway
             raise RuntimeError(f"local A* found no path inside a connected corridor ({start} -> {goal})")
         if code == K.BUDGET:
-            # out of time in the local A*: the taut path to the expanded cell nearest the goal, a valid
-            # path that stops short (the caller checks it and calls it approximate)
+            # out of time in the local A*: the cell path to the expanded cell nearest the goal, a valid
+            # path that stops short (approximate)
             kc = K.trace_cells(cs.parent, s_cell, int(cs.ctr[2]), cs.out)
-            part = cs.out[:kc].copy()
-            pts = _taut(grid, part, start, (part[-1] % nx + 0.5, part[-1] // nx + 0.5))
+            part = cs.out[:kc]
+            pts = np.stack([part % nx, part // nx], 1) + 0.5
+            pts[0] = start
+            pts = drop_straight(pts)  # valid by construction (see _any_angle): no O(length) check
             return _stopped(traces, pts, route, exp1 + exp2, t0, t_first_coarse, tg, tr1, p, fmax, on_generation)
         kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
         flat = cs.out[:kc].copy()
@@ -270,7 +300,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     raw_len = K.cell_points(flat, nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects2)
     # out of time after the local A*: the taut path without line-of-sight shortening (issue 15)
     shorten_now = p.shorten and not (stop is not None and stop())
-    path, certain = _any_angle(grid, flat, start, goal, raw, shorten_now, p.tighten_max_vertices, p.tighten_passes)
+    path, certain = _any_angle(grid, flat, start, goal, raw, shorten_now, p.tighten_max_vertices, p.tighten_passes,
+                               stop)
     now = time.perf_counter()
     tr2 = GenerationTrace(index=2, cells=flat, cell_rects=rects2, path_uv=raw, length=raw_len, cost=ulen, grayness=1.0,
                           fitness=_fitness(ulen, 1.0, p, fmax), leaves=int(tr1.passed), passed=0,
@@ -300,7 +331,7 @@ def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, stop, on_genera
     raw[0] = start
     raw[-1] = goal
     path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten and not (stop is not None and stop()),
-                               p.tighten_max_vertices, p.tighten_passes)
+                               p.tighten_max_vertices, p.tighten_passes, stop)
     now = time.perf_counter()
     tr = GenerationTrace(index=1, cells=flat, cell_rects=np.concatenate([cells_xy, np.ones_like(cells_xy)], 1),
                          path_uv=raw, length=polyline_length(raw), cost=gp.length, grayness=1.0,
@@ -341,24 +372,38 @@ def _stopped(traces: list, pts: np.ndarray, route: np.ndarray, expanded: int, t0
         on_generation(tr2)
     return PlanResult(path_uv=pts, raw_uv=pts, length=ln, raw_length=ln, certain=False, stopped=True, cells=route,
                       generations=traces, expanded=expanded, time_s=now - t0, time_to_first_s=t_first,
-                      cellmap=None, from_generation=2)
+                      cellmap=None, from_generation=2, valid_short=True)
 
 
 def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray, do_shorten: bool,
-               tighten_max: int, tighten_passes: int):
+               tighten_max: int, tighten_passes: int, stop: Callable[[], bool] | None = None):
+    """The first of (tightened, shortcut, taut, cell path) that passes the exact segment test.
+
+    ``stop`` is asked before each step, each O(path length) (tens of milliseconds on a 4000 x 4000
+    maze's 2 x 10^5 cell path); out of time, the cell path without the interior points of its straight
+    runs: valid by construction (free cells joined by edges, or by corners whose two edge neighbours are
+    free: the local A* allows no corner cutting), so returned as verified without the check (issue 15).
+    """
+    def late() -> bool:
+        return stop is not None and stop()
+
     blocked = grid.blocked
+    if late():
+        return drop_straight(raw), True
     taut = _taut(grid, flat, start, goal)
     candidates = []
-    if do_shorten:
+    if do_shorten and not late():
         keep = np.empty(taut.shape[0], np.int64)
         ks = A.shortcut_forward(blocked, taut, keep)
         short = taut[keep[:ks]]
-        if 0 < short.shape[0] - 2 <= tighten_max:
+        if 0 < short.shape[0] - 2 <= tighten_max and not late():
             candidates.append(tighten(blocked, short, passes=tighten_passes))
         candidates.append(short)
     candidates.append(taut)
     candidates.append(raw)
     for c in candidates:
+        if late():
+            return drop_straight(raw), True
         if polyline_free(blocked, c):
             return c, True
     return raw, False

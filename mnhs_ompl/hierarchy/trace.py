@@ -61,3 +61,6 @@ class PlanResult:
     from_generation: int = 0  # the generation whose path was returned (leaf engine: an earlier one when
     # that one passes the exact segment test and the last does not)
     reached_certainty: bool = False  # the run ended by the ``certainty`` rule
+    #: stopped, not certain: path_uv stops short of the goal and is valid by construction (a chain of free
+    #: unit cells joined by edges or by corners whose edge neighbours are free), checked or not
+    valid_short: bool = False

@@ -112,6 +112,10 @@ def _warm_up_lazy() -> None:
     _warm["lazy"] = True
 
 
+#: segments of a stopped search's path checked with si.checkMotion for an approximate answer
+STOPPED_CHECK = 64
+
+
 class _Stop:
     """The termination condition as ``stop()``; remembers when it first said stop (for ``last_info``)."""
 
@@ -436,6 +440,13 @@ class GridPlanner(ob.Planner):
             res = self.run_search(grid, s_uv, g_uv, stop)
             self.last_result = res
             self.last_info["rounds"] += 1
+            if getattr(res, "stopped", False) and not getattr(res, "certain", True):
+                # out of time inside the search: its path is unverified or stops short of the goal. Its
+                # valid beginning (the first STOPPED_CHECK segments, checked past the stop so that there
+                # is something to offer) is the approximate answer; never an exact one (issue 15)
+                poses = self._poses(grid, res, s, g, s_snap, g_snap, to_goal=False)
+                self._offer(V.valid_prefix(poses[:STOPPED_CHECK + 1]).poses, goal)
+                raise SearchStopped("stopped inside the search")
             if lazy:
                 _, new_blocked = grid.ensure_corridor(path_uv_of(res), margin=0, trace_radius=self.trace_radius)
                 if new_blocked:
@@ -498,7 +509,8 @@ class GridPlanner(ob.Planner):
         return uv, None
 
     def _poses(self, grid: Any, res: Any, s: Pose3, g: Pose3, s_snap: Pose3 | None,
-               g_snap: Pose3 | None) -> list[Pose3]:
+               g_snap: Pose3 | None, to_goal: bool = True) -> list[Pose3]:
+        """The poses of a search's path; ``to_goal=False``: a path that stops short (the goal not pinned)."""
         uv = path_uv_of(res)
         if uv.shape[0] == 0:
             raise MnhsError("the search returned an empty path")
@@ -506,11 +518,12 @@ class GridPlanner(ob.Planner):
         pts = [(float(a), float(b)) for a, b in zip(np.atleast_1d(xs), np.atleast_1d(ys))]
         # the search works in grid units from the (possibly snapped) endpoints: pin the exact ones
         pts[0] = (s_snap or s)[:2]
-        pts[-1] = (g_snap or g)[:2]
         if s_snap is not None:
             pts.insert(0, s[:2])
-        if g_snap is not None:
-            pts.append(g[:2])
+        if to_goal:
+            pts[-1] = (g_snap or g)[:2]
+            if g_snap is not None:
+                pts.append(g[:2])
         return turn_and_drive(drop_collinear(pts), s[2], g[2])
 
     def planner_data(self) -> ob.PlannerData:
