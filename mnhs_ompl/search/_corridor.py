@@ -17,11 +17,8 @@ import math
 import numpy as np
 from numba import njit
 
-from mnhs_ompl.search._openlist import sl_first, sl_insert, sl_neurons, sl_remove
-
-FOUND = 0
-EXHAUSTED = 1
-BUDGET = 2
+from mnhs_ompl.search._expand import BUDGET, EXHAUSTED, FOUND, child_key, reopen, reverse, seed, trace
+from mnhs_ompl.search._openlist import sl_first, sl_neurons, sl_remove
 
 SQRT2 = math.sqrt(2.0)
 
@@ -71,18 +68,6 @@ def _heap_pop(hkey, hnode, size):
     return kk, c, size
 
 
-@njit(cache=True, inline="always")
-def _key(mode, g, lg, hh, invk, fmax):
-    if mode == 0:
-        return g + hh
-    if mode == 1:
-        return g * invk + lg + hh * invk
-    fn = (g + hh) / fmax
-    if fn > 1.0:
-        fn = 1.0
-    return fn * lg + 1.0 - lg
-
-
 @njit(cache=True)
 def route_search(indptr, nbr, pid, pmx, pmy, cx, cy, gray, s, t, sx, sy, gx, gy, alpha, mode, invk, fmax,
                  hweight, goal_best, max_rounds, g, lg, key, parent, ppar, state, tie, px, py, fwd, lvl, rng, ctr, sel):
@@ -96,15 +81,10 @@ def route_search(indptr, nbr, pid, pmx, pmy, cx, cy, gray, s, t, sx, sy, gx, gy,
     neurons still expand their bands (the backup paths) but a goal found in a worse band waits.
     Arrays must be initialised by ``route_init`` (only entries of touched vertices are read).
     """
-    rounds = 0
-    while True:
-        first = sl_first(fwd)
-        if first == -1:
+    for _ in range(max_rounds):
+        ns = sl_neurons(fwd, lvl, key, alpha, sel)
+        if ns == 0:
             return EXHAUSTED
-        if rounds >= max_rounds:
-            return BUDGET
-        rounds += 1
-        ns = sl_neurons(fwd, lvl, key, first, alpha, sel)
         for q in range(ns):
             if sel[q] == t and (q == 0 or not goal_best):
                 return FOUND
@@ -131,68 +111,22 @@ def route_search(indptr, nbr, pid, pmx, pmy, cx, cy, gray, s, t, sx, sy, gx, gy,
                 mpx = pmx[p]
                 mpy = pmy[p]
                 gnew = g[n] + math.hypot(mpx - pxn, mpy - pyn) + math.hypot(qx - mpx, qy - mpy)
-                gm = gray[m]
-                if mode == 2:
-                    lnew = lg[n] * gm
-                elif mode == 1:
-                    lnew = lg[n] - math.log(gm)
-                else:
-                    lnew = 0.0
                 hh = hweight * math.hypot(qx - gx, qy - gy)
-                knew = _key(mode, gnew, lnew, hh, invk, fmax)
-                st = state[m]
-                if st != 0 and key[m] <= knew:
+                lnew, knew = child_key(mode, lg[n], gray[m], gnew, hh, invk, fmax)
+                if state[m] != 0 and key[m] <= knew:
                     continue  # steps 10-11
-                if st == 1:
-                    sl_remove(fwd, lvl, key, tie, m)  # step 12
-                g[m] = gnew
-                lg[m] = lnew
-                key[m] = knew
-                parent[m] = n
+                reopen(n, m, gnew, lnew, knew, qx, qy, False, g, lg, key, parent, state, tie, px, py, fwd, lvl,
+                       rng, ctr)
                 ppar[m] = p
-                px[m] = qx
-                py[m] = qy
-                tie[m] = ctr[0]
-                ctr[0] += 1
-                state[m] = 1
-                sl_insert(fwd, lvl, rng, key, tie, m)
+    return EXHAUSTED if sl_first(fwd) == -1 else BUDGET
 
 
 @njit(cache=True)
 def route_init(s, gray_s, sx, sy, gx, gy, mode, invk, fmax, g, lg, key, parent, ppar, state, tie, px, py,
                fwd, lvl, rng, ctr):
-    px[s] = sx
-    py[s] = sy
-    g[s] = 0.0
-    if mode == 2:
-        lg[s] = gray_s
-    elif mode == 1:
-        lg[s] = -math.log(gray_s)
-    else:
-        lg[s] = 0.0
-    key[s] = _key(mode, 0.0, lg[s], math.hypot(sx - gx, sy - gy), invk, fmax)
-    parent[s] = -1
+    seed(s, gray_s, sx, sy, gx, gy, mode, invk, fmax, g, lg, key, parent, state, tie, px, py, fwd, lvl, rng,
+         ctr)
     ppar[s] = -1
-    state[s] = 1
-    tie[s] = ctr[0]
-    ctr[0] += 1
-    sl_insert(fwd, lvl, rng, key, tie, s)
-
-
-@njit(cache=True)
-def trace(parent, node, out):
-    """Vertex chain start -> node along ``parent`` into ``out``; returns its length."""
-    k = 0
-    x = node
-    while x != -1 and k < out.shape[0]:
-        out[k] = x
-        k += 1
-        x = parent[x]
-    for i in range(k // 2):
-        tmp = out[i]
-        out[i] = out[k - 1 - i]
-        out[k - 1 - i] = tmp
-    return k
 
 
 @njit(cache=True)
@@ -542,10 +476,7 @@ def trace_cells(parent, s, t, out):
         if n == s:
             break
         n = parent[n]
-    for i in range(k // 2):
-        tmp = out[i]
-        out[i] = out[k - 1 - i]
-        out[k - 1 - i] = tmp
+    reverse(out, k)
     return k
 
 

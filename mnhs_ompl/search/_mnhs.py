@@ -23,11 +23,8 @@ import math
 from numba import njit
 
 from mnhs_ompl.cells._kernels import neighbors
+from mnhs_ompl.search._expand import BUDGET, EXHAUSTED, FOUND, child_key, reopen, seed, trace
 from mnhs_ompl.search._openlist import sl_first, sl_insert, sl_neurons, sl_remove
-
-FOUND = 0
-EXHAUSTED = 1
-BUDGET = 2
 
 
 @njit(cache=True, inline="always")
@@ -39,37 +36,11 @@ def _point(m, x0, y0, w, h, start_leaf, goal_leaf, sx, sy, gx, gy):
     return x0[m] + 0.5 * w[m], y0[m] + 0.5 * h[m]
 
 
-@njit(cache=True, inline="always")
-def _key(mode, g, lg, hh, invk, fmax):
-    if mode == 0:
-        return g + hh
-    if mode == 1:
-        return g * invk + lg + hh * invk
-    fn = (g + hh) / fmax
-    if fn > 1.0:
-        fn = 1.0
-    return fn * lg + 1.0 - lg
-
-
 @njit(cache=True)
 def init_start(start_leaf, x0, y0, w, h, gray, goal_leaf, sx, sy, gx, gy, mode, invk, fmax,
                g, lg, key, parent, state, tie, px, py, fwd, lvl, rng, ctr):
-    px[start_leaf] = sx
-    py[start_leaf] = sy
-    g[start_leaf] = 0.0
-    if mode == 2:
-        lg[start_leaf] = gray[start_leaf]
-    elif mode == 1:
-        lg[start_leaf] = -math.log(gray[start_leaf])
-    else:
-        lg[start_leaf] = 0.0
-    hh = math.hypot(sx - gx, sy - gy)
-    key[start_leaf] = _key(mode, 0.0, lg[start_leaf], hh, invk, fmax)
-    parent[start_leaf] = -1
-    state[start_leaf] = 1
-    tie[start_leaf] = ctr[0]
-    ctr[0] += 1
-    sl_insert(fwd, lvl, rng, key, tie, start_leaf)
+    seed(start_leaf, gray[start_leaf], sx, sy, gx, gy, mode, invk, fmax, g, lg, key, parent, state, tie, px, py,
+         fwd, lvl, rng, ctr)
 
 
 @njit(cache=True)
@@ -88,16 +59,11 @@ def unpark(n, state, key, tie, fwd, lvl, rng):
 def run(x0, y0, w, h, gray, alive, first_child, cx, cy, mx, blocked, mark, start_leaf, goal_leaf, sx, sy, gx, gy, alpha, mode,
         invk, fmax, restrict, mask, max_rounds,
         g, lg, key, parent, state, tie, px, py, order, fwd, lvl, rng, ctr, nbuf, sel):
-    rounds = 0
-    while True:
-        first = sl_first(fwd)
-        if first == -1:
-            return EXHAUSTED
-        if rounds >= max_rounds:
-            return BUDGET
-        rounds += 1
+    for _ in range(max_rounds):
         # step 5: n1 is the best vertex; n2..n_alpha are the best of the other alpha-1 equal cost bands
-        ns = sl_neurons(fwd, lvl, key, first, alpha, sel)
+        ns = sl_neurons(fwd, lvl, key, alpha, sel)
+        if ns == 0:
+            return EXHAUSTED
         # step 6: stop when any neuron holds the goal
         for t in range(ns):
             if sel[t] == goal_leaf:
@@ -129,48 +95,12 @@ def run(x0, y0, w, h, gray, alive, first_child, cx, cy, mx, blocked, mark, start
                     continue  # fully blocked cells are not entered
                 qx, qy = _point(m, x0, y0, w, h, start_leaf, goal_leaf, sx, sy, gx, gy)
                 gnew = g[n] + math.hypot(qx - pxn, qy - pyn)
-                if mode == 2:
-                    lnew = lg[n] * gm
-                elif mode == 1:
-                    lnew = lg[n] - math.log(gm)
-                else:
-                    lnew = 0.0
-                hh = math.hypot(qx - gx, qy - gy)
-                knew = _key(mode, gnew, lnew, hh, invk, fmax)
-                st = state[m]
+                lnew, knew = child_key(mode, lg[n], gm, gnew, math.hypot(qx - gx, qy - gy), invk, fmax)
                 # steps 10-11: discard a move to a vertex already open or closed that is as good or better
-                if st != 0 and key[m] <= knew:
+                if state[m] != 0 and key[m] <= knew:
                     continue
-                # step 12: delete m from open and closed
-                if st == 1:
-                    sl_remove(fwd, lvl, key, tie, m)
-                # steps 13-15
-                g[m] = gnew
-                lg[m] = lnew
-                key[m] = knew
-                parent[m] = n
-                px[m] = qx
-                py[m] = qy
-                tie[m] = ctr[0]
-                ctr[0] += 1
-                if restrict and mask[m] == 0:
-                    state[m] = 3
-                else:
-                    state[m] = 1
-                    sl_insert(fwd, lvl, rng, key, tie, m)
-
-
-@njit(cache=True)
-def trace(parent, node, out):
-    """Write the vertex chain node -> start into ``out`` (reversed: start first); return its length."""
-    k = 0
-    x = node
-    while x != -1 and k < out.shape[0]:
-        out[k] = x
-        k += 1
-        x = parent[x]
-    for i in range(k // 2):
-        t = out[i]
-        out[i] = out[k - 1 - i]
-        out[k - 1 - i] = t
-    return k
+                # steps 12-15; outside the reduced set of a transfer's local A* the vertex is parked
+                park = restrict and mask[m] == 0
+                reopen(n, m, gnew, lnew, knew, qx, qy, park, g, lg, key, parent, state, tie, px, py, fwd, lvl, rng,
+                       ctr)
+    return EXHAUSTED if sl_first(fwd) == -1 else BUDGET

@@ -139,11 +139,14 @@ def sl_to_array(fwd, out):
 
 
 @njit(cache=True)
-def sl_neurons(fwd, lvl, key, first, alpha, sel):
-    """MNHS step 5 (paper section 2): ``sel[0]`` = the best vertex ``first``; then for each of the other
-    alpha - 1 equal cost bands of [k_min, k_max] the best vertex lying in that band (a band whose best
-    key falls in a later band is empty; a vertex already selected is not taken twice). Returns the
-    number of neurons selected."""
+def sl_neurons(fwd, lvl, key, alpha, sel):
+    """MNHS step 5 (paper section 2): ``sel[0]`` = the best vertex; then for each of the other alpha - 1
+    equal cost bands of [k_min, k_max] the best vertex lying in that band (a band whose best key falls in
+    a later band is empty; a vertex already selected is not taken twice). Returns the number of neurons
+    selected: 0 when the list is empty."""
+    first = sl_first(fwd)
+    if first == -1:
+        return 0
     ns = 1
     sel[0] = first
     if alpha > 1:
