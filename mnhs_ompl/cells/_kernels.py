@@ -101,7 +101,9 @@ def fill_owner(n, x0, y0, w, h, alive, owner):
 
 
 @njit(cache=True, inline="always")
-def _corner(c, xi, yi, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt):
+def _corner(cx0, cy0, cx1, cy1, xi, yi, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out,
+            cnt):
+    """The leaf at unit cell (xi, yi) diagonally off a corner of the leaf [cx0, cx1) x [cy0, cy1)."""
     ny = blocked.shape[0]
     nx = blocked.shape[1]
     if xi < 0 or yi < 0 or xi >= nx or yi >= ny:
@@ -109,10 +111,6 @@ def _corner(c, xi, yi, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, ma
     o = locate(xi, yi, x0, y0, w, h, alive, first_child, cx, cy, mx)
     if mark[o] == stamp:
         return cnt
-    cx0 = x0[c]
-    cy0 = y0[c]
-    cx1 = cx0 + w[c]
-    cy1 = cy0 + h[c]
     ox0 = x0[o]
     oy0 = y0[o]
     shares_edge = (min(cx1, ox0 + w[o]) - max(cx0, ox0) > 0) or (min(cy1, oy0 + h[o]) - max(cy0, oy0) > 0)
@@ -143,7 +141,7 @@ def neighbors(c, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, st
     cx1 = cx0 + w[c]
     cy1 = cy0 + h[c]
     cnt = 0
-    cnt = _corner(c, cx0 - 1, cy0 - 1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
+    cnt = _corner(cx0, cy0, cx1, cy1, cx0 - 1, cy0 - 1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
     if cy0 - 1 >= 0:
         xi = cx0
         while xi < cx1:
@@ -153,7 +151,7 @@ def neighbors(c, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, st
                 out[cnt] = o
                 cnt += 1
             xi = x0[o] + w[o]
-    cnt = _corner(c, cx1, cy0 - 1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
+    cnt = _corner(cx0, cy0, cx1, cy1, cx1, cy0 - 1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
     if cx1 < nx:
         yi = cy0
         while yi < cy1:
@@ -163,7 +161,7 @@ def neighbors(c, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, st
                 out[cnt] = o
                 cnt += 1
             yi = y0[o] + h[o]
-    cnt = _corner(c, cx1, cy1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
+    cnt = _corner(cx0, cy0, cx1, cy1, cx1, cy1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
     if cy1 < ny:
         xi = cx1 - 1
         while xi >= cx0:
@@ -173,7 +171,7 @@ def neighbors(c, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, st
                 out[cnt] = o
                 cnt += 1
             xi = x0[o] - 1
-    cnt = _corner(c, cx0 - 1, cy1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
+    cnt = _corner(cx0, cy0, cx1, cy1, cx0 - 1, cy1, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, stamp, out, cnt)
     if cx0 - 1 >= 0:
         yi = cy1 - 1
         while yi >= cy0:
@@ -187,21 +185,17 @@ def neighbors(c, x0, y0, w, h, alive, first_child, cx, cy, mx, blocked, mark, st
 
 
 @njit(cache=True)
+def _overlap(a, b, x0, y0, w, h):
+    """(lx, ly, hx, hy): the intersection of the closed rectangles of leaves a and b (touching leaves: one
+    of its sides is zero-length, both at a corner)."""
+    return (max(x0[a], x0[b]), max(y0[a], y0[b]), min(x0[a] + w[a], x0[b] + w[b]),
+            min(y0[a] + h[a], y0[b] + h[b]))
+
+
+@njit(cache=True)
 def portal(a, b, x0, y0, w, h, out):
     """Shared boundary of leaves a and b as a segment (x0, y0, x1, y1) in grid units; a point at a corner."""
-    ax0 = x0[a]
-    ay0 = y0[a]
-    ax1 = ax0 + w[a]
-    ay1 = ay0 + h[a]
-    bx0 = x0[b]
-    by0 = y0[b]
-    bx1 = bx0 + w[b]
-    by1 = by0 + h[b]
-    lx = max(ax0, bx0)
-    hx = min(ax1, bx1)
-    ly = max(ay0, by0)
-    hy = min(ay1, by1)
-    # touching rectangles: one of the overlaps is zero-length
+    lx, ly, hx, hy = _overlap(a, b, x0, y0, w, h)
     out[0] = lx
     out[1] = ly
     out[2] = hx
@@ -214,10 +208,7 @@ def portal_chain(cells, x0, y0, w, h, left, right):
     for i in range(cells.shape[0] - 1):
         a = cells[i]
         b = cells[i + 1]
-        lx = max(x0[a], x0[b])
-        hx = min(x0[a] + w[a], x0[b] + w[b])
-        ly = max(y0[a], y0[b])
-        hy = min(y0[a] + h[a], y0[b] + h[b])
+        lx, ly, hx, hy = _overlap(a, b, x0, y0, w, h)
         dx = (x0[b] + 0.5 * w[b]) - (x0[a] + 0.5 * w[a])
         dy = (y0[b] + 0.5 * h[b]) - (y0[a] + 0.5 * h[a])
         cr = dx * (hy - ly) - dy * (hx - lx)
