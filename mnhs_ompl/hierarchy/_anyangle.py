@@ -84,84 +84,60 @@ def funnel(sx, sy, gx, gy, left, right, npor, out):
     portals. The simple stupid funnel algorithm (Mononen): restart from the apex when a side crosses.
     """
     n = npor + 2
-    lx = np.empty(n)
-    ly = np.empty(n)
-    rx = np.empty(n)
-    ry = np.empty(n)
-    lx[0] = sx
-    ly[0] = sy
-    rx[0] = sx
-    ry[0] = sy
-    for i in range(npor):
-        lx[i + 1] = left[i, 0]
-        ly[i + 1] = left[i, 1]
-        rx[i + 1] = right[i, 0]
-        ry[i + 1] = right[i, 1]
-    lx[n - 1] = gx
-    ly[n - 1] = gy
-    rx[n - 1] = gx
-    ry[n - 1] = gy
+    # side 0 is the right, side 1 the left; pts[side, i] is portal i's point on that side
+    pts = np.empty((2, n, 2))
+    for side in range(2):
+        pts[side, 0, 0] = sx
+        pts[side, 0, 1] = sy
+        pts[side, n - 1, 0] = gx
+        pts[side, n - 1, 1] = gy
+    pts[0, 1:n - 1] = right[:npor]
+    pts[1, 1:n - 1] = left[:npor]
     k = 0
     out[k, 0] = sx
     out[k, 1] = sy
     k += 1
     apx = sx
     apy = sy
-    flx = sx
-    fly = sy
-    frx = sx
-    fry = sy
-    li = 0
-    ri = 0
+    fx = np.array([sx, sx])  # the funnel's two sides end at (fx[side], fy[side]), portal fi[side]
+    fy = np.array([sy, sy])
+    fi = np.zeros(2, np.int64)
     i = 1
     guard = 0
     while i < n:
         guard += 1
         if guard > 64 * n + 1000:
             break
-        plx = lx[i]
-        ply = ly[i]
-        prx = rx[i]
-        pry = ry[i]
-        # right side
-        if _cross(apx, apy, frx, fry, prx, pry) >= 0.0:
-            same = abs(apx - frx) < 1e-12 and abs(apy - fry) < 1e-12
-            if same or _cross(apx, apy, flx, fly, prx, pry) < 0.0:
-                frx = prx
-                fry = pry
-                ri = i
-            else:
-                apx = flx
-                apy = fly
-                out[k, 0] = apx
-                out[k, 1] = apy
-                k += 1
-                ai = li
-                frx = apx
-                fry = apy
-                ri = ai
-                i = ai + 1
-                continue
-        # left side
-        if _cross(apx, apy, flx, fly, plx, ply) <= 0.0:
-            same = abs(apx - flx) < 1e-12 and abs(apy - fly) < 1e-12
-            if same or _cross(apx, apy, frx, fry, plx, ply) > 0.0:
-                flx = plx
-                fly = ply
-                li = i
-            else:
-                apx = frx
-                apy = fry
-                out[k, 0] = apx
-                out[k, 1] = apy
-                k += 1
-                ai = ri
-                flx = apx
-                fly = apy
-                li = ai
-                i = ai + 1
-                continue
-        i += 1
+        restarted = False
+        for side in range(2):
+            # the right side narrows when the new point is not to its right (cross >= 0), the left one
+            # when it is not to its left (cross <= 0): sg turns the second test into the first
+            sg = 1.0 - 2.0 * side
+            other = 1 - side
+            px = pts[side, i, 0]
+            py = pts[side, i, 1]
+            if sg * _cross(apx, apy, fx[side], fy[side], px, py) >= 0.0:
+                same = abs(apx - fx[side]) < 1e-12 and abs(apy - fy[side]) < 1e-12
+                if same or sg * _cross(apx, apy, fx[other], fy[other], px, py) < 0.0:
+                    fx[side] = px
+                    fy[side] = py
+                    fi[side] = i
+                else:
+                    # the side crossed the other one: its end is a corner of the path, the new apex
+                    apx = fx[other]
+                    apy = fy[other]
+                    out[k, 0] = apx
+                    out[k, 1] = apy
+                    k += 1
+                    ai = fi[other]
+                    fx[side] = apx
+                    fy[side] = apy
+                    fi[side] = ai
+                    i = ai + 1
+                    restarted = True
+                    break
+        if not restarted:
+            i += 1
     if abs(out[k - 1, 0] - gx) > 1e-12 or abs(out[k - 1, 1] - gy) > 1e-12:
         out[k, 0] = gx
         out[k, 1] = gy
