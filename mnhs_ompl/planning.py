@@ -35,7 +35,10 @@ def _deadline(time_limit: float | None):
 def _waypoints(grid, path_uv: np.ndarray) -> list[tuple[float, float, float]]:
     xs, ys = grid.from_units(path_uv[:, 0], path_uv[:, 1])
     yaw = yaw_along(path_uv)
-    return [(float(x), float(y), float(a)) for x, y, a in zip(xs, ys, yaw)]
+    # tolist() gives Python floats in one call: element-wise float() of numpy scalars cost ~9 us a point,
+    # 0.18 s after the time limit for a maze's 2 x 10^4 waypoints (issue 15)
+    xs, ys, yaw = (np.broadcast_to(np.asarray(v, dtype=float), yaw.shape).tolist() for v in (xs, ys, yaw))
+    return list(zip(xs, ys, yaw))
 
 
 def grid_params(params: HMNHSParams | None = None, **settings: Any) -> HMNHSParams:
