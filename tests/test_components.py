@@ -296,3 +296,32 @@ def test_reduced_set_picks_beta_by_rank_and_marks_their_chains():
                 c = int(parent[c])
         marked |= {ring_nbr[c] for c in marked}
         assert set(np.flatnonzero(cmark == 1).tolist()) == marked and nmark == len(marked)
+
+
+@pytest.mark.parametrize("kind", ["random", "maze", "wall"])
+def test_short_queries_on_a_labelled_grid_are_astar(kind):
+    """A short query (``flat_below``) on a grid whose component map is cached runs the stamped corridor
+    kernel over every component: A*'s length, NoPathError exactly when A* has no path."""
+    rng = np.random.default_rng(11)
+    seen_none = seen_path = 0
+    for _ in range(10):
+        b = random_map(rng, int(rng.integers(20, 70)), int(rng.integers(20, 70)), kind)
+        grid = CSpaceGrid(b)
+        p = HMNHSParams(chunk=8, flat_below=1e9, direct_check=False)
+        component_map(grid, p.chunk)
+        free = np.argwhere(~b)
+        for _ in range(6):
+            i, j = rng.choice(len(free), 2, replace=False)
+            s, g = (int(free[i][1]), int(free[i][0])), (int(free[j][1]), int(free[j][0]))
+            ref = dijkstra(b, s, g)
+            if ref is None:
+                with pytest.raises(NoPathError):
+                    hmnhs(grid, (s[0] + 0.5, s[1] + 0.5), (g[0] + 0.5, g[1] + 0.5), p)
+                seen_none += 1
+                continue
+            r = hmnhs(grid, (s[0] + 0.5, s[1] + 0.5), (g[0] + 0.5, g[1] + 0.5), p)
+            assert len(r.generations) == 1 and r.generations[0].cost == pytest.approx(ref)
+            assert r.certain and polyline_free(b, r.path_uv) and r.length <= ref + 1e-9
+            assert np.allclose(r.path_uv[0], (s[0] + 0.5, s[1] + 0.5)) and np.allclose(r.path_uv[-1], (g[0] + 0.5, g[1] + 0.5))
+            seen_path += 1
+    assert seen_path > 0 and (kind != "wall" or seen_none > 0)

@@ -203,6 +203,13 @@ def component_map(grid: CSpaceGrid, chunk: int, *, cache: bool = True,
     return cm
 
 
+def cached_component_map(grid: CSpaceGrid, chunk: int) -> ComponentMap | None:
+    """The finished ComponentMap of ``grid`` at ``chunk`` when the cache holds one; never builds one."""
+    with _lock:
+        per = _cache.get(grid)
+        return None if per is None else per.get(chunk)
+
+
 def clear_cache() -> None:
     with _lock:
         _cache.clear()

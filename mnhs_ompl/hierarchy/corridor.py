@@ -28,11 +28,12 @@ from __future__ import annotations
 import math
 import threading
 import time
+import weakref
 from typing import Any, Callable
 
 import numpy as np
 
-from mnhs_ompl.cells.components import ComponentMap, component_map
+from mnhs_ompl.cells.components import ComponentMap, cached_component_map, component_map
 from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.hierarchy import _anyangle as A
@@ -69,6 +70,7 @@ class _RouteSpace(VertexArrays):
         self.toward = np.empty(0, np.int32)
         self.dnode = np.empty(0, np.int32)
         self.picks = np.empty(16, np.int32)
+        self.unmarked = np.zeros(n, np.int32)  # every component at stamp 0: the whole grid (``_flat``)
 
 
 class _CellSpace:
@@ -131,14 +133,33 @@ def _take(cm: ComponentMap, ncells: int) -> tuple[_RouteSpace, _CellSpace]:
     return rs, cs
 
 
-def _give(cm: ComponentMap, rs: _RouteSpace, cs: _CellSpace, ncells: int) -> None:
+def _give(cm: ComponentMap | None, rs: _RouteSpace | None, cs: _CellSpace, ncells: int) -> None:
     with _spaces_lock:
-        while len(_route_spaces) >= 4:
-            _route_spaces.pop(next(iter(_route_spaces)))
-        _route_spaces[id(cm)] = (cm, rs)
+        if cm is not None:
+            while len(_route_spaces) >= 4:
+                _route_spaces.pop(next(iter(_route_spaces)))
+            _route_spaces[id(cm)] = (cm, rs)
         while len(_cell_spaces) >= 2:
             _cell_spaces.pop(next(iter(_cell_spaces)))
         _cell_spaces[ncells] = cs
+
+
+_free_labels: "weakref.WeakKeyDictionary[CSpaceGrid, np.ndarray]" = weakref.WeakKeyDictionary()
+_ONE_MARK = np.zeros(1, np.int32)  # label 0 (every free cell of a free label) at stamp 0
+
+
+def _free_label(grid: CSpaceGrid) -> np.ndarray:
+    """-1 for a blocked cell, 0 for a free one (flat, int32): the whole grid as one corridor, for short
+    queries on a grid without a component map; kept for the last two grids."""
+    with _spaces_lock:
+        lab = _free_labels.get(grid)
+    if lab is None:
+        lab = np.where(grid.blocked.reshape(-1), np.int32(-1), np.int32(0)).astype(np.int32)
+        with _spaces_lock:
+            while len(_free_labels) >= 2:
+                _free_labels.pop(next(iter(_free_labels.keys())))
+            _free_labels[grid] = lab
+    return lab
 
 
 def _cell_of(grid: CSpaceGrid, uv) -> tuple[int, int]:
@@ -320,29 +341,81 @@ def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, stop, on_genera
           fmax: float) -> PlanResult:
     """A short query: the unit-resolution search alone (A*, i.e. MNHS with alpha = 1), then any-angle.
 
-    Short as the crow flies, not always to walk (a maze): the A* asks ``stop`` (``SearchStopped``)."""
-    try:
-        gp = grid_astar(grid.blocked, s_cell, g_cell, stop=stop)
-    except NoPathError:
-        raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal")
-    cells_xy = gp.cells
-    flat = (cells_xy[:, 1] * grid.nx + cells_xy[:, 0]).astype(np.int32)
-    raw = cells_xy + 0.5
-    raw[0] = start
-    raw[-1] = goal
+    Short as the crow flies, not always to walk (a maze): the A* asks ``stop`` (``SearchStopped``).
+    With the grid's component map at hand (``keep_map``: an earlier long query built it) the A* is the
+    corridor kernel over every component, with weight 1: its per-cell arrays are reused through a stamp,
+    so the query costs the cells it touches, not a pass over the grid."""
+    if p.keep_map:
+        flat, cost, expanded = _flat_search(grid, cached_component_map(grid, p.chunk),
+                                            s_cell[1] * grid.nx + s_cell[0], g_cell[1] * grid.nx + g_cell[0], start,
+                                            goal, stop)
+    else:
+        try:
+            gp = grid_astar(grid.blocked, s_cell, g_cell, stop=stop)
+        except NoPathError:
+            raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal")
+        flat = (gp.cells[:, 1] * grid.nx + gp.cells[:, 0]).astype(np.int32)
+        cost, expanded = gp.length, gp.expanded
+    kc = flat.shape[0]
+    cells_xy = np.empty((kc, 2), np.int64)
+    raw = np.empty((kc, 2))
+    rects = np.empty((kc, 4), np.int64)
+    raw_len = K.cell_points(flat, grid.nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects)
     path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten and not (stop is not None and stop()),
                                p.tighten_max_vertices, p.tighten_passes, stop)
     now = time.perf_counter()
-    tr = GenerationTrace(index=1, cells=flat, cell_rects=np.concatenate([cells_xy, np.ones_like(cells_xy)], 1),
-                         path_uv=raw, length=polyline_length(raw), cost=gp.length, grayness=1.0,
-                         fitness=_fitness(gp.length, 1.0, p, fmax), leaves=0, expanded=gp.expanded,
+    tr = GenerationTrace(index=1, cells=flat, cell_rects=rects, path_uv=raw, length=raw_len, cost=cost, grayness=1.0,
+                         fitness=_fitness(cost, 1.0, p, fmax), leaves=0, expanded=expanded,
                          time_s=now - t0, elapsed_s=now - t0)
     if on_generation is not None:
         on_generation(tr)
-    return PlanResult(path_uv=path, raw_uv=raw, length=polyline_length(path), raw_length=tr.length,
-                      certain=certain, stopped=False, cells=cells_xy, generations=[tr], expanded=gp.expanded,
+    return PlanResult(path_uv=path, raw_uv=raw, length=raw_len if path is raw else polyline_length(path),
+                      raw_length=raw_len, certain=certain, stopped=False, cells=cells_xy, generations=[tr],
+                      expanded=expanded,
                       time_s=now - t0, time_to_first_s=now - t0, cellmap=None,
                       time_to_first_free_s=(now - t0) if certain else None)
+
+
+def _flat_search(grid: CSpaceGrid, cm: ComponentMap | None, s_cell: int, t_cell: int, start, goal,
+                 stop: Callable[[], bool] | None) -> tuple[np.ndarray, float, int]:
+    """A* (weight 1, octile) over the whole grid with the corridor kernel: (flat cells, length, expanded).
+    Every component is in the corridor (the component map's labels, all at stamp 0), or without a
+    component map every free cell (``_free_label``)."""
+    ncells = grid.nx * grid.ny
+    if cm is not None:
+        rs, cs = _take(cm, ncells)
+        label, mark = cm.label, rs.unmarked
+    else:
+        label, mark = _free_label(grid), _ONE_MARK
+        with _spaces_lock:
+            cs = _cell_spaces.pop(ncells, None)
+        rs, cs = None, cs if cs is not None else _CellSpace(ncells)
+    try:
+        stamp = cs.next_stamp()
+        cs.ctr[:] = 0
+        budget = 1 << 62 if stop is None else CELL_BUDGET
+        while True:
+            if stop is not None and stop():
+                raise SearchStopped(f"stopped after {int(cs.ctr[0])} expansions")
+            code = K.corridor_astar(grid.blocked, label, mark, 0, s_cell, t_cell, 1.0, 0, 1.0, _NO_BOX, _NO_F, -1,
+                                    goal[0], goal[1], _NO_I64, _NO_I32, _NO_PORTALS, _NO_F, _NO_I32, cs.seen, stamp,
+                                    cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, budget)
+            if code != K.BUDGET:
+                break
+        if code == K.EXHAUSTED:
+            raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal")
+        kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
+        return cs.out[:kc].copy(), float(cs.g[t_cell]), int(cs.ctr[0])
+    finally:
+        _give(cm, rs, cs, ncells)
+
+
+# the corridor kernel's route-guidance arrays, unread with guided = 0
+_NO_BOX = np.empty((0, 4))
+_NO_F = np.empty(0)
+_NO_I32 = np.empty(0, np.int32)
+_NO_I64 = np.empty(0, np.int64)
+_NO_PORTALS = np.empty((0, 6), np.int32)
 
 
 def _taut(grid: CSpaceGrid, flat: np.ndarray, start, goal) -> np.ndarray:
