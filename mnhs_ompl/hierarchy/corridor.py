@@ -40,7 +40,7 @@ from mnhs_ompl.hierarchy import _anyangle as A
 from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
 from mnhs_ompl.pathgeom import drop_straight, polyline_free, polyline_length, segment_free, tighten
 from mnhs_ompl.search import _corridor as K
-from mnhs_ompl.search.astar import grid_astar
+from mnhs_ompl.search.astar import STOP_EVERY, grid_astar
 from mnhs_ompl.search.vertex_arrays import VertexArrays
 
 
@@ -393,7 +393,7 @@ def _flat_search(grid: CSpaceGrid, cm: ComponentMap | None, s_cell: int, t_cell:
     try:
         stamp = cs.next_stamp()
         cs.ctr[:] = 0
-        budget = 1 << 62 if stop is None else CELL_BUDGET
+        budget = 1 << 62 if stop is None else STOP_EVERY  # as often as the grid A* asks
         while True:
             if stop is not None and stop():
                 raise SearchStopped(f"stopped after {int(cs.ctr[0])} expansions")
