@@ -166,10 +166,10 @@ class HMNHSParams:
     #: tests per vertex and pass): on maze512 it would triple the query time for 2 % of length.
     tighten_max_vertices: int = 32
     #: components engine: passes of that corner cutting (each pass cuts every corner once, by a binary
-    #: search of 14 exact segment tests). One pass gives most of the gain: tune clutter512 35 % median
-    #: length 0.847 against 0.846 with 12 passes, rooms512 0.920 against 0.916, at half the median
-    #: query time of short queries (where the tightening cost more than the search)
-    tighten_passes: int = 1
+    #: search of 14 exact segment tests; repeated passes pull the path taut). One pass halves the median
+    #: time of short queries (tune clutter512 35 %: 2.6 -> 1.3 x A*) for 0.1-0.4 % of length, but leaves
+    #: kinks a robot's tracking controller can turn into contact (tests/test_sim_margin.py), so 12
+    tighten_passes: int = 12
     #: components engine: a query whose ends are closer than this (octile distance, grid units) is
     #: answered by the unit-resolution search alone (A*, MNHS with alpha = 1): over such distances the
     #: coarse generation costs more than it saves
