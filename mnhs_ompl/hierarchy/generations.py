@@ -122,7 +122,9 @@ class HMNHSParams:
     #: components).
     #: components engine: widen the reduced graph set by the neighbours of its components this many
     #: steps out in the component graph (0: the path's and the beta paths' components only)
-    corridor_ring: int = 1
+    #: (2: tune rooms1024 worst length 1.074 -> 1.035 x the optimum, caves1024 1.048 -> 1.027, the same
+    #: unit expansions within +-10 % elsewhere except bundled single, +29 %)
+    corridor_ring: int = 2
     #: components engine: weight of the octile heuristic in the unit-resolution local A* (1: optimal
     #: inside the corridor; w: at most w times that, before the any-angle shortening)
     corridor_weight: float = 1.3
