@@ -327,6 +327,32 @@ def test_a_user_script_exits_quietly_like_rrtstar():
     assert out["hmnhs"].stderr == out["rrtstar"].stderr == ""
 
 
+def test_a_benchmark_script_exits_quietly_like_rrtstar():
+    """``ompl.tools.Benchmark`` of HMNHS, no ``del bm``: the exit prints what it prints for RRT* (nothing).
+    (A Python callback stored in the Benchmark, e.g. ``setPostRunEvent(lambda ...)``, makes the bindings
+    report leaks at exit for RRT* too: that is the callback's, not the planner's.)"""
+    script = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(HERE)!r})
+        import ompl.geometric as og, ompl.tools as ot, ompl.util as ou
+        from ompl_helpers import PyBoxChecker, user_setup, SERPENT, SERPENT_BOXES
+        from mnhs_ompl.ompl_bridge import HMNHS
+        ou.setLogLevel(ou.LOG_NONE)
+        ss, _ = user_setup(SERPENT, PyBoxChecker(SERPENT_BOXES, 0.25, SERPENT), (2, 2), (28, 28))
+        si = ss.getSpaceInformation()
+        bm = ot.Benchmark(ss, "serpent")
+        bm.addPlanner(HMNHS(si) if sys.argv[1] == "hmnhs" else og.RRTstar(si))
+        bm.benchmark(ot.Request(0.2, 1024.0, 2, 0.05, False, False, False))
+        print("done")
+    """)
+    out = {}
+    for which in ("rrtstar", "hmnhs"):
+        proc = subprocess.run([sys.executable, "-c", script, which], capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 0 and proc.stdout.strip() == "done", proc.stderr[-2000:]
+        out[which] = proc.stderr
+    assert out["hmnhs"] == out["rrtstar"] == ""
+
+
 # -- row 12: planner data --------------------------------------------------------------------------------------------
 
 def test_planner_data_holds_the_final_leaf_graph():
