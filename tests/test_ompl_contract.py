@@ -159,6 +159,28 @@ def test_a_door_finer_than_the_default_grid_is_found_not_declared_infeasible(che
     st = ss.solve(10.0)
     assert st.getStatus() == S.EXACT_SOLUTION, st.asString()
     assert path_is_valid(ss)
+
+
+def test_a_door_between_the_default_grid_cell_centres_is_found_by_halving_the_resolution():
+    """The C-space door (0.10 m) lies between two cell centres of the default grid, on a centre of the
+    grid at half that resolution: the default grid cannot see it, the halved one must."""
+    probe, _, _, _ = _hmnhs(DOOR, DOOR_BOXES, (2, 2), (18, 18))
+    probe_planner = probe.getPlanner()
+    probe.setup()
+    r0 = probe_planner.cell_source().resolution  # the default resolution of this space and checker
+    y = DOOR[1] + 35.75 * r0  # a centre of the half grid, a quarter cell from the default grid's centres
+    half = 0.25 + 0.05  # robot radius + half the C-space door
+    boxes = [(9.8, 0.0, 10.2, y - half), (9.8, y + half, 10.2, 20.0)]
+    ss, planner, _, state = _hmnhs(DOOR, boxes, (2, 2), (18, 18))
+    ss.setup()
+    grid = planner.cell_source()
+    assert grid.resolution == r0
+    centres = DOOR[1] + (np.arange(grid.ny) + 0.5) * r0
+    assert not np.any(np.abs(centres - y) < 0.05)  # no default cell centre inside the C-space door
+    assert ss.getSpaceInformation().checkMotion(state((9.0, y, 0.0)), state((11.0, y, 0.0)))  # passable
+    st = ss.solve(20.0)
+    assert st.getStatus() == S.EXACT_SOLUTION, st.asString()
+    assert path_is_valid(ss)
     assert planner.last_info.get("halvings", 0) >= 1 and planner.last_info["resolution"] < r0
 
 
