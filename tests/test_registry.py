@@ -25,6 +25,10 @@ def small():
 def test_every_listed_planner_plans_on_the_small_world(small, name):
     out = plan_world(small, name, time_limit=1.0, seed=1)
     assert out.status in STATUSES
+    if out.status == "timeout":
+        # the name planned, but a loaded CI machine gave it too little of the second (FMT*, BFMT* sample
+        # a fixed batch first): what is tested is that every name plans, not how fast
+        out = plan_world(small, name, time_limit=10.0, seed=1)
     assert out.solved, (name, out.status, out.message)
     assert len(out.waypoints) >= 2 and out.length > 0
     assert out.waypoints[0][:2] == pytest.approx(small.start.xy, abs=1e-6)
