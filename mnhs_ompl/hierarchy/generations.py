@@ -178,45 +178,21 @@ class HMNHSParams:
     flat_below: float = 50.0
 
     def __post_init__(self) -> None:
-        if self.alpha < 1:
-            raise ValueError(f"alpha must be >= 1, got {self.alpha}")
-        if self.beta < 0:
-            raise ValueError(f"beta must be >= 0, got {self.beta}")
-        if self.chunk < 1:
-            raise ValueError(f"chunk must be >= 1, got {self.chunk}")
-        if self.fitness not in ("log", "literal", "distance"):
-            raise ValueError(f"fitness must be log, literal or distance, got {self.fitness!r}")
+        for name, low in _MINIMA.items():
+            v = getattr(self, name)
+            if v is not None and v < low:
+                raise ValueError(f"{name} must be >= {low}{' or None' if name in _OPTIONAL else ''}, got {v}")
+        for name, allowed in _CHOICES.items():
+            if getattr(self, name) not in allowed:
+                shown = ", ".join(str(a) for a in allowed)
+                raise ValueError(f"{name} must be one of {shown}, got {getattr(self, name)!r}")
         if self.fitness_scale is not None and not self.fitness_scale > 0:
             raise ValueError(f"fitness_scale must be positive, got {self.fitness_scale}")
-        if self.refine_depth is not None and self.refine_depth < 1:
-            raise ValueError(f"refine_depth must be >= 1 or None, got {self.refine_depth}")
-        if self.max_generations < 1:
-            raise ValueError(f"max_generations must be >= 1, got {self.max_generations}")
-        if self.engine not in ("components", "leaves"):
-            raise ValueError(f"engine must be components or leaves, got {self.engine!r}")
-        if self.tighten_passes < 1:
-            raise ValueError(f"tighten_passes must be >= 1, got {self.tighten_passes}")
-        if self.tighten_max_vertices < 0:
-            raise ValueError(f"tighten_max_vertices must be >= 0, got {self.tighten_max_vertices}")
-        if self.corridor_ring < 0:
-            raise ValueError(f"corridor_ring must be >= 0, got {self.corridor_ring}")
-        if self.goal_neuron not in ("any", "best"):
-            raise ValueError(f"goal_neuron must be any or best, got {self.goal_neuron!r}")
-        if self.route_fitness not in (None, "log", "literal", "distance"):
-            raise ValueError(f"route_fitness must be None, log, literal or distance, got {self.route_fitness!r}")
-        if self.corridor_heuristic not in ("auto", "octile", "route", "portals"):
-            raise ValueError(f"corridor_heuristic must be auto, octile, route or portals, got "
-                             f"{self.corridor_heuristic!r}")
         if not (self.corridor_weight >= 1.0 and self.route_weight >= 1.0):
             raise ValueError(f"corridor_weight and route_weight must be >= 1, got {self.corridor_weight}, "
                              f"{self.route_weight}")
-
         if self.certainty is not None and not 0.0 < self.certainty <= 1.0:
             raise ValueError(f"certainty must be in (0, 1], got {self.certainty}")
-        for name, allowed in _CHOICES.items():
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"{name} must be one of {', '.join(allowed)}, got {getattr(self, name)!r}")
-
 
     @classmethod
     def paper_literal(cls, **kw) -> HMNHSParams:
@@ -271,9 +247,17 @@ class HMNHSParams:
         return t
 
 
+#: the smallest value of each whole-number setting (``_OPTIONAL`` ones may also be None)
+_MINIMA = {"alpha": 1, "beta": 0, "chunk": 1, "refine_depth": 1, "max_generations": 1, "tighten_passes": 1,
+           "tighten_max_vertices": 0, "corridor_ring": 0}
+_OPTIONAL = {"refine_depth"}
+#: the values each choice setting accepts
 _CHOICES = {"waypoints": ("portals", "centres"), "endpoints": ("exact", "centres"),
             "beta_spacing": ("rank", "cost"), "local_search": ("reduced", "entire"),
-            "literal_fmax": ("free_cells", "octile")}
+            "literal_fmax": ("free_cells", "octile"), "fitness": ("log", "literal", "distance"),
+            "engine": ("components", "leaves"), "goal_neuron": ("any", "best"),
+            "route_fitness": (None, "log", "literal", "distance"),
+            "corridor_heuristic": ("auto", "octile", "route", "portals")}
 
 #: the paper's reading of every setting where our default deviates (README, "Where we deviate")
 PAPER = {"engine": "leaves", "fitness": "literal", "refine_free": True, "refine_depth": 1, "shorten": False, "waypoints": "centres",
