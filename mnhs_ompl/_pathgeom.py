@@ -247,16 +247,16 @@ def segment_free(blocked, x0, y0, x1, y1):
         return point_free(blocked, x0, y0)
     if _vertex_pinch(blocked, x0, y0) or _vertex_pinch(blocked, x1, y1):
         return False
-    if x0 == x1:
-        c = math.floor(x0)
-        if x0 == c:
-            return _along_line_free(blocked, int(c), min(y0, y1), max(y0, y1), True)
-        return _in_strip_free(blocked, int(c), min(y0, y1), max(y0, y1), True)
-    if y0 == y1:
-        c = math.floor(y0)
-        if y0 == c:
-            return _along_line_free(blocked, int(c), min(x0, x1), max(x0, x1), False)
-        return _in_strip_free(blocked, int(c), min(x0, x1), max(x0, x1), False)
+    vertical = x0 == x1
+    if vertical or y0 == y1:
+        # one call site with a run-time ``vertical``: literal True / False would compile each helper twice
+        at = x0 if vertical else y0
+        lo = min(y0, y1) if vertical else min(x0, x1)
+        hi = max(y0, y1) if vertical else max(x0, x1)
+        c = math.floor(at)
+        if at == c:
+            return _along_line_free(blocked, int(c), lo, hi, vertical)
+        return _in_strip_free(blocked, int(c), lo, hi, vertical)
     sx = 1 if x1 > x0 else -1
     sy = 1 if y1 > y0 else -1
     # the cell the segment enters from its start (a start on a grid line belongs to the cell ahead)
@@ -334,9 +334,9 @@ def shortcut(blocked, pts, keep, samples):
     """
     n = pts.shape[0]
     k = 0
-    i = 0
     keep[k] = 0
     k += 1
+    i = k - 1  # 0, typed int64 (a literal 0 made numba compile _visible and _last_visible twice)
     while i < n - 1:
         if _visible(blocked, pts, i, n - 1):
             j = n - 1

@@ -117,12 +117,15 @@ def border_portals(label, nx, ny, c, out, k, l0, l1):
     """
     nvert = (nx - 1) // c
     for line in range(l0, l1):
-        if line < nvert:  # vertical border between columns x - 1 and x
-            x = (line + 1) * c
-            k = _border_line(label, x - 1, nx, 1, ny, x, True, out, k)
-        else:  # horizontal border between rows y - 1 and y
-            y = (line - nvert + 1) * c
-            k = _border_line(label, (y - 1) * nx, 1, nx, nx, y, False, out, k)
+        # one call site with run-time values: literal arguments would compile _border_line once per literal
+        vertical = line < nvert
+        if vertical:  # vertical border between columns at - 1 and at
+            at = (line + 1) * c
+            first, stride, across, count = at - 1, nx, 1, ny
+        else:  # horizontal border between rows at - 1 and at
+            at = (line - nvert + 1) * c
+            first, stride, across, count = (at - 1) * nx, 1, nx, nx
+        k = _border_line(label, first, stride, across, count, at, vertical, out, k)
     return k
 
 

@@ -91,8 +91,10 @@ def funnel(sx, sy, gx, gy, left, right, npor, out):
         pts[side, 0, 1] = sy
         pts[side, n - 1, 0] = gx
         pts[side, n - 1, 1] = gy
-    pts[0, 1:n - 1] = right[:npor]
-    pts[1, 1:n - 1] = left[:npor]
+    for i in range(npor):  # element by element: an array-to-array slice assignment makes numba compile
+        for d in range(2):  # its shape-mismatch error message (string formatting: seconds on a cold cache)
+            pts[0, i + 1, d] = right[i, d]
+            pts[1, i + 1, d] = left[i, d]
     k = 0
     out[k, 0] = sx
     out[k, 1] = sy
