@@ -6,7 +6,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("scipy", reason="benchmarks/maps.py labels components with scipy (the bench extra)")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 import maps as M  # noqa: E402
 from reference import dijkstra  # noqa: E402
