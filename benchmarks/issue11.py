@@ -149,12 +149,12 @@ def movingai_cases(folder: Path, per_map: int | None) -> list[Case]:
     return out
 
 
-def generated_cases(set_name: str, quick: bool, n_queries: int) -> list[Case]:
+def generated_cases(set_name: str, quick: bool, n_queries: int, seed: int = 0) -> list[Case]:
     from mnhs_ompl.worlds.movingai import read_map, read_scenario
 
     out = []
-    folder = C.OUT / "maps" / set_name
-    for spec in M.select(set_name, quick):
+    folder = C.OUT / "maps" / M.set_folder(set_name, seed)
+    for spec in M.select(set_name, quick, seed):
         sp = M.build(spec, folder, n_queries)
         b = read_map(sp.with_name(f"{spec.name}.map"))
         qs = read_scenario(sp)
@@ -347,7 +347,9 @@ def plot(summaries: list[dict], results: list[MapResult], path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a few-minute run (see the module docstring)")
-    ap.add_argument("--set", choices=sorted(M.SETS), default="tune", help="generated set (default tune)")
+    ap.add_argument("--set", choices=sorted(M.SETS) + [M.FRESH], default="tune",
+                    help="generated set (default tune; fresh: drawn from --seed, for a final check)")
+    ap.add_argument("--seed", type=int, default=0, help="with --set fresh: the seed its maps are drawn from")
     ap.add_argument("--queries", type=int, default=None, help="queries per generated map (default 24; quick 8)")
     ap.add_argument("--per-map", type=int, default=None,
                     help="evenly spaced sample of N queries per Moving AI scenario (default all; quick 10)")
@@ -378,7 +380,9 @@ def main(argv: list[str] | None = None) -> int:
             print(C.movingai_missing_message(args.movingai))
         cases += mai
     if "generated" in groups:
-        cases += generated_cases(args.set, args.quick, n_gen)
+        if args.set == M.FRESH and args.seed == 0:
+            ap.error("--set fresh needs --seed N (a seed nobody tuned on)")
+        cases += generated_cases(args.set, args.quick, n_gen, args.seed)
     if "world" in groups:
         cases += world_cases(C.WORLDS)
     results = []
@@ -390,10 +394,10 @@ def main(argv: list[str] | None = None) -> int:
             results.append(run_case(case, params, args.time_limit, args.repeats, progress, task))
     summaries = [m.summary() for m in results]
     print_tables(summaries)
-    print(f"HMNHS parameters: {params.tag()}; set {args.set}; benchmark time {time.perf_counter() - t0:.0f} s")
+    print(f"HMNHS parameters: {params.tag()}; set {M.set_folder(args.set, args.seed)}; benchmark time {time.perf_counter() - t0:.0f} s")
     out_png = C.figure_path("issue11.png", args.output)
     out_json = out_png.with_suffix(".json")
-    out_json.write_text(json.dumps({"note": C.load_note(), "params": params.tag(), "set": args.set,
+    out_json.write_text(json.dumps({"note": C.load_note(), "params": params.tag(), "set": M.set_folder(args.set, args.seed),
                                     "quick": args.quick, "maps": summaries,
                                     "queries": {m.case.name: [dataclasses.asdict(r) for r in m.results]
                                                 for m in results}}, indent=1))

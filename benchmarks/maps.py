@@ -24,6 +24,9 @@ optimal length (geometric from side / 32, doubling); the optimum is our grid A* 
 Two disjoint sets: ``tune`` (seeds from 1000) is for developing and tuning; ``holdout`` (seeds from
 900000, other sizes and parameters of the same kinds) is for judging only: do not tune on it, the issue's
 judging suite is "of these kinds but not these files". ``--quick`` takes the sets' maps of side <= 1024.
+A third, ``fresh`` (``--seed N``), is drawn anew from its seed: one map of every kind and size range the
+issue names (rooms, clutter 10-35 %, mazes with corridors 1-8, caves, city; sides 512-2048), with random
+parameters: a suite nobody tuned on, for a last check with a seed chosen at the end.
 
 Run: ``python benchmarks/maps.py --set tune [--quick] [--out DIR]`` writes ``DIR/NAME.map`` and
 ``DIR/NAME.map.scen`` (default ``out/maps/SET``) and prints a table; ``mnhs movingai DIR/NAME.map.scen``
@@ -313,9 +316,35 @@ def write_scen(path: Path, map_name: str, shape: tuple[int, int], queries: list[
     path.write_text("\n".join(lines) + "\n", encoding="ascii")
 
 
-def select(set_name: str, quick: bool = False) -> list[MapSpec]:
-    specs = SETS[set_name]
+FRESH = "fresh"
+
+
+def fresh_specs(seed: int) -> list[MapSpec]:
+    """Seven maps drawn from ``seed``: rooms, clutter twice (light and heavy), maze twice (narrow and
+    wide corridors), caves and city, each at a side drawn from 512-2048 (multiples of 64); the map seeds
+    are drawn too, so two runs with one seed judge the same maps."""
+    rng = np.random.default_rng(seed)
+
+    def side() -> int:
+        return int(rng.integers(8, 33)) * 64
+
+    rows = [("rooms", side(), {"k": int(rng.choice([8, 12, 16, 24, 32, 48]))}),
+            ("clutter", side(), {"density": round(float(rng.uniform(0.10, 0.22)), 2)}),
+            ("clutter", side(), {"density": round(float(rng.uniform(0.22, 0.35)), 2)}),
+            ("maze", side(), {"w": int(rng.integers(1, 4))}),
+            ("maze", side(), {"w": int(rng.integers(4, 9))}),
+            ("caves", side(), {}),
+            ("city", side(), {})]
+    return [MapSpec(kind, sd, int(rng.integers(10**6, 10**9)), params) for kind, sd, params in rows]
+
+
+def select(set_name: str, quick: bool = False, seed: int = 0) -> list[MapSpec]:
+    specs = fresh_specs(seed) if set_name == FRESH else SETS[set_name]
     return [s for s in specs if s.side <= 1024] if quick else list(specs)
+
+
+def set_folder(set_name: str, seed: int) -> str:
+    return f"{FRESH}-{seed}" if set_name == FRESH else set_name
 
 
 def build(spec: MapSpec, out: Path, n_queries: int) -> Path:
@@ -335,16 +364,17 @@ def build(spec: MapSpec, out: Path, n_queries: int) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--set", choices=sorted(SETS), default="tune")
+    ap.add_argument("--set", choices=sorted(SETS) + [FRESH], default="tune")
+    ap.add_argument("--seed", type=int, default=0, help="with --set fresh: the seed the maps are drawn from")
     ap.add_argument("--quick", action="store_true", help="only the set's maps of side <= 1024")
     ap.add_argument("--queries", type=int, default=24, help="queries per map (default 24)")
     ap.add_argument("--out", type=Path, default=None, help="folder (default out/maps/SET)")
     args = ap.parse_args(argv)
     from mnhs_ompl.worlds.movingai import read_map, read_scenario
 
-    out = args.out or C.OUT / "maps" / args.set
+    out = args.out or C.OUT / "maps" / set_folder(args.set, args.seed)
     rows = []
-    for spec in select(args.set, args.quick):
+    for spec in select(args.set, args.quick, args.seed):
         sp = build(spec, out, args.queries)
         b = read_map(sp.with_name(f"{spec.name}.map"))
         qs = read_scenario(sp)
