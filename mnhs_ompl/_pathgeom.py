@@ -386,7 +386,8 @@ def tighten(blocked, pts, passes, steps, min_gain):
         if n <= 2:
             break
         out = np.empty((2 * n, 2))
-        out[0] = cur[0]
+        out[0, 0] = cur[0, 0]  # element by element: a row assignment compiles numba's shape-error text
+        out[0, 1] = cur[0, 1]
         k = 1
         gained = 0.0
         for i in range(1, n - 1):
@@ -425,7 +426,8 @@ def tighten(blocked, pts, passes, steps, min_gain):
                 out[k, 0] = vx
                 out[k, 1] = vy
                 k += 1
-        out[k] = cur[n - 1]
+        out[k, 0] = cur[n - 1, 0]
+        out[k, 1] = cur[n - 1, 1]
         k += 1
         cur = out[:k].copy()
         if gained < min_gain:
