@@ -8,11 +8,16 @@ user problems of ``tests/ompl_helpers.py`` (20-40 m rooms, plain-Python box chec
 - HMNHS: ``ss.setup()`` (its map samples, outside the clock, as ``SimpleSetup.solve`` does), then one
   ``ss.solve(B)``: it returns at its first exact path. Reported: solve time, checker calls of the solve
   (map cells and ``checkMotion`` together), unit cells evaluated / cells of the grid.
-- RRT*, PRM, BIT*: time to the first exact solution, bracketed on a ladder of time limits 0.05, 0.1, 0.2,
-  0.5, 1, 2, ... <= B (each rung a fresh solve; the first rung that gives an exact path is the time
-  reported, "> B" if none does), and the checker calls of that solve. OMPL's Python bindings expose no
-  first-solution callback or progress property, hence the ladder: its times are upper bounds, within a
-  factor 2.5 of the true first-solution time.
+- RRT* and BIT*: time to the first exact solution, measured: one solve of at most B whose termination
+  condition polls the planner's ``bestCost()`` and stops as soon as it is finite (the first solution),
+  and the checker calls until then. PRM has no such accessor in the bindings (nor a first-solution
+  callback: ``setIntermediateSolutionCallback`` takes a vector of states Python cannot pass), so its time is
+  bracketed on a ladder of time limits 0.05, 0.1, 0.2, 0.5, 1, 2, ... <= B (each rung a fresh solve; the
+  first rung that gives an exact path is the time reported, "<= t"; "> B" if none does): an upper bound,
+  within a factor 2.5 of its true first-solution time.
+- ``gen-*`` problems (not tuned on; a user's plain-Python box checker, disc of 0.3 m, OMPL's validity step
+  set to 5 cm): 40 and 80 random boxes in 50 x 50 m, a 60 x 12 m slalom of six walls, random mazes of 8 x 8
+  and 12 x 12 cells in 48 x 48 m. Their checker loops over every box in Python (50-200 us a call).
 
 Ratios HMNHS / planner are printed per problem (time and calls), measured side by side in one run; with
 ``--runs N`` every entry is the median of N runs.
@@ -34,6 +39,8 @@ import _common as C  # noqa: E402
 
 LADDER = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
 PLANNERS = ("RRTstar", "PRM", "BITstar")
+#: planners whose first solution is detected through bestCost() (the others: the ladder)
+FIRST_BY_COST = ("RRTstar", "BITstar")
 
 
 class Counting:
@@ -76,12 +83,66 @@ def problems(names: list[str] | None):
             ss, _ = H.user_setup(b, chk, s, g)
             return ss, chk
         out[name] = make
+    for name, (b, boxes, s, g) in generated().items():
+        def make(b=b, boxes=boxes, s=s, g=g):
+            chk = Counting(H.PyBoxChecker(boxes, 0.3, b))
+            ss, _ = H.user_setup(b, chk, s, g)
+            si = ss.getSpaceInformation()
+            si.setStateValidityCheckingResolution(0.05 / si.getStateSpace().getMaximumExtent())
+            return ss, chk
+        out[name] = make
     if names:
         unknown = [n for n in names if n not in out]
         if unknown:
             raise SystemExit(f"--problems: unknown {', '.join(unknown)} (known: {', '.join(out)})")
         out = {n: out[n] for n in names}
     return out
+
+
+def _random_boxes(seed: int, n: int, size: float = 50.0) -> tuple:
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    boxes: list[tuple[float, float, float, float]] = []
+    while len(boxes) < n:
+        w, h = rng.uniform(1.0, 6.0, 2)
+        x, y = rng.uniform(0.0, size - w), rng.uniform(0.0, size - h)
+        if (x < 4 and y < 4) or (x + w > size - 4 and y + h > size - 4):  # keep start and goal free
+            continue
+        boxes.append((x, y, x + w, y + h))
+    return (0.0, 0.0, size, size), boxes, (1.5, 1.5), (size - 1.5, size - 1.5)
+
+
+def _slalom(n: int = 6, length: float = 60.0, width: float = 12.0, gap: float = 2.0) -> tuple:
+    boxes = []
+    for k in range(n):
+        x = length * (k + 1) / (n + 1)
+        boxes.append((x - 0.3, 0.0, x + 0.3, width - gap) if k % 2 == 0 else (x - 0.3, gap, x + 0.3, width))
+    return (0.0, 0.0, length, width), boxes, (1.5, 1.0), (length - 1.5, width - 1.0)
+
+
+def _maze(seed: int, cells: int, size: float = 48.0, wall: float = 0.3) -> tuple:
+    """A perfect maze of cells x cells rooms (the project's ``carve_maze``), walls as boxes."""
+    import numpy as np
+
+    from mnhs_ompl.worlds.generate import carve_maze
+
+    c = size / cells
+    doors = {frozenset(p) for p in carve_maze(cells, cells, np.random.default_rng(seed))}
+    boxes = []
+    for x in range(cells):
+        for y in range(cells):
+            if x + 1 < cells and frozenset([(x, y), (x + 1, y)]) not in doors:
+                boxes.append(((x + 1) * c - wall, y * c - wall, (x + 1) * c + wall, (y + 1) * c + wall))
+            if y + 1 < cells and frozenset([(x, y), (x, y + 1)]) not in doors:
+                boxes.append((x * c - wall, (y + 1) * c - wall, (x + 1) * c + wall, (y + 1) * c + wall))
+    return (0.0, 0.0, size, size), boxes, (c / 2, c / 2), (size - c / 2, size - c / 2)
+
+
+def generated() -> dict:
+    """The ``gen-*`` problems (see the module docstring): bounds, boxes, start, goal."""
+    return {"gen-boxes40": _random_boxes(1, 40), "gen-boxes80": _random_boxes(2, 80), "gen-slalom": _slalom(),
+            "gen-maze8": _maze(3, 8), "gen-maze12": _maze(4, 12)}
 
 
 def run_hmnhs(make, budget: float) -> dict:
@@ -110,6 +171,8 @@ def run_sampler(make, name: str, budget: float) -> dict:
     import ompl.base as ob
     import ompl.geometric as og
 
+    if name in FIRST_BY_COST:
+        return _first_by_cost(make, name, budget)
     for limit in [x for x in LADDER if x <= budget + 1e-9]:
         ss, chk = make()
         ss.setPlanner(getattr(og, name)(ss.getSpaceInformation()))
@@ -122,8 +185,32 @@ def run_sampler(make, name: str, budget: float) -> dict:
     return {"ok": False, "time": float("inf"), "calls": float("nan"), "length": float("nan")}
 
 
-def fmt_t(x: float, budget: float) -> str:
-    return f"> {budget:g} s" if x == float("inf") else (f"<= {x:g} s" if x in LADDER else f"{x:.3f} s")
+def _first_by_cost(make, name: str, budget: float) -> dict:
+    """One solve that stops at the planner's first solution (``bestCost()`` finite) or after ``budget``."""
+    import ompl.base as ob
+    import ompl.geometric as og
+
+    ss, chk = make()
+    planner = getattr(og, name)(ss.getSpaceInformation())
+    ss.setPlanner(planner)
+    ss.setup()
+    inf = float("inf")
+    t0 = [0.0]
+
+    def stop() -> bool:
+        return planner.bestCost().value() < inf or time.perf_counter() - t0[0] > budget
+
+    c0 = chk.calls
+    t0[0] = time.perf_counter()
+    st = ss.solve(ob.PlannerTerminationCondition(stop))
+    dt = time.perf_counter() - t0[0]
+    if st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION:
+        return {"ok": True, "time": dt, "calls": chk.calls - c0, "length": ss.getSolutionPath().length()}
+    return {"ok": False, "time": inf, "calls": float("nan"), "length": float("nan")}
+
+
+def fmt_t(x: float, budget: float, ladder: bool = False) -> str:
+    return f"> {budget:g} s" if x == float("inf") else (f"<= {x:g} s" if ladder else f"{x:.3f} s")
 
 
 def main() -> None:
@@ -157,10 +244,11 @@ def main() -> None:
             c = C.median(r["calls"] for r in rs)
             ratio_t = h_t / t if t not in (0, float("inf")) and h_t != float("inf") else float("nan")
             ratio_c = h_c / c if c == c and c > 0 else float("nan")
-            row += [fmt_t(t, budget), "-" if c != c else f"{c:.0f}", f"{ratio_t:.2f}", f"{ratio_c:.2f}"]
+            row += [fmt_t(t, budget, p not in FIRST_BY_COST), "-" if c != c else f"{c:.0f}",
+                    f"{ratio_t:.2f}", f"{ratio_c:.2f}"]
         print("| " + " | ".join(row) + " |", flush=True)
-    print("time ratio = HMNHS solve time / the planner's first-solution time (a ladder upper bound, see the "
-          "docstring); < 1: HMNHS is faster. HMNHS setup (map samples, outside the clock) not included.")
+    print("time ratio = HMNHS solve time / the planner's first-solution time (PRM: a ladder upper bound, see "
+          "the docstring); < 1: HMNHS is faster. HMNHS setup (map samples, outside the clock) not included.")
 
 
 if __name__ == "__main__":

@@ -197,6 +197,43 @@ def test_a_closed_wall_is_never_infeasible_from_a_sampled_checker():
     assert planner.last_info.get("halvings", 0) >= 1
 
 
+
+def test_a_motion_rejected_along_the_edge_of_blocked_cells_blocks_the_free_cells_beside_it():
+    """An any-angle path may run along the shared edge of a blocked and a free column (the grid allows
+    it); when checkMotion rejects it there, every cell the segment crosses is already blocked, so the
+    free cells whose squares hold the invalid state are blocked instead (before, the planner gave the
+    grid up and halved the resolution)."""
+    from mnhs_ompl.ompl_bridge.grid_planners import GridPlanner
+
+    grid = LazyValidityGrid(lambda x, y, a: True, (0, 0, 10, 10), resolution=1.0)
+    grid.ensure(0, 0, 10, 10)
+    for y in (2.5, 3.5, 4.5):  # column 5: free by its centres, blocked by earlier rejected motions
+        grid.mark_blocked(5.5, y)
+    assert GridPlanner._block_before(grid, (5.0, 2.0, 0.0), (5.0, 4.0, 0.0))
+    assert grid.blocked[3:5, 4].all() and not grid.blocked[2, 4] and not grid.blocked[5, 4]
+    # nothing free touches the invalid state any more: nothing is learned, the caller halves
+    assert not GridPlanner._block_before(grid, (5.0, 2.0, 0.0), (5.0, 4.0, 0.0))
+
+
+def test_the_maze_on_a_coarse_grid_is_solved_without_halving():
+    """The maze's any-angle paths hug its walls; on a 125 x 125 grid checkMotion rejects some of them
+    along the edge of cells already blocked. Those are repaired on the grid (above), not by halving."""
+    from mnhs_ompl.collision import FclChecker
+    from mnhs_ompl.ompl_bridge import make_problem
+    from mnhs_ompl.worlds import load_world
+
+    world = load_world("maze")
+    fcl = FclChecker(world)
+    ss = make_problem(world)
+    ss.setStateValidityChecker(lambda s: fcl.is_valid(s.getX(), s.getY(), s.getYaw()))
+    planner = HMNHS(ss.getSpaceInformation(), max_cells=125)
+    ss.setPlanner(planner)
+    st = ss.solve(60.0)
+    assert st.getStatus() == S.EXACT_SOLUTION, st.asString()
+    assert path_is_valid(ss)
+    assert planner.last_info.get("marked", 0) >= 1  # rejected motions were repaired on the grid
+    assert planner.last_info.get("halvings", 0) == 0 and planner.last_info["cells"] == 125 * 125
+
 # -- row 4: planner.solve(1.0), the idiom of OMPL's demos ----------------------------------------------
 
 def test_planner_solve_with_a_float_and_with_a_ptc():
@@ -297,6 +334,33 @@ def test_goal_threshold_ends_the_path_at_the_threshold():
     # where the path first enters the threshold ball (sampled at OMPL's validity step), not at its centre
     assert 2.0 - 0.6 < d <= 2.0
     assert ss.getSolutionPath().length() < full - 1.5
+
+
+def test_the_cut_at_a_goal_state_skips_only_segments_that_cannot_reach_its_threshold():
+    """For OMPL's GoalState the cut samples only the segments whose distance bound reaches the
+    threshold; it must find the same first goal state as sampling every segment (a Python subclass of
+    GoalState is sampled everywhere), also where a segment crosses the ball with both ends outside."""
+    from mnhs_ompl.ompl_bridge.verify import PathVerifier
+
+    class Everywhere(ob.GoalState):
+        pass
+
+    ss, state = user_setup(ROOM, PyBoxChecker([], 0.25, ROOM), (1, 1), (10, 10), threshold=1.0)
+    si = ss.getSpaceInformation()
+    goal = ss.getProblemDefinition().getGoal()
+    dense = Everywhere(si)
+    dense.setState(state((10, 10, 0)))
+    dense.setThreshold(1.0)
+    V = PathVerifier(si)
+    for poses in ([(1, 1, 0), (1, 10.5, 0), (19, 10.5, 0), (10, 10, 0)],  # crosses the ball, ends outside
+                  [(1, 1, 0), (5, 5, 1.0), (10, 10, 0)],
+                  [(1, 1, 0), (19, 1, 0), (19, 19, 0)]):  # never reaches it
+        cut = V.cut_at_goal(poses, goal)
+        assert cut == V.cut_at_goal(poses, dense)
+        if cut is not None:
+            assert goal.isSatisfied(state(cut[-1])) and len(cut) <= len(poses)
+    assert V.cut_at_goal([(1, 1, 0), (19, 1, 0), (19, 19, 0)], goal) is None
+    assert len(V.cut_at_goal([(1, 1, 0), (1, 10.5, 0), (19, 10.5, 0), (10, 10, 0)], goal)) == 3
 
 
 # -- row 9: specs say what the planner does -------------------------------------------------------------------

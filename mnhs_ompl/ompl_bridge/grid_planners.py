@@ -469,7 +469,10 @@ class GridPlanner(ob.Planner):
     @staticmethod
     def _block_before(grid: LazyValidityGrid, a: Pose3, bad: Pose3) -> bool:
         """The invalid state lies in a cell already blocked (the segment clips its corner): block the
-        last free cell the segment crosses before it instead. False when there is none."""
+        last free cell the segment crosses before it instead; when the segment crosses only blocked
+        cells (an any-angle path runs along the edge of blocked cells, which the grid allows), block
+        the free cells whose closed square holds the invalid state, so that the next path keeps off
+        that edge. False when there is none."""
         from mnhs_ompl.ompl_bridge.lazygrid import cells_along
 
         uv = np.array([grid.to_units(a[0], a[1]), grid.to_units(bad[0], bad[1])], dtype=float)
@@ -479,7 +482,16 @@ class GridPlanner(ob.Planner):
             x, y = grid.from_units(ix[k] + 0.5, iy[k] + 0.5)
             if 0 <= ix[k] < grid.nx and 0 <= iy[k] < grid.ny and grid.mark_blocked(float(x), float(y)):
                 return True
-        return False
+        u, v = uv[1]
+        eps = 1e-6
+        touching = {(i, j) for i in (math.floor(u - eps), math.floor(u + eps))
+                    for j in (math.floor(v - eps), math.floor(v + eps))}
+        marked = False
+        for i, j in sorted(touching):
+            if 0 <= i < grid.nx and 0 <= j < grid.ny:
+                x, y = grid.from_units(i + 0.5, j + 0.5)
+                marked = grid.mark_blocked(float(x), float(y)) or marked
+        return marked
 
     def _offer(self, prefix: list[Pose3], goal: Any) -> None:
         """Keep the valid prefix whose end is nearest to the goal (refined densely only at the end)."""

@@ -105,12 +105,26 @@ class PathVerifier:
         return Prefix(keep, i, invalid)
 
     def cut_at_goal(self, poses: list[Pose3], goal: Any) -> list[Pose3] | None:
-        """``poses`` up to the first state that satisfies ``goal`` (None when none does)."""
+        """``poses`` up to the first state that satisfies ``goal`` (None when none does).
+
+        For OMPL's own ``GoalState`` / ``GoalStates`` a segment is sampled only if it can reach the
+        goal's threshold: their ``distanceGoal`` is the space's distance to the goal state(s), so along
+        a segment p -> q of length L (``interpolate`` moves every component linearly) it is at least
+        (d(p) + d(q) - L) / 2; a segment whose bound exceeds the threshold holds no goal state. Other
+        goals are sampled along every segment (their distance may be anything)."""
         if not poses:
             return None
         if goal.isSatisfied(self.state(poses[0])):
             return [poses[0]]
+        metric = type(goal) in (ob.GoalState, ob.GoalStates)
+        if metric:
+            t = goal.getThreshold()
+            d = [goal.distanceGoal(self.state(p)) for p in poses]
         for i, (p, q) in enumerate(zip(poses, poses[1:])):
+            if metric:
+                span = self.si.distance(self.state(p), self.state(q))
+                if 0.5 * (d[i] + d[i + 1] - span) > t + 1e-9 * max(1.0, span):
+                    continue
             for x in self.along(p, q):
                 if goal.isSatisfied(self.state(x)):
                     if x == q or self.motion(p, x):
