@@ -379,13 +379,24 @@ def tighten(blocked, pts, passes, steps, min_gain):
     segments u-v and v-w by a rounding error, so u-a and b-w are tested too. t = 1 drops v.
     Every segment of the result has passed the exact test. Repeated passes converge towards the
     shortest path of the same homotopy class.
+
+    A vertex kept (not cut, not dropped) is a function of itself and its two neighbours only, so a
+    vertex kept in the last pass whose neighbours are the same points again is kept without its ~18
+    segment tests: most vertices of a nearly taut path, and every vertex of the final pass, which
+    changes nothing (the result is the one of testing every vertex every pass).
     """
     cur = pts.copy()
+    n = cur.shape[0]
+    # kept[i]: vertex i of ``cur`` was kept in the last pass between the points nb[i, 0:2] and nb[i, 2:4]
+    kept = np.zeros(n, np.bool_)
+    nb = np.empty((n, 4))
     for _ in range(passes):
         n = cur.shape[0]
         if n <= 2:
             break
         out = np.empty((2 * n, 2))
+        okept = np.zeros(2 * n, np.bool_)
+        onb = np.empty((2 * n, 4))
         out[0, 0] = cur[0, 0]  # element by element: a row assignment compiles numba's shape-error text
         out[0, 1] = cur[0, 1]
         k = 1
@@ -397,6 +408,14 @@ def tighten(blocked, pts, passes, steps, min_gain):
             vy = cur[i, 1]
             wx = cur[i + 1, 0]
             wy = cur[i + 1, 1]
+            if kept[i] and nb[i, 0] == ux and nb[i, 1] == uy and nb[i, 2] == wx and nb[i, 3] == wy:
+                out[k, 0] = vx
+                out[k, 1] = vy
+                okept[k] = True
+                for d in range(4):
+                    onb[k, d] = nb[i, d]
+                k += 1
+                continue
             if segment_free(blocked, ux, uy, wx, wy):
                 gained += math.hypot(vx - ux, vy - uy) + math.hypot(wx - vx, wy - vy) - math.hypot(wx - ux, wy - uy)
                 continue
@@ -425,11 +444,18 @@ def tighten(blocked, pts, passes, steps, min_gain):
             else:
                 out[k, 0] = vx
                 out[k, 1] = vy
+                okept[k] = True
+                onb[k, 0] = ux
+                onb[k, 1] = uy
+                onb[k, 2] = wx
+                onb[k, 3] = wy
                 k += 1
         out[k, 0] = cur[n - 1, 0]
         out[k, 1] = cur[n - 1, 1]
         k += 1
         cur = out[:k].copy()
+        kept = okept[:k].copy()
+        nb = onb[:k].copy()
         if gained < min_gain:
             break
     return cur

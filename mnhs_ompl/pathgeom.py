@@ -30,6 +30,10 @@ from mnhs_ompl.cells import CellMap
 #: points beyond the first visible run that ``shorten`` tests from each kept point (all of them when
 #: fewer remain); bounds its cost on very long paths (see ``_pathgeom.shortcut``)
 SHORTCUT_SAMPLES = 64
+#: binary-search steps of ``tighten``'s corner cut (the cut is found to 2**-14 of its depth)
+TIGHTEN_STEPS = 14
+#: ``tighten`` stops once a pass shortens the path by less than this (grid units)
+TIGHTEN_MIN_GAIN = 1e-3
 
 
 def segment_lengths(pts) -> np.ndarray:
@@ -180,12 +184,12 @@ def shorten(blocked: np.ndarray, pts) -> np.ndarray:
     return p[keep[:k]].copy()
 
 
-def tighten(blocked: np.ndarray, pts, *, passes: int = 12, min_gain: float = 1e-3) -> np.ndarray:
+def tighten(blocked: np.ndarray, pts, *, passes: int = 12, min_gain: float = TIGHTEN_MIN_GAIN) -> np.ndarray:
     """Cut corners as deep as the grid allows (see ``_pathgeom.tighten``), then drop needless vertices."""
     p = np.ascontiguousarray(pts, dtype=np.float64)
     if p.shape[0] <= 2:
         return p.copy()
-    t = K.tighten(np.ascontiguousarray(blocked, dtype=np.bool_), p, passes, 14, min_gain)
+    t = K.tighten(np.ascontiguousarray(blocked, dtype=np.bool_), p, passes, TIGHTEN_STEPS, min_gain)
     return shorten(blocked, t)
 
 

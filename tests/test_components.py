@@ -243,6 +243,39 @@ def test_funnel_through_a_cell_chain_is_free_and_not_longer():
     assert done > 20
 
 
+def test_short_paths_get_the_any_angle_steps_of_long_ones_in_one_call(monkeypatch):
+    """A cell path up to FUSED_CELLS long runs taut, shortcut and tighten in one kernel call
+    (``_anyangle.final_path``): the same final path as step by step, which longer paths take."""
+    import mnhs_ompl.hierarchy.corridor as corridor
+    from reference import polyline_free_exact
+
+    rng = np.random.default_rng(17)
+    b = random_map(rng, 120, 120, "random")
+    grid = CSpaceGrid(b)
+    fr = np.argwhere(~b)
+    pairs = [tuple(fr[i][::-1] + 0.5 for i in rng.choice(len(fr), 2, replace=False)) for _ in range(40)]
+    runs = {}
+    limit = corridor.FUSED_CELLS
+    for fused in (limit, 0):
+        monkeypatch.setattr(corridor, "FUSED_CELLS", fused)
+        runs[fused] = []
+        for s, g in pairs:
+            try:
+                r = hmnhs(grid, tuple(s), tuple(g), HMNHSParams(direct_check=False))
+            except NoPathError:
+                r = None
+            runs[fused].append(r)
+    tightened = 0
+    for a, c in zip(runs[limit], runs[0]):
+        assert (a is None) == (c is None)
+        if a is None:
+            continue
+        assert a.certain and c.certain and np.array_equal(a.path_uv, c.path_uv)
+        assert polyline_free_exact(b, a.path_uv)
+        tightened += not np.isin(a.path_uv % 1.0, (0.0, 0.5)).all()  # a corner cut off the grid
+    assert sum(r is not None for r in runs[0]) > 25 and tightened > 5
+
+
 def test_a_grid_that_learns_its_cells_runs_the_leaf_engine():
     """A CSpaceGrid subclass (the OMPL planner's lazily sampled grid) may change between searches: the
     components engine, which labels a grid once and keeps it, is not used for it."""

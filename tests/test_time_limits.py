@@ -371,7 +371,7 @@ def test_hmnhs_components_out_of_time_in_the_geometry_returns_the_cell_path_unch
     b = _maze()
 
     def stop() -> bool:  # out of time as soon as the geometry asks
-        return sys._getframe(2).f_code.co_name == "_any_angle"
+        return sys._getframe(2).f_code.co_name in ("_any_angle", "_any_angle_steps")
 
     res = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), HMNHSParams(engine="components"), stop=stop)
     assert res.certain and not res.stopped and polyline_free(b, res.path_uv)

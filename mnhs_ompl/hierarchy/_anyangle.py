@@ -6,14 +6,15 @@ edge-connected, and the shared edges of consecutive cells are *portals*. The sho
 to goal crossing those portals in order (the funnel algorithm, as in ``pathgeom.funnel``, which works on
 the coarse leaf cells) lies inside the union of the chain's closed free squares, so it is never longer
 than the cell path and is at most the any-angle shortest path of that channel. The caller verifies it
-with the exact segment test (``pathgeom.polyline_free``) before calling it exact.
+with the exact segment test (``pathgeom.polyline_free``) before calling it exact. ``final_path`` runs
+the any-angle steps of a short path in one call.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
-from mnhs_ompl._pathgeom import segment_free
+from mnhs_ompl._pathgeom import first_blocked, segment_free, shortcut, tighten
 
 
 @njit(cache=True)
@@ -168,3 +169,53 @@ def shortcut_forward(blocked, pts, keep):
         k += 1
         i = j
     return k
+
+
+@njit(cache=True)
+def final_path(blocked, cells, nx, sx, sy, gx, gy, shorten, tighten_max, passes, steps, min_gain, samples):
+    """The any-angle steps of ``hierarchy.corridor._any_angle`` in one call: (points, rank).
+
+    The taut path through the chain ``cells``; with ``shorten`` its line-of-sight shortcut and, when
+    that has 1 to ``tighten_max`` interior vertices, the shortcut tightened (``_pathgeom.tighten``) and
+    shortcut again (``pathgeom.tighten``). The first of (tightened, shortcut, taut) that passes the
+    exact segment test is returned with its rank 0, 1, 2; rank 3 when none does. On a short path the
+    Python between these steps cost more than the steps (~0.1-0.2 ms a query).
+    """
+    m = cells.shape[0]
+    if m < 2:
+        taut = np.empty((2, 2))
+        taut[0, 0] = sx
+        taut[0, 1] = sy
+        taut[1, 0] = gx
+        taut[1, 1] = gy
+    else:
+        left = np.empty((2 * (m - 1), 2))
+        right = np.empty((2 * (m - 1), 2))
+        npor = chain_portals(cells, nx, blocked, left, right)
+        out = np.empty((npor + 2, 2))
+        k = funnel(sx, sy, gx, gy, left, right, npor, out)
+        taut = out[:k].copy()
+    if shorten:
+        keep = np.empty(taut.shape[0], np.int64)
+        ks = shortcut_forward(blocked, taut, keep)
+        short = np.empty((ks, 2))
+        for i in range(ks):
+            short[i, 0] = taut[keep[i], 0]
+            short[i, 1] = taut[keep[i], 1]
+        if 0 < ks - 2 <= tighten_max:
+            t = tighten(blocked, short, passes, steps, min_gain)
+            if t.shape[0] > 2:
+                keep2 = np.empty(t.shape[0], np.int64)
+                k2 = shortcut(blocked, t, keep2, samples)
+                tt = np.empty((k2, 2))
+                for i in range(k2):
+                    tt[i, 0] = t[keep2[i], 0]
+                    tt[i, 1] = t[keep2[i], 1]
+                t = tt
+            if first_blocked(blocked, t) == -1:
+                return t, 0
+        if first_blocked(blocked, short) == -1:
+            return short, 1
+    if first_blocked(blocked, taut) == -1:
+        return taut, 2
+    return taut, 3

@@ -38,7 +38,8 @@ from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.hierarchy import _anyangle as A
 from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
-from mnhs_ompl.pathgeom import drop_straight, polyline_free, polyline_length, segment_free, tighten
+from mnhs_ompl.pathgeom import (SHORTCUT_SAMPLES, TIGHTEN_MIN_GAIN, TIGHTEN_STEPS, drop_straight, polyline_free,
+                                polyline_length, segment_free, tighten)
 from mnhs_ompl.search import _corridor as K
 from mnhs_ompl.search.astar import STOP_EVERY, grid_astar
 from mnhs_ompl.search.vertex_arrays import VertexArrays
@@ -49,6 +50,9 @@ _MODES = {"distance": 0, "log": 1, "literal": 2}
 CELL_BUDGET = 1 << 13
 #: entries of a per-cell array touched between two calls of stop() by ``_CellSpace.fault_in``
 FAULT_SLICE = 1 << 18
+#: a cell path up to this long gets its any-angle steps in one kernel call (``_anyangle.final_path``,
+#: well under a millisecond); a longer one step by step with stop() asked between the steps
+FUSED_CELLS = 2048
 
 
 class _RouteSpace(VertexArrays):
@@ -452,17 +456,38 @@ def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray,
                tighten_max: int, tighten_passes: int, stop: Callable[[], bool] | None = None):
     """The first of (tightened, shortcut, taut, cell path) that passes the exact segment test.
 
-    ``stop`` is asked before each step, each O(path length) (tens of milliseconds on a 4000 x 4000
-    maze's 2 x 10^5 cell path); out of time, the cell path without the interior points of its straight
-    runs: valid by construction (free cells joined by edges, or by corners whose two edge neighbours are
-    free: the local A* allows no corner cutting), so returned as verified without the check (issue 15).
+    A cell path up to ``FUSED_CELLS`` long in one kernel call (``_anyangle.final_path``); a longer one
+    step by step (``_any_angle_steps``) with ``stop`` asked before each step, each O(path length) (tens
+    of milliseconds on a 4000 x 4000 maze's 2 x 10^5 cell path). Out of time, the cell path without the
+    interior points of its straight runs: valid by construction (free cells joined by edges, or by
+    corners whose two edge neighbours are free: the local A* allows no corner cutting), so returned as
+    verified without the check (issue 15).
     """
     def late() -> bool:
         return stop is not None and stop()
 
-    blocked = grid.blocked
     if late():
         return drop_straight(raw), True
+    if flat.size > FUSED_CELLS:
+        return _any_angle_steps(grid, flat, start, goal, raw, do_shorten, tighten_max, tighten_passes, stop)
+    blocked = grid.blocked
+    path, rank = A.final_path(blocked, flat, grid.nx, float(start[0]), float(start[1]), float(goal[0]),
+                              float(goal[1]), do_shorten, tighten_max, tighten_passes, TIGHTEN_STEPS,
+                              TIGHTEN_MIN_GAIN, SHORTCUT_SAMPLES)
+    if rank < 3:
+        return path, True
+    if late():
+        return drop_straight(raw), True
+    return raw, polyline_free(blocked, raw)
+
+
+def _any_angle_steps(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray, do_shorten: bool,
+                     tighten_max: int, tighten_passes: int, stop: Callable[[], bool] | None = None):
+    """``_any_angle`` of a long cell path: each step a kernel call, ``stop`` asked before each."""
+    def late() -> bool:
+        return stop is not None and stop()
+
+    blocked = grid.blocked
     taut = _taut(grid, flat, start, goal)
     candidates = []
     if do_shorten and not late():
@@ -480,6 +505,18 @@ def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray,
         if polyline_free(blocked, c):
             return c, True
     return raw, False
+
+
+def warm_up_steps() -> None:
+    """Load the kernels of ``_any_angle_steps`` (cell paths longer than ``FUSED_CELLS``, which the
+    warm-up queries on a small map do not reach) on a short path: loaded inside a time limit they cost
+    tens of milliseconds (issue 15)."""
+    b = np.zeros((4, 8), bool)
+    b[1:3, 3] = True
+    flat = np.array([9, 10, 3, 4, 5, 14], np.int32)  # (1,1) (2,1) (3,0) (4,0) (5,0) (6,1): over the block
+    start, goal = (1.5, 1.5), (6.5, 1.5)
+    raw = np.stack([flat % 8, flat // 8], 1) + 0.5
+    _any_angle_steps(CSpaceGrid(b), flat, start, goal, raw, True, 32, 2, lambda: False)
 
 
 def _fitness(cost: float, grey: float, p: Any, fmax: float) -> float:

@@ -508,6 +508,10 @@ def warm_up(params: HMNHSParams | None = None) -> None:
                 hmnhs(grid, s, g, q, stop=lambda: False)
             except NoPathError:  # the paper-literal setting may miss; only the kernels matter here
                 pass
+        if q.engine == "components":
+            from mnhs_ompl.hierarchy.corridor import warm_up_steps
+
+            warm_up_steps()  # a long cell path's any-angle steps, which the small map does not reach
         _warmed.add(key)
 
 
