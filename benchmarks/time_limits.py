@@ -39,6 +39,8 @@ def main(argv: list[str] | None = None) -> int:
                          "cache, so the build is inside its time limit (the phase issue 15 asks to honour it too)")
     ap.add_argument("--limits", default="0.001,0.1,1")
     ap.add_argument("--planners", default=DEFAULT_PLANNERS)
+    ap.add_argument("--where", action="store_true",
+                    help="name the two places (function:line) that call the stop callback around the longest gap")
     args = ap.parse_args(argv)
 
     import numpy as np
@@ -87,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     worst = 0.0
     for planner in args.planners.split(","):
         for limit in (float(x) for x in args.limits.split(",")):
-            calls: list[float] = []
+            calls: list[tuple[float, str]] = []
             if planner == "hmnhs" and args.fresh_map:
                 from mnhs_ompl.cells.components import clear_cache
 
@@ -98,20 +100,23 @@ def main(argv: list[str] | None = None) -> int:
                 out = plan_world(world, planner, time_limit=limit)
             wall = time.perf_counter() - t0
             cpu = time.process_time() - c0
-            ts = [t0, *calls, time.perf_counter()]
-            gap = max(b - a for a, b in zip(ts, ts[1:])) if calls else float("nan")
+            ts = [(t0, "start"), *calls, (time.perf_counter(), "return")]
+            gap, where = max(((b[0] - a[0]), f"{a[1]} -> {b[1]}") for a, b in zip(ts, ts[1:])) if calls else \
+                (float("nan"), "")
             over = wall - limit
             worst = max(worst, over)
             flag = "" if over <= SLACK_S else "  <-- over the 50 ms promise"
             print(f"{planner:<12} {limit:>8g} {wall:>8.3f} {cpu:>7.3f} {over * 1e3:>13.1f} {gap * 1e3:>8.1f}  "
                   f"{out.status}{flag}", flush=True)
+            if args.where:
+                print(f"{'':12} longest gap between {where}")
     print(f"worst overshoot {worst * 1e3:.1f} ms (promise: {SLACK_S * 1e3:.0f} ms)")
     return 0
 
 
 class _recording:
     """Wrap the grid planners' deadline (``planning._deadline``) so that each call of the stop callback
-    records its time."""
+    records its time and its caller."""
 
     def __init__(self, calls: list[float]):
         self.calls = calls
@@ -128,7 +133,8 @@ class _recording:
                 return None
 
             def stop() -> bool:
-                calls.append(time.perf_counter())
+                f = sys._getframe(1)
+                calls.append((time.perf_counter(), f"{Path(f.f_code.co_filename).stem}.{f.f_code.co_name}:{f.f_lineno}"))
                 return inner()
 
             return stop

@@ -66,6 +66,29 @@ def test_astar_stops_after_the_budgets_it_was_given(fire_at):
     assert stop.calls == fire_at
 
 
+def test_astar_setup_asks_stop_between_slices(monkeypatch):
+    # the per-query state is O(cells) to write: on a 16 M-cell map it cost ~30 ms of CPU before the
+    # first expansion; it is written in slices of SETUP_SLICE cells with a call between two slices
+    import mnhs_ompl.search.astar as astar
+
+    b = _maze()
+    free = grid_astar(b, (0, 0), (239, 239))
+    monkeypatch.setattr(astar, "SETUP_SLICE", 4096)
+    slices = -(-b.size // 4096)
+    stop = CountingStop()
+    cut = grid_astar(b, (0, 0), (239, 239), stop=stop)
+    assert stop.calls == slices + free.expanded // STOP_EVERY  # 1 before, slices - 1 between, the budgets
+    assert np.array_equal(cut.cells, free.cells) and cut.expanded == free.expanded
+    for fire_at in (2, slices):  # during the setup: no expansion yet
+        stop = CountingStop(fire_at)
+        with pytest.raises(SearchStopped, match="stopped after 0 expansions"):
+            grid_astar(b, (0, 0), (239, 239), stop=stop)
+        assert stop.calls == fire_at
+    stop = CountingStop(slices + 1)  # the first budget is expanded
+    with pytest.raises(SearchStopped, match=f"stopped after {STOP_EVERY} expansions"):
+        grid_astar(b, (0, 0), (239, 239), stop=stop)
+
+
 def test_flat_mnhs_setup_and_search_ask_stop():
     b = _maze(300)
     stop = CountingStop()

@@ -90,6 +90,8 @@ _MAX_CELLS = 2**28
 #: against ~1 us for the call and the kernel's re-entry
 STOP_EVERY = 1 << 12
 _NO_BUDGET = np.int64(1) << 62
+#: cells of the per-query state written between two calls of the stop callback (about 1 ms each)
+SETUP_SLICE = 1 << 18
 
 
 def _take_workspace(n: int) -> _Workspace:
@@ -181,28 +183,38 @@ def _search(arr: np.ndarray, start: tuple[int, int], goal: tuple[int, int], conn
             budget: int = STOP_EVERY) -> GridPath:
     """The search itself, on validated input. ``diag_cost``/``cut_corners`` other than the defaults
     (with ``_astar.H_CHEBYSHEV``) give the cost model of pyastar2d (``grid_astar_unit_diagonals``).
-    ``stop`` is asked before the search and after every ``budget`` expansions (the kernel resumes)."""
+    ``stop`` is asked before the search, between slices of ``SETUP_SLICE`` cells of its O(cells) setup and
+    after every ``budget`` expansions (the kernel resumes)."""
     sx, sy = start
     gx, gy = goal
     ny, nx = arr.shape
     n = nx * ny
+    if stop is not None and stop():
+        raise SearchStopped("stopped after 0 expansions")
     ws = _take_workspace(n)
     try:
-        # One byte per cell: BLOCKED or UNSEEN, then OPEN / CLOSED as the kernel goes.
-        np.multiply(np.ascontiguousarray(arr).reshape(-1).view(np.uint8), _astar.BLOCKED, out=ws.state)
+        # One byte per cell: BLOCKED or UNSEEN, then OPEN / CLOSED as the kernel goes. Written in slices
+        # with stop() between them: on a 16 M-cell map the one pass (with the first touch of a new
+        # workspace's state) cost ~30 ms of CPU, over 100 ms at load, before the first stop() (issue 15)
+        cells = np.ascontiguousarray(arr).reshape(-1).view(np.uint8)
+        for a in range(0, n, SETUP_SLICE):
+            if a > 0 and stop is not None and stop():
+                raise SearchStopped("stopped after 0 expansions")
+            b = min(n, a + SETUP_SLICE)
+            np.multiply(cells[a:b], _astar.BLOCKED, out=ws.state[a:b])
         order = np.zeros(n, dtype=np.int32) if record_order else _NO_ORDER
         s = sy * nx + sx
         t = gy * nx + gx
         ctr = np.zeros(4, np.int64)
         while True:
-            if stop is not None and stop():
-                raise SearchStopped(f"stopped after {int(ctr[2])} expansions")
             code = _astar.astar_kernel(
                 ws.state, nx, ny, s, t, connectivity == 8, hcode, lifo, record_order, diag_cost, cut_corners,
                 ws.g, ws.f, ws.parent, ws.pos, ws.heap, order, ctr, np.int64(budget) if stop is not None else _NO_BUDGET,
             )
             if code != _astar.BUDGET:
                 break
+            if stop is not None and stop():
+                raise SearchStopped(f"stopped after {int(ctr[2])} expansions")
         expanded = int(ctr[2])
         if code == _astar.EXHAUSTED:
             raise NoPathError(f"no {connectivity}-connected path from cell {(sx, sy)} to cell {(gx, gy)} "
