@@ -290,6 +290,15 @@ def segment_free(blocked, x0, y0, x1, y1):
 
 
 @njit(cache=True)
+def polyline_length(pts):
+    """Summed length of the segments of ``pts`` (k x 2 or more columns, the first two are x, y)."""
+    s = 0.0
+    for i in range(pts.shape[0] - 1):
+        s += math.hypot(pts[i + 1, 0] - pts[i, 0], pts[i + 1, 1] - pts[i, 1])
+    return s
+
+
+@njit(cache=True)
 def polyline_free(blocked, pts):
     return first_blocked(blocked, pts) == -1
 

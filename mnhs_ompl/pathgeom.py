@@ -45,7 +45,12 @@ def segment_lengths(pts) -> np.ndarray:
 
 
 def polyline_length(pts) -> float:
-    return float(segment_lengths(pts).sum())
+    """Length of a polyline (its first two columns; k < 2 points: 0). One kernel call: numpy's diff,
+    hypot and sum cost ~10-30 us, a sizeable share of a short query (issue 11)."""
+    p = np.asarray(pts, dtype=float)
+    if p.ndim != 2 or p.shape[1] < 2:
+        return float(segment_lengths(p).sum())  # the same error or value as the segments give
+    return float(K.polyline_length(np.ascontiguousarray(p)))
 
 
 def segment_free(blocked: np.ndarray, p, q) -> bool:

@@ -255,15 +255,17 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         npk, ncorr = K.reduced_set(rs.fwd, rs.parent, route, k, tc, p.beta, cm.indptr, cm.nbr, p.corridor_ring,
                                    rs.cmark, rs.cstamp, rs.touched, rs.buf, rs.picks)
         picks = rs.picks[:npk]
-        tr1.beta_points = np.stack([rs.px[picks], rs.py[picks]], 1)
+        tr1.beta_points = np.empty((npk, 2))  # (np.stack costs ~10 us of Python a query)
+        tr1.beta_points[:, 0] = rs.px[picks]
+        tr1.beta_points[:, 1] = rs.py[picks]
         tr1.passed = int(ncorr)
         traces.append(tr1)
         if on_generation is not None:
             on_generation(tr1)
         reached = p.certainty is not None and grey >= p.certainty  # the abstract's stop rule
         # the local A* touches cells of the marked components only: the rows of their chunks
-        crow = cm.comp_chunk[rs.touched[:ncorr]] // cm.mx
-        span = (int(crow.min()) * cm.chunk * nx, min(cm.ny, (int(crow.max()) + 1) * cm.chunk) * nx)
+        chunks = cm.comp_chunk[rs.touched[:ncorr]]  # chunk ids are row-major: their rows span min..max // mx
+        span = (int(chunks.min()) // cm.mx * cm.chunk * nx, min(cm.ny, (int(chunks.max()) // cm.mx + 1) * cm.chunk) * nx)
         if reached or (stop is not None and (stop() or not cs.fault_in(span[0], span[1], stop))):
             # anytime: the coarse path through the portals is all there is (not verified)
             return PlanResult(path_uv=route_pts, raw_uv=route_pts, length=tr1.length, raw_length=tr1.length,
