@@ -120,6 +120,28 @@ def test_unit_map_is_filled_in_slices_under_stop():
         CellMap(CSpaceGrid(b), 1, stop=CountingStop(2))
 
 
+def test_a_stopped_unit_map_is_kept_and_resumed_by_the_next_query():
+    # a stop while the unit map is filled keeps the rows filled so far for the next query on the grid
+    # (nothing of its O(cells) memory is filled twice or freed inside the time limit)
+    b = _maze(600)
+    rows = max(1, UNIT_SLICE // b.shape[1])
+    slices = -(-b.shape[0] // rows)
+    grid = CSpaceGrid(b)
+    with pytest.raises(SearchStopped, match=r"\(0 expansions\)"):
+        mnhs_grid(grid, (0, 0), (599, 599), alpha=5, stop=CountingStop(4))  # call 1 is before the map: 2 slices filled
+    stop = CountingStop()
+    res = mnhs_grid(grid, (0, 0), (599, 599), alpha=5, stop=stop)
+    fresh = CountingStop()
+    ref = mnhs_grid(CSpaceGrid(b), (0, 0), (599, 599), alpha=5, stop=fresh)
+    assert fresh.calls - stop.calls == 2  # the resumed map asked only for the slices left
+    assert np.array_equal(res.cells, ref.cells) and res.expanded == ref.expanded
+    assert slices > 4
+    stop = CountingStop()
+    again = mnhs_grid(grid, (0, 0), (599, 599), alpha=5, stop=stop)  # complete: no slice at all
+    assert fresh.calls - stop.calls == slices
+    assert np.array_equal(again.cells, ref.cells) and again.expanded == ref.expanded
+
+
 @pytest.mark.parametrize("planner", ["astar", "mnhs", "hmnhs"])
 def test_a_stop_that_fires_at_once_is_a_timeout(planner):
     b = _maze()

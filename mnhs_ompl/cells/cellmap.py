@@ -12,6 +12,7 @@ cells it has, not to the unit grid's area (``owner`` materialises the unit raste
 """
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 
 import numpy as np
@@ -43,41 +44,53 @@ class CellMap:
             cx = cy = int(chunk)
         if cx < 1 or cy < 1:
             raise ValueError(f"chunk size must be >= 1, got {chunk!r}")
+        if (cx, cy) == (1, 1):
+            self._init_unit(grid)
+            self._fill_unit(stop)
+            return
         self.grid = grid
         self.chunk = (cx, cy)
         ny, nx = grid.shape
         mx = -(-nx // cx)
         my = -(-ny // cy)
         n0 = mx * my
-        cap = n0 if (cx, cy) == (1, 1) else max(64, 4 * n0)
-        if (cx, cy) == (1, 1):
-            self._fill_unit(grid, stop)
-        else:
-            self._alloc(cap)
-            jj, ii = np.meshgrid(np.arange(my), np.arange(mx), indexing="ij")
-            ii = ii.ravel()
-            jj = jj.ravel()
-            self.x0[:n0] = ii * cx
-            self.y0[:n0] = jj * cy
-            self.w[:n0] = np.minimum(cx, nx - ii * cx)
-            self.h[:n0] = np.minimum(cy, ny - jj * cy)
-            self.gray[:n0] = grid.grayness(self.x0[:n0], self.y0[:n0], self.w[:n0], self.h[:n0])
-            self.alive[:n0] = 1
+        self._alloc(max(64, 4 * n0))
+        jj, ii = np.meshgrid(np.arange(my), np.arange(mx), indexing="ij")
+        ii = ii.ravel()
+        jj = jj.ravel()
+        self.x0[:n0] = ii * cx
+        self.y0[:n0] = jj * cy
+        self.w[:n0] = np.minimum(cx, nx - ii * cx)
+        self.h[:n0] = np.minimum(cy, ny - jj * cy)
+        self.gray[:n0] = grid.grayness(self.x0[:n0], self.y0[:n0], self.w[:n0], self.h[:n0])
+        self.alive[:n0] = 1
         self.n = n0
         self.mx = mx
         self._stamp = 0
 
-    def _fill_unit(self, grid: CSpaceGrid, stop: Callable[[], bool] | None) -> None:
+    def _init_unit(self, grid: CSpaceGrid) -> None:
+        """A unit map (chunk 1) with no row filled yet (``_fill_unit`` fills them)."""
+        self.grid = grid
+        self.chunk = (1, 1)
+        ny, nx = grid.shape
+        self._alloc(nx * ny, lazy=True)
+        self._rows_done = 0
+        self.n = nx * ny
+        self.mx = nx
+        self._stamp = 0
+
+    def _fill_unit(self, stop: Callable[[], bool] | None) -> None:
         """The unit grid itself (flat MNHS): one leaf per cell, its grayness its own free bit (no
         summed-area lookups), filled in slices of rows so that a time limit is honoured on 16 M cells
-        (filling them at once took ~0.6 s of CPU before the first expansion)."""
+        (filling them at once took ~0.6 s of CPU before the first expansion). Resumes where a stop left
+        it (``unit_map`` keeps an unfinished map for the next query)."""
+        grid = self.grid
         ny, nx = grid.shape
         n = nx * ny
-        self._alloc(n, lazy=True)
         flat = grid.blocked.reshape(-1)
         cols = np.arange(nx, dtype=np.int32)
         rows = max(1, UNIT_SLICE // max(nx, 1))
-        for r0 in range(0, ny, rows):
+        for r0 in range(self._rows_done, ny, rows):
             if stop is not None and stop():
                 raise SearchStopped(f"stopped while building the map of {n} unit cells (0 expansions)")
             r1 = min(ny, r0 + rows)
@@ -87,6 +100,7 @@ class CellMap:
             for arr, v in ((self.w, 1), (self.h, 1), (self.alive, 1), (self.first_child, -1), (self.parent, -1)):
                 arr[a:b] = v
             np.subtract(1.0, flat[a:b], out=self.gray[a:b])
+            self._rows_done = r1
 
     # -- storage -------------------------------------------------------------------------------------
     def _alloc(self, cap: int, lazy: bool = False) -> None:
@@ -120,6 +134,8 @@ class CellMap:
             setattr(new, name, getattr(self, name).copy())
         new.n = self.n
         new._stamp = self._stamp
+        if hasattr(self, "_rows_done"):
+            new._rows_done = self._rows_done
         return new
 
     # -- queries -------------------------------------------------------------------------------------
@@ -228,3 +244,31 @@ class CellMap:
         self.n = int(K.split_cells(ids, self.x0, self.y0, self.w, self.h, self.gray, self.alive,
                                    self.first_child, self.n_child, self.parent, self.grid.sat, self.n))
         return np.arange(start, self.n, dtype=np.int32)
+
+
+# Unit maps kept per grid (flat MNHS): taken out while a search reads them (their ``mark`` scratch array
+# is written by neighbour queries, so two threads never share one) and given back after it.
+_unit_maps: "weakref.WeakKeyDictionary[CSpaceGrid, CellMap]" = weakref.WeakKeyDictionary()
+
+
+def take_unit_map(grid: CSpaceGrid, stop: Callable[[], bool] | None = None) -> CellMap:
+    """The unit-cell map of ``grid`` (chunk 1), built in slices under ``stop`` or resumed from where an
+    earlier query's stop left it (``SearchStopped`` keeps the unfinished map for the next query). Give it
+    back with ``give_unit_map`` after the search: its O(cells) memory is then neither filled again by
+    the next query nor freed inside a time limit (freeing a 16 M-cell map cost 45-70 ms of CPU, 130-200
+    ms at load, after the stop had fired; issue 15)."""
+    cm = _unit_maps.pop(grid, None)
+    if cm is None:
+        cm = CellMap.__new__(CellMap)
+        cm._init_unit(grid)
+    try:
+        cm._fill_unit(stop)
+    except SearchStopped:
+        give_unit_map(cm)
+        raise
+    return cm
+
+
+def give_unit_map(cm: CellMap) -> None:
+    """Keep ``cm`` (from ``take_unit_map``) for the next query on its grid."""
+    _unit_maps[cm.grid] = cm

@@ -27,6 +27,7 @@ from typing import Callable
 import numpy as np
 
 from mnhs_ompl.cells import CellMap
+from mnhs_ompl.cells.cellmap import give_unit_map, take_unit_map
 from mnhs_ompl.cspace import CSpaceGrid, check_endpoints
 from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.search import _mnhs as K
@@ -93,8 +94,10 @@ class SearchState(VertexArrays):
         super().__init__(cap, 4)
         self.order = np.zeros(cap, np.int32)
         self.mark = np.zeros(cap, np.int64)
-        self.nbuf = np.empty(2 * (max(cmap.w[: cmap.n].max(), 1) + max(cmap.h[: cmap.n].max(), 1)) + 8,
-                             np.int32)
+        # no leaf is wider or taller than a chunk (leaves only split): an O(1) bound where scanning w and
+        # h cost ~20 ms unasked by stop() on a 16 M-cell unit map (issue 15)
+        ny, nx = cmap.grid.shape
+        self.nbuf = np.empty(2 * (min(cmap.chunk[0], nx) + min(cmap.chunk[1], ny)) + 8, np.int32)
         self.sel = np.empty(self.alpha, np.int32)
         self.start_leaf = cmap.leaf_at(self.sx, self.sy)
         self.goal_leaf = cmap.leaf_at(self.gx, self.gy)
@@ -244,9 +247,12 @@ def mnhs_grid(blocked: np.ndarray | CSpaceGrid, start: tuple[int, int], goal: tu
     check("before the search")
     grid = blocked if isinstance(blocked, CSpaceGrid) else CSpaceGrid(np.asarray(blocked, dtype=bool))
     check_endpoints(grid, start, goal, cells=True)
-    cmap = CellMap(grid, 1, stop=stop)  # in slices, asking stop between them
-    res = mnhs(cmap, (start[0] + 0.5, start[1] + 0.5), (goal[0] + 0.5, goal[1] + 0.5), alpha=alpha,
-               mode="distance", record_order=record_order, stop=stop)
+    cmap = take_unit_map(grid, stop)  # in slices, asking stop between them; kept per grid
+    try:
+        res = mnhs(cmap, (start[0] + 0.5, start[1] + 0.5), (goal[0] + 0.5, goal[1] + 0.5), alpha=alpha,
+                   mode="distance", record_order=record_order, stop=stop)
+    finally:
+        give_unit_map(cmap)
     cells = np.stack([cmap.x0[res.cells], cmap.y0[res.cells]], axis=1).astype(np.int64)
     order = None
     if res.order is not None:
