@@ -215,6 +215,66 @@ def test_a_motion_rejected_along_the_edge_of_blocked_cells_blocks_the_free_cells
     assert not GridPlanner._block_before(grid, (5.0, 2.0, 0.0), (5.0, 4.0, 0.0))
 
 
+def test_every_rejected_motion_of_a_path_is_found_with_an_invalid_state_on_it():
+    """The planner learns all the motions of a proposed path that checkMotion rejects in one round."""
+    from mnhs_ompl.ompl_bridge.verify import PathVerifier
+
+    ss, _ = user_setup(ROOM, PyBoxChecker(ROOM_BOXES, 0.25, ROOM), (1, 1), (19, 19))
+    ss.setup()
+    V = PathVerifier(ss.getSpaceInformation())
+    # segment 0 crosses the first box, segment 1 is free, segment 2 crosses the second box
+    poses = [(2, 10, 0), (8, 10, 0), (8, 18, 0), (16, 18, 0)]
+    found = list(V.rejections(poses))
+    assert [i for i, _ in found] == [0, 2]
+    for i, bad in found:
+        assert not V.valid(bad)
+        xs = sorted((poses[i][0], poses[i + 1][0]))
+        assert xs[0] <= bad[0] <= xs[1] and bad[1] == poses[i][1]
+    assert [i for i, _ in V.rejections(poses, first=1)] == [2]
+    with pytest.raises(Exception, match="stopped"):
+        list(V.rejections(poses, stop=lambda: True))
+
+
+def test_a_pose_heading_exactly_west_is_within_the_space_bounds():
+    """atan2(0, -1) = +pi, which OMPL's SO2 bounds [-pi, pi) reject: the planner's states wrap it to -pi,
+    so a path segment driving west is not taken for an invalid state (it was, and blocked free cells)."""
+    import math
+
+    from mnhs_ompl.ompl_bridge.spaces import new_state, wrap_yaw
+    from mnhs_ompl.ompl_bridge.verify import PathVerifier
+
+    ss, _ = user_setup(ROOM, PyBoxChecker([], 0.25, ROOM), (1, 1), (19, 19))
+    ss.setup()
+    si = ss.getSpaceInformation()
+    assert wrap_yaw(math.pi) == -math.pi and wrap_yaw(-math.pi) == -math.pi and wrap_yaw(3 * math.pi) == -math.pi
+    assert abs(wrap_yaw(0.5 + 2 * math.pi) - 0.5) < 1e-12
+    assert si.satisfiesBounds(new_state(si.getStateSpace(), 10.0, 10.0, math.pi))
+    assert PathVerifier(si).valid((10.0, 10.0, math.atan2(0.0, -1.0)))
+
+
+def test_invalid_corners_of_a_lazy_grid_path_are_learned_before_its_motions_are_checked():
+    """A path through known-free cells whose bend lies inside an obstacle (between cell centres): the
+    bend is probed on its own and its cell blocked, without checkMotion on the whole path."""
+    from mnhs_ompl.ompl_bridge.verify import PathVerifier
+
+    chk = PyBoxChecker([(9.6, 9.6, 10.4, 10.4)], 0.25, ROOM)
+    ss, _ = user_setup(ROOM, chk, (1, 1), (19, 19))
+    planner = HMNHS(ss.getSpaceInformation())
+    ss.setPlanner(planner)
+    ss.setup()
+    planner._verifier = PathVerifier(ss.getSpaceInformation())
+    grid = planner.cell_source()
+    poses = [(2.0, 2.0, 0.0), (10.0, 10.0, 0.0), (18.0, 2.0, 0.0)]
+    ix, iy = grid.cell_of(10.0, 10.0)
+    before = chk.calls
+    assert planner._learn_invalid_corners(grid, poses, lambda: False)
+    # a few probes near each end of the two segments, not the motions (2 x 11 m at the validity step)
+    assert chk.calls - before <= 2 * 2 * len(planner.CORNER_PROBES)
+    assert grid.blocked[iy, ix]
+    assert not planner._learn_invalid_corners(grid, [(2.0, 2.0, 0.0), (2.0, 18.0, 0.0), (18.0, 18.0, 0.0)],
+                                              lambda: False)
+
+
 def test_the_maze_on_a_coarse_grid_is_solved_without_halving():
     """The maze's any-angle paths hug its walls; on a 125 x 125 grid checkMotion rejects some of them
     along the edge of cells already blocked. Those are repaired on the grid (above), not by halving."""

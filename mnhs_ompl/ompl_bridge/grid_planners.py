@@ -453,6 +453,8 @@ class GridPlanner(ob.Planner):
                     continue  # the path crossed unknown cells, some blocked: search again on what is known
                 # all free: the optimistic grid is unchanged along the path, the search would repeat it
             poses = self._poses(grid, res, s, g, s_snap, g_snap)
+            if lazy and self._learn_invalid_corners(grid, poses, stop):
+                continue
             pre = V.valid_prefix(poses, stop)
             self._offer(pre.poses, goal)
             if pre.broken_segment is None:
@@ -462,9 +464,49 @@ class GridPlanner(ob.Planner):
                 raise _Exhausted(f"si.checkMotion rejects segment {pre.broken_segment} of the grid path")
             a, b = poses[pre.broken_segment], poses[pre.broken_segment + 1]
             bad = pre.invalid_pose or (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), a[2])
-            if not (grid.mark_blocked(bad[0], bad[1]) or self._block_before(grid, a, bad)):
+            learned = self._learn_rejection(grid, a, bad)
+            # the other rejected motions of this path are learned in the same round: one search for all
+            # (a path that hugs walls breaks in several places; its accepted motions are cached)
+            for i, bad_i in V.rejections(poses, pre.broken_segment + 1, stop):
+                learned = self._learn_rejection(grid, poses[i], bad_i) or learned
+            if not learned:
                 raise _Exhausted("a motion the grid allows is rejected by si.checkMotion at a blocked cell")
+
+    #: probes of a path's bends before its motions are checked: distances from each end of a segment,
+    #: in cells (a segment that clips a corner does so within about two cells of the bend)
+    CORNER_PROBES = (0.0, 0.5, 1.0, 1.5, 2.0)
+
+    def _learn_invalid_corners(self, grid: LazyValidityGrid, poses: list[Pose3], stop: Callable[[], bool]) -> bool:
+        """Probe the path near its bends first (a few checker calls per segment end): an any-angle path
+        bends at the corners of blocked cells, where a cell-centre grid says least about the obstacle, so
+        that is where its motions break, and ``si.checkMotion`` of a long segment that clips a corner at
+        its far end checks the whole segment first. Invalid probes are learned as rejections; True when
+        something was learned (search again before the motions are checked)."""
+        V = self._verifier
+        seen: dict[Pose3, bool] = {}
+        learned = False
+        for i in range(len(poses) - 1):
+            if stop():
+                raise SearchStopped("stopped while checking the corners of a path")
+            p, q = poses[i], poses[i + 1]
+            for end, other in ((p, q), (q, p)):
+                for x in V.near(end, other, [d * grid.resolution for d in self.CORNER_PROBES]):
+                    if x in seen:
+                        if not seen[x]:
+                            break  # learned already
+                        continue
+                    seen[x] = ok = V.valid(x)
+                    if not ok:
+                        learned = self._learn_rejection(grid, other, x) or learned
+                        break
+        return learned
+
+    def _learn_rejection(self, grid: LazyValidityGrid, a: Pose3, bad: Pose3) -> bool:
+        """Block a cell for the invalid state ``bad`` of a rejected motion from ``a``; False: none left."""
+        if grid.mark_blocked(bad[0], bad[1]) or self._block_before(grid, a, bad):
             self.last_info["marked"] = self.last_info.get("marked", 0) + 1
+            return True
+        return False
 
     @staticmethod
     def _block_before(grid: LazyValidityGrid, a: Pose3, bad: Pose3) -> bool:

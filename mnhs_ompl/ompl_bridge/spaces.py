@@ -112,12 +112,19 @@ def pose_getter(space: Any):
     return lambda s: (float(s[0]), float(s[1]), 0.0)
 
 
+def wrap_yaw(yaw: float) -> float:
+    """``yaw`` in [-pi, pi), the range OMPL's SO2 ``satisfiesBounds`` accepts (``math.remainder`` gives
+    +pi for a heading of exactly pi, e.g. ``atan2(0, -1)``, which OMPL then reports out of bounds)."""
+    r = math.remainder(float(yaw), 2.0 * math.pi)
+    return -math.pi if r >= math.pi else r
+
+
 def state_setter(space: Any):
     """``put(state, x, y, yaw)`` for the space's states (yaw ignored in R^2)."""
     if is_se2(space):
         def put_se2(s: Any, x: float, y: float, yaw: float = 0.0) -> None:
             s.setXY(float(x), float(y))
-            s.setYaw(float(math.remainder(yaw, 2.0 * math.pi)))
+            s.setYaw(wrap_yaw(yaw))
         return put_se2
 
     def put_r2(s: Any, x: float, y: float, yaw: float = 0.0) -> None:
@@ -148,7 +155,7 @@ def se2_state(space: ob.StateSpace, x: float, y: float, yaw: float = 0.0) -> Any
     """A new SE2 state owned by its Python wrapper (OMPL copies it wherever it is stored)."""
     s = space.allocState()
     s.setXY(float(x), float(y))
-    s.setYaw(float(math.remainder(yaw, 2.0 * math.pi)))
+    s.setYaw(wrap_yaw(yaw))
     return s
 
 

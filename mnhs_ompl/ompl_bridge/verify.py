@@ -14,7 +14,7 @@ Poses are ``(x, y, yaw)``; in R^2 the yaw is ignored. Segments are sampled at OM
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -73,6 +73,20 @@ class PathVerifier:
             out.append(self.get(self._tmp))
         return out
 
+    def near(self, p: Pose3, q: Pose3, dists: list[float]) -> list[Pose3]:
+        """Poses on the motion p -> q (OMPL's interpolation) at the planar distances ``dists`` from p
+        (those not beyond q; p itself for 0)."""
+        length = math.hypot(q[0] - p[0], q[1] - p[1])
+        a, b = self.state(p), self.state(q)
+        out = []
+        for d in dists:
+            if d <= 0.0 or length <= 0.0:
+                out.append(p)
+            elif d <= length:
+                self.space.interpolate(a, b, d / length, self._tmp)
+                out.append(self.get(self._tmp))
+        return out
+
     def first_broken(self, poses: list[Pose3], stop: Callable[[], bool] | None = None) -> int | None:
         """Index of the first segment ``si.checkMotion`` rejects (None: the path is valid).
 
@@ -103,6 +117,20 @@ class PathVerifier:
         if last >= 0:
             keep.append(pts[last])
         return Prefix(keep, i, invalid)
+
+    def rejections(self, poses: list[Pose3], first: int = 0,
+                   stop: Callable[[], bool] | None = None) -> Iterator[tuple[int, Pose3]]:
+        """(segment index, an invalid state on it) for every segment from ``first`` on that
+        ``si.checkMotion`` rejects; the state is the first invalid one at the validity step, or the
+        segment's midpoint when none of those is invalid. ``stop`` is polled between segments."""
+        for i in range(first, len(poses) - 1):
+            if stop is not None and stop():
+                raise SearchStopped("stopped while checking the motions of a path")
+            p, q = poses[i], poses[i + 1]
+            if self.motion(p, q):
+                continue
+            bad = next((x for x in self.along(p, q) if not self.valid(x)), None)
+            yield i, bad or (0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), p[2])
 
     def cut_at_goal(self, poses: list[Pose3], goal: Any) -> list[Pose3] | None:
         """``poses`` up to the first state that satisfies ``goal`` (None when none does).
