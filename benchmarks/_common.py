@@ -98,6 +98,29 @@ def movingai_cases(folder: Path = MOVINGAI, per_map: int | None = None) -> list[
     return cases
 
 
+@dataclass
+class WorldQuery:
+    """A bundled world's C-space grid and its one query, in grid units and as cells (ix, iy)."""
+    name: str
+    grid: Any  # mnhs_ompl.cspace.CSpaceGrid
+    start_uv: tuple[float, float]
+    goal_uv: tuple[float, float]
+    start_cell: tuple[int, int]
+    goal_cell: tuple[int, int]
+
+
+def world_queries(names: Iterable[str]) -> list[WorldQuery]:
+    from mnhs_ompl.worlds import load_world
+
+    out = []
+    for name in names:
+        w = load_world(name)
+        g = w.cspace
+        out.append(WorldQuery(name, g, g.to_units(*w.start.xy), g.to_units(*w.goal.xy), g.cell_of(*w.start.xy),
+                              g.cell_of(*w.goal.xy)))
+    return out
+
+
 def movingai_missing_message(folder: Path = MOVINGAI) -> str:
     return (f"note: {folder} is not present (only in the development workspace): "
             "Moving AI maps skipped, bundled worlds only")

@@ -39,9 +39,9 @@ import numpy as np
 from mnhs_ompl.errors import NoPathError
 from mnhs_ompl.search.astar import grid_astar, grid_astar_unit_diagonals
 
-ROOT = Path(__file__).resolve().parents[1]
-MOVINGAI = ROOT.parent / "shared" / "movingai"
-WORLDS = ["free", "single", "scalability", "scatter", "maze"]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import _common as C  # noqa: E402
+from _common import MOVINGAI, ROOT, WORLDS  # noqa: E402
 MODES = {
     "8-fifo": "8-conn, ours FIFO ties (the convention)",
     "8-lifo": "8-conn, ours LIFO ties",
@@ -92,14 +92,7 @@ def movingai_cases(folder: Path, limit: int | None) -> list[Case]:
 
 
 def world_cases(names: list[str]) -> list[Case]:
-    from mnhs_ompl.worlds import load_world
-
-    cases = []
-    for name in names:
-        world = load_world(name)
-        cs = world.cspace
-        cases.append(Case(name, cs.blocked, [(cs.cell_of(*world.start.xy), cs.cell_of(*world.goal.xy))]))
-    return cases
+    return [Case(q.name, q.grid.blocked, [(q.start_cell, q.goal_cell)]) for q in C.world_queries(names)]
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -167,15 +167,8 @@ def generated_cases(set_name: str, quick: bool, n_queries: int, seed: int = 0) -
 
 
 def world_cases(names: list[str]) -> list[Case]:
-    from mnhs_ompl.worlds import load_world
-
-    out = []
-    for name in names:
-        w = load_world(name)
-        g = w.cspace
-        q = (g.to_units(*w.start.xy), g.to_units(*w.goal.xy), g.cell_of(*w.start.xy), g.cell_of(*w.goal.xy))
-        out.append(Case(name, "world", name, g.blocked, [q]))
-    return out
+    return [Case(q.name, "world", q.name, q.grid.blocked, [(q.start_uv, q.goal_uv, q.start_cell, q.goal_cell)])
+            for q in C.world_queries(names)]
 
 
 # ---------------------------------------------------------------------------------------------------

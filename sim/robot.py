@@ -85,6 +85,40 @@ def _f(x: float) -> str:
     return f"{x:.6g}"
 
 
+def _link(name: str, friction: dict[str, float], mass: float, inertia: tuple[float, float], geometry: str,
+          material: str, origin: str = "") -> str:
+    """A URDF link: ``friction`` by kind (lateral, rolling, spinning), ``inertia`` (ixx = iyy, izz) and
+    one ``geometry`` seen and colliding, all three in the frame ``origin`` (an ``<origin>`` element)."""
+    o = f"\n      {origin}" if origin else ""
+    contact = "".join(f'\n      <{kind}_friction value="{_f(v)}"/>' for kind, v in friction.items())
+    return f"""
+  <link name="{name}">
+    <contact>{contact}
+    </contact>
+    <inertial>{o}
+      <mass value="{_f(mass)}"/>
+      <inertia ixx="{_f(inertia[0])}" ixy="0" ixz="0" iyy="{_f(inertia[0])}" iyz="0" izz="{_f(inertia[1])}"/>
+    </inertial>
+    <visual>{o}
+      <geometry>{geometry}</geometry>
+      <material name="{material}"/>
+    </visual>
+    <collision>{o}
+      <geometry>{geometry}</geometry>
+    </collision>
+  </link>"""
+
+
+def _joint(child: str, kind: str, x: float, y: float, z: float, more: str = "") -> str:
+    """The joint ``{child}_joint`` from base_link to ``child`` at (x, y, z); ``more``: its extra elements."""
+    return f"""
+  <joint name="{child}_joint" type="{kind}">
+    <parent link="base_link"/>
+    <child link="{child}"/>
+    <origin xyz="{_f(x)} {_f(y)} {_f(z)}" rpy="0 0 0"/>{more}
+  </joint>"""
+
+
 def urdf_text(spec: RobotSpec) -> str:
     """The URDF of a robot spec (see the module docstring for the layout)."""
     s = spec
@@ -94,66 +128,22 @@ def urdf_text(spec: RobotSpec) -> str:
     zw = s.wheel_radius - s.chassis_z
     zc = s.caster_radius - s.chassis_z
     wheel_speed = 2.0 / s.wheel_radius  # joint velocity limit: 2 m/s at the rim
-
-    def wheel(side: str, y: float) -> str:
-        return f"""
-  <link name="{side}_wheel">
-    <contact>
-      <lateral_friction value="{_f(s.wheel_friction)}"/>
-      <rolling_friction value="0"/>
-      <spinning_friction value="0.001"/>
-    </contact>
-    <inertial>
-      <origin xyz="0 0 0" rpy="1.5707963 0 0"/>
-      <mass value="{_f(s.wheel_mass)}"/>
-      <inertia ixx="{_f(wd)}" ixy="0" ixz="0" iyy="{_f(wd)}" iyz="0" izz="{_f(wa)}"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="1.5707963 0 0"/>
-      <geometry><cylinder radius="{_f(s.wheel_radius)}" length="{_f(s.wheel_width)}"/></geometry>
-      <material name="rubber"/>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="1.5707963 0 0"/>
-      <geometry><cylinder radius="{_f(s.wheel_radius)}" length="{_f(s.wheel_width)}"/></geometry>
-    </collision>
-  </link>
-  <joint name="{side}_wheel_joint" type="continuous">
-    <parent link="base_link"/>
-    <child link="{side}_wheel"/>
-    <origin xyz="0 {_f(y)} {_f(zw)}" rpy="0 0 0"/>
+    wheel_shape = f'<cylinder radius="{_f(s.wheel_radius)}" length="{_f(s.wheel_width)}"/>'
+    wheel_axis = f"""
     <axis xyz="0 1 0"/>
-    <limit effort="{_f(s.wheel_torque)}" velocity="{_f(wheel_speed)}"/>
-  </joint>
-"""
-
-    def caster(name: str, x: float) -> str:
-        return f"""
-  <link name="{name}_caster">
-    <contact>
-      <lateral_friction value="0"/>
-      <rolling_friction value="0"/>
-      <spinning_friction value="0"/>
-    </contact>
-    <inertial>
-      <mass value="{_f(s.caster_mass)}"/>
-      <inertia ixx="{_f(ci)}" ixy="0" ixz="0" iyy="{_f(ci)}" iyz="0" izz="{_f(ci)}"/>
-    </inertial>
-    <visual>
-      <geometry><sphere radius="{_f(s.caster_radius)}"/></geometry>
-      <material name="steel"/>
-    </visual>
-    <collision>
-      <geometry><sphere radius="{_f(s.caster_radius)}"/></geometry>
-    </collision>
-  </link>
-  <joint name="{name}_caster_joint" type="fixed">
-    <parent link="base_link"/>
-    <child link="{name}_caster"/>
-    <origin xyz="{_f(x)} 0 {_f(zc)}" rpy="0 0 0"/>
-  </joint>
-"""
-
+    <limit effort="{_f(s.wheel_torque)}" velocity="{_f(wheel_speed)}"/>"""
+    parts = [_link("base_link", {"lateral": s.chassis_friction}, s.chassis_mass, (cd, ca),
+                   f'<cylinder radius="{_f(s.radius)}" length="{_f(s.chassis_length)}"/>', "body")]
+    for side, y in (("left", s.track / 2), ("right", -s.track / 2)):
+        # the wheel's cylinder axis (z in its own frame) turned onto the axle (y)
+        parts.append(_link(f"{side}_wheel", {"lateral": s.wheel_friction, "rolling": 0.0, "spinning": 0.001},
+                           s.wheel_mass, (wd, wa), wheel_shape, "rubber", '<origin xyz="0 0 0" rpy="1.5707963 0 0"/>')
+                     + _joint(f"{side}_wheel", "continuous", 0.0, y, zw, wheel_axis))
+    for name, x in (("front", s.caster_x), ("rear", -s.caster_x)):
+        parts.append(_link(f"{name}_caster", {"lateral": 0.0, "rolling": 0.0, "spinning": 0.0}, s.caster_mass,
+                           (ci, ci), f'<sphere radius="{_f(s.caster_radius)}"/>', "steel")
+                     + _joint(f"{name}_caster", "fixed", x, 0.0, zc))
+    body = "\n".join(parts)
     return f"""<?xml version="1.0"?>
 <!-- Differential-drive robot for sim (see sim/robot.py for the layout and the numbers).
      Footprint: a disc of radius {_f(s.radius)} m;
@@ -164,25 +154,8 @@ def urdf_text(spec: RobotSpec) -> str:
   <material name="body"><color rgba="0.15 0.45 0.8 1"/></material>
   <material name="rubber"><color rgba="0.1 0.1 0.1 1"/></material>
   <material name="steel"><color rgba="0.7 0.7 0.7 1"/></material>
+{body}
 
-  <link name="base_link">
-    <contact>
-      <lateral_friction value="{_f(s.chassis_friction)}"/>
-    </contact>
-    <inertial>
-      <mass value="{_f(s.chassis_mass)}"/>
-      <inertia ixx="{_f(cd)}" ixy="0" ixz="0" iyy="{_f(cd)}" iyz="0" izz="{_f(ca)}"/>
-    </inertial>
-    <visual>
-      <geometry><cylinder radius="{_f(s.radius)}" length="{_f(s.chassis_length)}"/></geometry>
-      <material name="body"/>
-    </visual>
-    <collision>
-      <geometry><cylinder radius="{_f(s.radius)}" length="{_f(s.chassis_length)}"/></geometry>
-    </collision>
-  </link>
-{wheel("left", s.track / 2)}{wheel("right", -s.track / 2)}\
-{caster("front", s.caster_x)}{caster("rear", -s.caster_x)}
 </robot>
 """
 

@@ -73,6 +73,8 @@ class _RouteSpace(VertexArrays):
         self.hp = np.empty(0)
         self.toward = np.empty(0, np.int32)
         self.dnode = np.empty(0, np.int32)
+        self.cpos = np.empty(n, np.int32)  # heap slots of the components (route_heuristic)
+        self.ppos = np.empty(0, np.int32)  # and of the portals (portal_heuristic)
         self.picks = np.empty(16, np.int32)
         self.unmarked = np.zeros(n, np.int32)  # every component at stamp 0: the whole grid (``_flat``)
 
@@ -288,12 +290,13 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             if rs.hp.shape[0] < cm.npor:
                 rs.hp = np.empty(cm.npor)
                 rs.toward = np.empty(cm.npor, np.int32)
+                rs.ppos = np.empty(cm.npor, np.int32)
             K.portal_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, rs.cmark, rs.cstamp, tc, goal[0], goal[1],
-                               rs.hp, rs.toward, rs.dkey, rs.dnode)
+                               rs.hp, rs.toward, rs.dkey, rs.dnode, rs.ppos)
         elif guided == 1:
             K.route_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, cm.pmx, cm.pmy, cm.cx, cm.cy, rs.cmark,
                               rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.succ, rs.dkey,
-                              rs.dnode)
+                              rs.dnode, rs.cpos)
         stamp = cs.next_stamp()
         cs.ctr[:] = 0
         cbudget = 1 << 62 if stop is None else CELL_BUDGET

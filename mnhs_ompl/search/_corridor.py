@@ -21,51 +21,66 @@ from mnhs_ompl.search._expand import BUDGET, EXHAUSTED, FOUND, child_key, reopen
 from mnhs_ompl.search._openlist import sl_first, sl_neurons, sl_remove
 
 SQRT2 = math.sqrt(2.0)
+# The module's one heap, for its three searches: a binary min-heap on ``hkey`` with nodes ``hnode``,
+# indexed (``pos[node]`` is the node's slot), so a node is in it at most once and a smaller key is set
+# in place (decrease-key). Removing the root takes two calls, ``_hole_down`` then ``_sift_up``.
 
 
 @njit(cache=True)
-def _heap_push(hkey, hnode, size, key, node):
-    """Binary min-heap on ``hkey`` (payload ``hnode``; duplicates allowed, stale ones skipped by the
-    caller): insert and return the new size."""
-    i = size
+def _sift_up(hkey, hnode, pos, i, key, node):
+    """Put (key, node) into the hole at slot ``i`` (the end for a new node, its own slot for a smaller
+    key) or, moving larger parents down, above it."""
     while i > 0:
         pp = (i - 1) >> 1
         if key < hkey[pp]:
             hkey[i] = hkey[pp]
             hnode[i] = hnode[pp]
+            pos[hnode[i]] = i
             i = pp
         else:
             break
     hkey[i] = key
     hnode[i] = node
-    return size + 1
+    pos[node] = i
 
 
 @njit(cache=True)
-def _heap_pop(hkey, hnode, size):
-    """Remove the minimum: (key, node, new size)."""
-    kk = hkey[0]
-    c = hnode[0]
-    size -= 1
-    if size > 0:
-        lk = hkey[size]
-        ln = hnode[size]
-        i = 0
-        while True:
-            ch = 2 * i + 1
-            if ch >= size:
-                break
-            if ch + 1 < size and hkey[ch + 1] < hkey[ch]:
-                ch += 1
-            if hkey[ch] < lk:
-                hkey[i] = hkey[ch]
-                hnode[i] = hnode[ch]
-                i = ch
-            else:
-                break
-        hkey[i] = lk
-        hnode[i] = ln
-    return kk, c, size
+def _heap_put(hkey, hnode, pos, size, held, key, node):
+    """Insert ``node`` with ``key`` or, ``held`` (it is in the heap), lower its key to ``key``: the new size."""
+    _sift_up(hkey, hnode, pos, pos[node] if held else size, key, node)
+    return size if held else size + 1
+
+
+@njit(cache=True)
+def _hole_down(hkey, hnode, pos, size):
+    """The first half of removing the root (read it first; ``size``: the size after the removal).
+
+    Bottom-up deletion (Floyd, as in ``search._astar``): the hole the root leaves goes down to a leaf
+    along the smaller children, one comparison a level; returns its slot. The caller fills it with the
+    former last entry, ``_sift_up(hkey, hnode, pos, hole, hkey[size], hnode[size])``: that entry usually
+    belongs near the bottom, so the two need about half the comparisons of the textbook sift-down (at
+    size 0 the call rewrites the root in place). Two calls rather than one function calling the other:
+    that nesting made the corridor loop ~18 % slower.
+    """
+    i = 0
+    ch = 1
+    while ch < size:
+        if ch + 1 < size and hkey[ch + 1] < hkey[ch]:
+            ch += 1
+        hkey[i] = hkey[ch]
+        hnode[i] = hnode[ch]
+        pos[hnode[i]] = i
+        i = ch
+        ch = 2 * i + 1
+    return i
+
+
+@njit(cache=True, inline="always")
+def _point(c, t, gx, gy, cx, cy):
+    """The point of component c in the coarse graph: the goal for the goal's component, else its centroid."""
+    if c == t:
+        return gx, gy
+    return cx[c], cy[c]
 
 
 @njit(cache=True)
@@ -102,12 +117,7 @@ def route_search(indptr, nbr, pid, pmx, pmy, cx, cy, gray, s, t, sx, sy, gx, gy,
                 if m == s:
                     continue
                 p = pid[e]
-                if m == t:
-                    qx = gx
-                    qy = gy
-                else:
-                    qx = cx[m]
-                    qy = cy[m]
+                qx, qy = _point(m, t, gx, gy, cx, cy)
                 mpx = pmx[p]
                 mpy = pmy[p]
                 gnew = g[n] + math.hypot(mpx - pxn, mpy - pyn) + math.hypot(qx - mpx, qy - mpy)
@@ -131,7 +141,7 @@ def route_init(s, gray_s, sx, sy, gx, gy, mode, invk, fmax, g, lg, key, parent, 
 
 @njit(cache=True)
 def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, t, gx, gy, hc, exit_box, hrest,
-                    succ, hkey, hnode):
+                    succ, hkey, hnode, hpos):
     """Cost-to-goal of every marked component over the marked components (Dijkstra from the goal's).
 
     ``hc[c]``: from c's centroid (the goal for the goal's component) to the goal along the coarse graph;
@@ -152,21 +162,16 @@ def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, 
     exit_box[t, 2] = gx
     exit_box[t, 3] = gy
     hrest[t] = 0.0
-    size = 0
     hkey[0] = 0.0
     hnode[0] = t
+    hpos[t] = 0
     size = 1
     while size > 0:
-        # pop min (lazy deletion: stale entries skipped)
-        kk, c, size = _heap_pop(hkey, hnode, size)
-        if kk > hc[c]:
-            continue
-        if c == t:
-            qx = gx
-            qy = gy
-        else:
-            qx = cx[c]
-            qy = cy[c]
+        c = hnode[0]
+        size -= 1
+        i = _hole_down(hkey, hnode, hpos, size)
+        _sift_up(hkey, hnode, hpos, i, hkey[size], hnode[size])
+        qx, qy = _point(c, t, gx, gy, cx, cy)
         for e in range(indptr[c], indptr[c + 1]):
             m = nbr[e]
             if cmark[m] != cstamp or m == t:
@@ -176,13 +181,11 @@ def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, 
             mpy = pmy[p]
             rest = math.hypot(qx - mpx, qy - mpy) + hc[c]
             hm = math.hypot(cx[m] - mpx, cy[m] - mpy) + rest
-            if hm < hc[m]:
+            if hm < hc[m]:  # never for a popped m: the costs popped do not fall
+                size = _heap_put(hkey, hnode, hpos, size, hc[m] < np.inf, hm, m)
                 hc[m] = hm
                 succ[m] = c
                 hrest[m] = rest
-                if size >= hkey.shape[0]:
-                    continue  # cannot happen: one entry per portal side
-                size = _heap_push(hkey, hnode, size, hm, m)
     # the exit of a component is its whole shared border with the next component towards the goal (all
     # portals between the two, not only the one the costs went through): in clutter a border is broken
     # into many short portals and a single one would pull the path sideways
@@ -209,7 +212,7 @@ def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, 
 
 
 @njit(cache=True)
-def portal_heuristic(indptr, nbr, pid, portals, cmark, cstamp, t, gx, gy, hp, toward, hkey, hnode):
+def portal_heuristic(indptr, nbr, pid, portals, cmark, cstamp, t, gx, gy, hp, toward, hkey, hnode, hpos):
     """Cost-to-goal of every portal between two marked components (Dijkstra from the goal's component).
 
     ``hp[p]``: estimated cost from portal p (a segment) to the goal, crossing p into component
@@ -231,13 +234,15 @@ def portal_heuristic(indptr, nbr, pid, portals, cmark, cstamp, t, gx, gy, hp, to
         p = pid[e]
         d = math.hypot(0.5 * (portals[p, 2] + portals[p, 4]) - gx, 0.5 * (portals[p, 3] + portals[p, 5]) - gy)
         if d < hp[p]:
+            size = _heap_put(hkey, hnode, hpos, size, hp[p] < np.inf, d, p)
             hp[p] = d
             toward[p] = t
-            size = _heap_push(hkey, hnode, size, d, p)
     while size > 0:
-        kk, q, size = _heap_pop(hkey, hnode, size)
-        if kk > hp[q]:
-            continue
+        kk = hkey[0]
+        q = hnode[0]
+        size -= 1
+        i = _hole_down(hkey, hnode, hpos, size)
+        _sift_up(hkey, hnode, hpos, i, hkey[size], hnode[size])
         # the component on the far side of q (away from the goal) is crossed to q
         c = portals[q, 0] if toward[q] == portals[q, 1] else portals[q, 1]
         if c == t:
@@ -253,12 +258,10 @@ def portal_heuristic(indptr, nbr, pid, portals, cmark, cstamp, t, gx, gy, hp, to
             dx = 0.5 * (portals[r, 2] + portals[r, 4] - qx0 - qx1)
             dy = 0.5 * (portals[r, 3] + portals[r, 5] - qy0 - qy1)
             d = kk + math.hypot(dx, dy)
-            if d < hp[r]:
+            if d < hp[r]:  # never for a popped r: the costs popped do not fall
+                size = _heap_put(hkey, hnode, hpos, size, hp[r] < np.inf, d, r)
                 hp[r] = d
                 toward[r] = c
-                if size >= hkey.shape[0]:
-                    continue
-                size = _heap_push(hkey, hnode, size, d, r)
 
 
 @njit(cache=True, inline="always")
@@ -294,8 +297,8 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
     winds (mazes, rooms, a big obstacle) it guides the search, where it runs straight (clutter) the
     octile term does. Neither estimate is admissible with weights above 1, so closed cells are never
     re-opened and the path is near, not at, the corridor optimum.
-    The open list is an indexed binary heap holding each open cell once (decrease-key), keys stored
-    in the heap itself; among equal keys the deeper cell (larger g) comes first.
+    The open list is the module's indexed heap (``hkey``, ``hcell``, ``pos``: each open cell once, a
+    smaller g sets its key in place); among equal keys the deeper cell (larger g) comes first.
     ``seen[i] == sstamp`` says the other per-cell arrays hold this query's values.
     Resumable (issue 15: a time limit holds in this phase too): at most ``budget`` expansions per call,
     then BUDGET; call again with the same arrays to go on. ``ctr`` = [expansions, open-list size, the
@@ -350,41 +353,21 @@ def _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit
     ay = abs(by - gyc)
     hbest = max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay)
     expanded = 0
+    code = EXHAUSTED
     while size > 0:
         if expanded >= budget:
-            ctr[0] += expanded
-            ctr[1] = size
-            ctr[2] = best
-            return BUDGET
+            code = BUDGET
+            break
         n = hcell[0]
         size -= 1
-        if size > 0:
-            lk = hkey[size]
-            lc = hcell[size]
-            i = 0
-            while True:
-                c = 2 * i + 1
-                if c >= size:
-                    break
-                if c + 1 < size and hkey[c + 1] < hkey[c]:
-                    c += 1
-                if hkey[c] < lk:
-                    hkey[i] = hkey[c]
-                    hcell[i] = hcell[c]
-                    pos[hcell[i]] = i
-                    i = c
-                else:
-                    break
-            hkey[i] = lk
-            hcell[i] = lc
-            pos[lc] = i
+        i = _hole_down(hkey, hcell, pos, size)
+        _sift_up(hkey, hcell, pos, i, hkey[size], hcell[size])
         closed[n] = 1
         expanded += 1
         if n == t:
-            ctr[0] += expanded
-            ctr[1] = size
-            ctr[2] = n
-            return FOUND
+            best = n
+            code = FOUND
+            break
         gn = g[n]
         y = n // nx
         x = n - y * nx
@@ -425,15 +408,15 @@ def _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit
                 gm = gn + SQRT2
             else:
                 gm = gn + 1.0
-            if seen[m] == sstamp:
-                if closed[m] or gm >= g[m] - 1e-12:
-                    continue  # no re-opening: weighted / guided A* keeps its bound without it
-                i = pos[m]
-            else:
+            if seen[m] != sstamp:
                 seen[m] = sstamp
                 closed[m] = 0
                 i = size
                 size += 1
+            elif closed[m] or gm >= g[m] - 1e-12:
+                continue  # no re-opening: weighted / guided A* keeps its bound without it
+            else:
+                i = pos[m]
             ax = abs(mx - gxc)
             ay = abs(my - gyc)
             hm = weight * (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay))
@@ -447,22 +430,11 @@ def _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit
             fm = gm + hm - 1e-9 * gm
             g[m] = gm
             parent[m] = n
-            while i > 0:
-                p = (i - 1) >> 1
-                if fm < hkey[p]:
-                    hkey[i] = hkey[p]
-                    hcell[i] = hcell[p]
-                    pos[hcell[i]] = i
-                    i = p
-                else:
-                    break
-            hkey[i] = fm
-            hcell[i] = m
-            pos[m] = i
+            _sift_up(hkey, hcell, pos, i, fm, m)
     ctr[0] += expanded
-    ctr[1] = 0
+    ctr[1] = size
     ctr[2] = best
-    return EXHAUSTED
+    return code
 
 
 @njit(cache=True)
