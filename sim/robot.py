@@ -161,11 +161,8 @@ def urdf_text(spec: RobotSpec) -> str:
 
 
 def reference_urdf_path() -> Path:
-    """The committed URDF of the reference robot (package data of sim)."""
-    try:
-        return Path(str(resources.files("sim") / "robot.urdf"))
-    except ModuleNotFoundError:
-        return Path(__file__).resolve().with_name("robot.urdf")
+    """The committed URDF of the reference robot (package data of sim, installed or in a checkout alike)."""
+    return Path(str(resources.files("sim") / "robot.urdf"))
 
 
 class DiffDriveRobot:

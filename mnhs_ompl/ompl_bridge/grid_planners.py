@@ -62,7 +62,8 @@ from mnhs_ompl.ompl_bridge.spaces import (
     planner_start_states,
     validity_step,
 )
-from mnhs_ompl.ompl_bridge.verify import PathVerifier, planar_length
+from mnhs_ompl.ompl_bridge.verify import PathVerifier
+from mnhs_ompl.pathgeom import polyline_length
 from mnhs_ompl.search.astar import grid_astar
 from mnhs_ompl.search.mnhs import mnhs_grid
 
@@ -375,7 +376,7 @@ class GridPlanner(ob.Planner):
             self._record_grid()
         if self._approx is not None:
             poses, d = self._verifier.nearest_to_goal(self._approx, goal)
-            if len(poses) >= 2 and planar_length(poses) > 0.0:
+            if len(poses) >= 2 and polyline_length(poses) > 0.0:
                 ou.OMPL_WARN(f"{name}: approximate solution: a valid path that ends {d:.3g} from the goal")
                 return self._add(poses, True, d, kind=_S.APPROXIMATE_SOLUTION,
                                  msg=f"valid path ending {d:.3g} from the goal")
@@ -385,7 +386,7 @@ class GridPlanner(ob.Planner):
              msg: str = "") -> tuple[Any, str]:
         self.getProblemDefinition().addSolutionPath(self._path_geometric(poses), approximate, float(difference),
                                                     self.getName())
-        self.last_info["length"] = planar_length(poses)
+        self.last_info["length"] = polyline_length(poses)
         return kind, msg
 
     def _grid_total(self) -> int:

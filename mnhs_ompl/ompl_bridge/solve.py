@@ -41,6 +41,7 @@ from mnhs_ompl.ompl_bridge.baselines import simplify as simplify_path
 from mnhs_ompl.ompl_bridge.spaces import make_problem
 from mnhs_ompl.collision import FclChecker
 from mnhs_ompl.outcome import PlanOutcome
+from mnhs_ompl.pathgeom import polyline_length, yaw_along
 
 _STATUS = {
     ob.PlannerStatus.EXACT_SOLUTION: "exact",
@@ -94,20 +95,12 @@ def waypoints_along_travel(poses: list[tuple[float, float, float]]) -> list[tupl
             pts.append((x, y))
     if len(pts) == 1:
         return [(pts[0][0], pts[0][1], poses[0][2])]
-    out = []
-    for i, (x, y) in enumerate(pts):
-        a, b = (pts[i], pts[i + 1]) if i + 1 < len(pts) else (pts[i - 1], pts[i])
-        out.append((x, y, math.atan2(b[1] - a[1], b[0] - a[0])))
-    return out
+    return [(x, y, float(h)) for (x, y), h in zip(pts, yaw_along(pts))]
 
 
 def _poses(path: Any) -> list[tuple[float, float, float]]:
     states = (path.getState(i) for i in range(path.getStateCount()))
     return [(s.getX(), s.getY(), s.getYaw()) for s in states]
-
-
-def planar_length(points: list[tuple[float, float, float]]) -> float:
-    return float(sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(points, points[1:])))
 
 
 _CHECKERS: "weakref.WeakKeyDictionary[Any, FclChecker]" = weakref.WeakKeyDictionary()
@@ -181,14 +174,14 @@ def _add_path(outcome: PlanOutcome, ss: Any, world: Any, checker: FclChecker, ke
     status, extra = outcome.status, outcome.extra
     path = ss.getSolutionPath()
     poses = _poses(path)
-    outcome.raw_length = planar_length(poses)
+    outcome.raw_length = polyline_length(poses)
     if simplify_limit is not None and key in SAMPLING and status == "exact":
         t1 = time.perf_counter()
         simplify_path(ss.getSpaceInformation(), path, min(1.0, simplify_limit))
         extra["simplify_s"] = time.perf_counter() - t1
         poses = _poses(path)
     outcome.waypoints = waypoints_along_travel(poses)
-    outcome.length = planar_length(outcome.waypoints)
+    outcome.length = polyline_length(outcome.waypoints)
     g = world.goal
     gap = math.hypot(poses[-1][0] - g.x, poses[-1][1] - g.y)
     extra["goal_gap_m"] = gap

@@ -180,7 +180,3 @@ class PathVerifier:
         if not self.motion(poses[i], x):
             return list(poses[: i + 1]), float(dv[i])
         return list(poses[: i + 1]) + [x], float(d)
-
-
-def planar_length(poses: list[Pose3]) -> float:
-    return float(sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(poses, poses[1:])))
