@@ -296,11 +296,6 @@ class LazyValidityGrid(CSpaceGrid):
         the whole grid (the components engine); it does not change when this grid learns more."""
         return CSpaceGrid(self._blocked.copy(), self.resolution, self.origin, 0.0)
 
-    def materialize(self) -> CSpaceGrid:
-        """Evaluate every cell and return a plain ``CSpaceGrid`` with the same cells."""
-        self.ensure(0, 0, self._nx, self._ny)
-        return CSpaceGrid(self._blocked.copy(), self.resolution, self.origin, 0.0)
-
     # -- the CSpaceGrid interface (current knowledge; unknown reads as free) --------------------------
     @property
     def blocked(self) -> np.ndarray:  # type: ignore[override]
