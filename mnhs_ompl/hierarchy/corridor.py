@@ -328,6 +328,10 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     raw = np.empty((kc, 2))
     rects2 = np.empty((kc, 4), np.int64)
     raw_len = K.cell_points(flat, nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects2)
+    # the first collision-free path: the cell path is complete and valid by construction (the local A*
+    # checked every cell it enters and both edge neighbours of every corner it turns: no squeezing);
+    # a stop in the any-angle step returns it, whose paths are shorter (taut through the same cells)
+    t_free = time.perf_counter()
     # out of time after the local A*: the taut path without line-of-sight shortening (issue 15)
     shorten_now = p.shorten and not (stop is not None and stop())
     path, certain = _any_angle(grid, flat, start, goal, raw, shorten_now, p.tighten_max_vertices, p.tighten_passes,
@@ -343,7 +347,7 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
                       raw_length=raw_len, certain=certain, stopped=False, cells=cells_xy, generations=traces,
                       expanded=exp1 + exp2,
                       time_s=now - t0, time_to_first_s=now - t0, cellmap=None,
-                      time_to_first_free_s=(now - t0) if certain else None, from_generation=len(traces))
+                      time_to_first_free_s=(t_free - t0) if certain else None, from_generation=len(traces))
 
 
 def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, stop, on_generation, t0: float,
