@@ -19,6 +19,12 @@ the coarse graph honest:
   takes one of them where it is shorter.
 - The cell path is pulled taut through its cells (funnel), shortened by line of sight and checked with
   the exact segment test; any-angle paths come out shorter than the 8-connected optimum.
+- *Anytime* (section 3: stopped at any time, the robot moves along "the best path generated so far"):
+  the local A*'s cell path is the first collision-free answer (a stop in the any-angle step returns
+  it). Where that answer would come late, because an octile-guided local A* fills a pocket before an
+  obstacle (it runs past ``first_path_after`` x the route's cost in expansions), it pauses while a
+  greedy search over the same reduced graph set finds a first answer; a stop after it returns that
+  path, complete and exact, and the local A*'s path replaces it when shorter.
 
 Resolution complete: the start's and goal's components are joined by a component path exactly when a
 unit path joins the cells, and the local A* over the path's components always reaches the goal.
@@ -300,16 +306,37 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         stamp = cs.next_stamp()
         cs.ctr[:] = 0
         cbudget = 1 << 62 if stop is None else CELL_BUDGET
+        # the anytime first answer: a local A* still running after ``first_path_after`` x the route's
+        # cost in expansions (it floods a pocket before an obstacle: the route runs nearly straight)
+        # pauses for a greedy search; after FIRST_PROBE expansions already when that is >= half as many
+        probe = -1
+        if p.first_path_after is not None and not guided and ncells <= FIRST_MAX_CELLS:
+            probe = int(min(p.first_path_after * cost, max(0.5 * p.first_path_after * cost, FIRST_PROBE)))
+        first = None
+        exp_first = 0
         while True:
+            b = cbudget if probe < 0 else max(1, min(cbudget, probe - int(cs.ctr[0])))
             code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
                                     p.corridor_weight, guided, p.route_guide, rs.exit_box, rs.hrest, tc, goal[0],
                                     goal[1], cm.indptr, cm.pid, cm.portals, rs.hp, rs.toward, cs.seen, stamp,
-                                    cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, cbudget)
-            if code != K.BUDGET or (stop is not None and stop()):
+                                    cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, b)
+            if code != K.BUDGET:
+                break
+            if 0 <= probe <= cs.ctr[0]:
+                probe = -1
+                first = _first_path(grid, cm, rs, s_cell, t_cell, tc, start, goal, span, stop)
+                if first is None:  # stop() said stop in it
+                    break
+                exp_first = first[3]
+            if stop is not None and stop():
                 break
         exp2 = int(cs.ctr[0])
         if code == K.EXHAUSTED:  # cannot happen (the route's components are connected); keep the promise anyway
             raise RuntimeError(f"local A* found no path inside a connected corridor ({start} -> {goal})")
+        if code == K.BUDGET and first is not None:
+            # out of time after the first answer: the best path so far, complete and collision-free
+            return _first_result(traces, first, exp1, exp2, t0, t_first_coarse, tg, tr1, p, fmax, on_generation,
+                                 True, nx)
         if code == K.BUDGET:
             # out of time in the local A*: the cell path to the expanded cell nearest the goal, a valid
             # path that stops short (approximate)
@@ -318,7 +345,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             pts = np.stack([part % nx, part // nx], 1) + 0.5
             pts[0] = start
             pts = drop_straight(pts)  # valid by construction (see _any_angle): no O(length) check
-            return _stopped(traces, pts, route, exp1 + exp2, t0, t_first_coarse, tg, tr1, p, fmax, on_generation)
+            return _stopped(traces, pts, route, exp1 + exp2 + exp_first, t0, t_first_coarse, tg, tr1, p, fmax,
+                            on_generation)
         kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
         flat = cs.out[:kc].copy()
         ulen = float(cs.g[t_cell])
@@ -336,6 +364,12 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     shorten_now = p.shorten and not (stop is not None and stop())
     path, certain = _any_angle(grid, flat, start, goal, raw, shorten_now, p.tighten_max_vertices, p.tighten_passes,
                                stop)
+    length = raw_len if path is raw else polyline_length(path)
+    if first is not None and (not certain or first[2] < length):
+        # anytime answers only get shorter: the first answer stays if the final path is longer (a stop in
+        # the any-angle step may leave the cell path)
+        return _first_result(traces, first, exp1, exp2, t0, t_first_coarse, tg, tr1, p, fmax, on_generation,
+                             stop is not None and stop(), nx)
     now = time.perf_counter()
     tr2 = GenerationTrace(index=2, cells=flat, cell_rects=rects2, path_uv=raw, length=raw_len, cost=ulen, grayness=1.0,
                           fitness=_fitness(ulen, 1.0, p, fmax), leaves=int(tr1.passed), passed=0,
@@ -343,11 +377,98 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     traces.append(tr2)
     if on_generation is not None:
         on_generation(tr2)
-    return PlanResult(path_uv=path, raw_uv=raw, length=raw_len if path is raw else polyline_length(path),
-                      raw_length=raw_len, certain=certain, stopped=False, cells=cells_xy, generations=traces,
-                      expanded=exp1 + exp2,
+    return PlanResult(path_uv=path, raw_uv=raw, length=length, raw_length=raw_len, certain=certain, stopped=False,
+                      cells=cells_xy, generations=traces, expanded=exp1 + exp2 + exp_first,
                       time_s=now - t0, time_to_first_s=now - t0, cellmap=None,
-                      time_to_first_free_s=(t_free - t0) if certain else None, from_generation=len(traces))
+                      time_to_first_free_s=(first[4] if first is not None else t_free) - t0 if certain else None,
+                      from_generation=len(traces), first_free_length=first[2] if first is not None else None)
+
+
+#: weight of the portal estimate in the greedy search of the first answer (``_first_path``; 8 vs 2:
+#: 0.8-1.0 vs 1.0-1.7 x the route's cost in expansions, paths 1.03-1.16 x the final one either way)
+FIRST_WEIGHT = 8.0
+#: expansions of the local A* (a few milliseconds) after which the first answer may be due (see ``probe``)
+FIRST_PROBE = 8192
+#: grids of at most this many cells get the first answer (it needs a second set of per-cell arrays)
+FIRST_MAX_CELLS = 1 << 22
+_first_spaces: dict[int, _CellSpace] = {}
+
+
+def _first_path(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, s_cell: int, t_cell: int, tc: int, start,
+                goal, span: tuple[int, int], stop: Callable[[], bool] | None):
+    """The anytime first answer (section 3: "the best path generated so far" when stopped): a greedy
+    search over the reduced graph set, the corridor kernel with the portal estimate weighted by
+    ``FIRST_WEIGHT`` (the least distance to a portal leaving the cell's component plus that portal's
+    cost on to the goal), on its own per-cell arrays (the paused local A* keeps its own), pulled taut
+    through its cells and checked with the exact segment test.
+
+    (flat cells, path, length, expansions, time ready), or None when ``stop`` said stop first.
+    """
+    ncells = grid.nx * grid.ny
+    with _spaces_lock:
+        cs = _first_spaces.pop(ncells, None)
+    cs = cs if cs is not None else _CellSpace(ncells)
+    try:
+        if stop is not None and not cs.fault_in(span[0], span[1], stop):
+            return None
+        if rs.hp.shape[0] < cm.npor:  # the local A* is octile-guided (``probe``): these are free to use
+            rs.hp = np.empty(cm.npor)
+            rs.toward = np.empty(cm.npor, np.int32)
+        K.portal_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, rs.cmark, rs.cstamp, tc, goal[0], goal[1], rs.hp,
+                           rs.toward, _dheap(rs, cm), rs.dnode)
+        stamp = cs.next_stamp()
+        cs.ctr[:] = 0
+        budget = 1 << 62 if stop is None else CELL_BUDGET
+        while True:
+            code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell, FIRST_WEIGHT, 2,
+                                    FIRST_WEIGHT, rs.exit_box, rs.hrest, tc, goal[0], goal[1], cm.indptr, cm.pid,
+                                    cm.portals, rs.hp, rs.toward, cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos,
+                                    cs.hkey, cs.hcell, cs.ctr, budget)
+            if code != K.BUDGET:
+                break
+            if stop is not None and stop():
+                return None
+        if code == K.EXHAUSTED:  # cannot happen (the route's components are connected)
+            raise RuntimeError(f"greedy search found no path inside a connected corridor ({start} -> {goal})")
+        kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
+        flat = cs.out[:kc].copy()
+        expanded = int(cs.ctr[0])
+    finally:
+        with _spaces_lock:
+            _first_spaces.clear()
+            _first_spaces[ncells] = cs
+    path = _taut(grid, flat, start, goal)
+    if not polyline_free(grid.blocked, path):  # the funnel's corners touch cell borders: checked
+        raw = np.empty((kc, 2))
+        K.cell_points(flat, grid.nx, start[0], start[1], goal[0], goal[1], np.empty((kc, 2), np.int64), raw,
+                      np.empty((kc, 4), np.int64))
+        path = drop_straight(raw)  # valid by construction
+    return flat, path, polyline_length(path), expanded, time.perf_counter()
+
+
+def _dheap(rs: _RouteSpace, cm: ComponentMap) -> np.ndarray:
+    if rs.dkey.shape[0] < 2 * cm.npor + 2:
+        rs.dkey = np.empty(2 * cm.npor + 2)
+        rs.dnode = np.empty(2 * cm.npor + 2, np.int32)
+    return rs.dkey
+
+
+def _first_result(traces: list, first, exp1: int, exp2: int, t0: float, t_first: float, tg: float,
+                  tr1: GenerationTrace, p: Any, fmax: float, on_generation, stopped: bool, nx: int) -> PlanResult:
+    """The first answer of ``_first_path`` as the result: out of time before the final path, or shorter."""
+    flat, path, length, exp_first, t_ready = first
+    expanded = exp1 + exp2 + exp_first
+    now = time.perf_counter()
+    tr2 = GenerationTrace(index=2, cells=flat, cell_rects=np.empty((0, 4), np.int64), path_uv=path, length=length,
+                          cost=length, grayness=1.0, fitness=_fitness(length, 1.0, p, fmax), leaves=int(tr1.passed),
+                          passed=0, expanded=exp2, local_expanded=exp2, time_s=now - tg, elapsed_s=now - t0)
+    traces.append(tr2)
+    if on_generation is not None:
+        on_generation(tr2)
+    return PlanResult(path_uv=path, raw_uv=path, length=length, raw_length=length, certain=True, stopped=stopped,
+                      cells=np.stack([flat % nx, flat // nx], 1).astype(np.int64), generations=traces,
+                      expanded=expanded, time_s=now - t0, time_to_first_s=t_first, cellmap=None, from_generation=2,
+                      time_to_first_free_s=t_ready - t0, first_free_length=length)
 
 
 def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, stop, on_generation, t0: float,

@@ -56,6 +56,9 @@ Deviations of the components engine (each a setting; ``engine="leaves"`` turns t
   route) and does not re-open closed cells; any-angle shortening follows.
 - *The straight segment is tried first* (``direct_check``), queries over short distances skip the
   coarse generation (``flat_below``), short final paths are tightened (``tighten_max_vertices``).
+- *An earlier first answer* (``first_path_after``): a local A* that fills a pocket before an obstacle
+  pauses while a greedy search finds a first collision-free path, the paper's "best path generated so
+  far" for a stop before the final one (``None``: the local A*'s path is the first).
 - *The labelled component map is kept per grid* (``keep_map``, bounded by
   ``cells.components.CACHE_BYTES``): it depends on the map only.
 """
@@ -176,6 +179,11 @@ class HMNHSParams:
     #: answered by the unit-resolution search alone (A*, MNHS with alpha = 1): over such distances the
     #: coarse generation costs more than it saves
     flat_below: float = 50.0
+    #: components engine: the anytime first answer. A local A* still running after this many times the
+    #: generation-1 route's cost in expansions pauses while a greedy search over the reduced graph set
+    #: finds a first collision-free path; a stop after it returns that path (complete, exact), the local
+    #: A*'s path replaces it when shorter. None: never (the first path is the local A*'s)
+    first_path_after: float | None = 8.0
 
     def __post_init__(self) -> None:
         for name, low in _MINIMA.items():
@@ -229,7 +237,7 @@ class HMNHSParams:
                                 ("route_weight", "rw"), ("keep_map", "keep"),
                                 ("direct_check", "direct"), ("route_guide", "guide"),
                                 ("tighten_max_vertices", "tighten"), ("tighten_passes", "tpass"), ("flat_below", "flat"),
-                                ("winding_above", "winding"), ("goal_neuron", "goal"),
+                                ("winding_above", "winding"), ("goal_neuron", "goal"), ("first_path_after", "first"),
                                 ("route_fitness", "rf")):
                 if getattr(self, name) != getattr(d, name):
                     t += f",{short}={getattr(self, name)}"
@@ -249,8 +257,8 @@ class HMNHSParams:
 
 #: the smallest value of each whole-number setting (``_OPTIONAL`` ones may also be None)
 _MINIMA = {"alpha": 1, "beta": 0, "chunk": 1, "refine_depth": 1, "max_generations": 1, "tighten_passes": 1,
-           "tighten_max_vertices": 0, "corridor_ring": 0}
-_OPTIONAL = {"refine_depth"}
+           "tighten_max_vertices": 0, "corridor_ring": 0, "first_path_after": 0}
+_OPTIONAL = {"refine_depth", "first_path_after"}
 #: the values each choice setting accepts
 _CHOICES = {"waypoints": ("portals", "centres"), "endpoints": ("exact", "centres"),
             "beta_spacing": ("rank", "cost"), "local_search": ("reduced", "entire"),

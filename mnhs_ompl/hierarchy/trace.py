@@ -64,3 +64,6 @@ class PlanResult:
     #: stopped, not certain: path_uv stops short of the goal and is valid by construction (a chain of free
     #: unit cells joined by edges or by corners whose edge neighbours are free), checked or not
     valid_short: bool = False
+    #: length of the first collision-free path when it was an earlier answer than the final one (the
+    #: components engine's greedy first answer, ``HMNHSParams.first_path_after``), else None
+    first_free_length: float | None = None
