@@ -52,7 +52,8 @@ def test_a_stop_right_after_the_first_answer_returns_it_complete_and_exact(monke
 
     def recording(*a, **k):
         out = real(*a, **k)
-        ready.append(out)
+        if a[0] is grid:  # not a warm-up query (plan_grid loads the kernels on small maps first)
+            ready.append(out)
         return out
 
     monkeypatch.setattr(corridor, "_first_path", recording)
@@ -104,3 +105,15 @@ def test_the_final_path_is_never_longer_than_the_first_answer(kind, seed):
             firsts += 1
             assert res.length <= res.first_free_length + 1e-9
     assert firsts > 0
+
+
+def test_warm_up_runs_the_first_answer():
+    """warm_up's query for the first answer's kernels (loaded inside a time limit they cost tens of
+    milliseconds, issue 15) does reach the greedy search."""
+    from dataclasses import replace
+
+    from mnhs_ompl.hierarchy import generations as G
+
+    q = replace(HMNHSParams(alpha=2, beta=3), chunk=6, first_path_after=0.0)
+    res = hmnhs(G._warm_block(), *G.WARM_FIRST, q, stop=lambda: False)
+    assert res.first_free_length is not None and res.certain

@@ -493,6 +493,18 @@ def _warm_grid() -> CSpaceGrid:
     return CSpaceGrid(b)
 
 
+#: a query on ``_warm_block`` whose route runs nearly straight: the local A* is octile-guided
+WARM_FIRST = ((1.5, 1.5), (62.5, 62.5))
+
+
+def _warm_block() -> CSpaceGrid:
+    """64 x 64 cells with a block across the diagonal: ``WARM_FIRST`` goes round it (no straight
+    segment, not winding), so the components engine's first answer runs when it is due at once."""
+    b = np.zeros((64, 64), bool)
+    b[20:44, 20:44] = True
+    return CSpaceGrid(b)
+
+
 def warm_up(params: HMNHSParams | None = None) -> None:
     """Load (or, on a cold cache, compile) the numba kernels HMNHS runs with ``params``, once per process.
 
@@ -520,6 +532,8 @@ def warm_up(params: HMNHSParams | None = None) -> None:
             from mnhs_ompl.hierarchy.corridor import warm_up_steps
 
             warm_up_steps()  # a long cell path's any-angle steps, which the small map does not reach
+            if q.first_path_after is not None:  # the first answer's greedy search, due at once
+                hmnhs(_warm_block(), *WARM_FIRST, replace(q, first_path_after=0.0), stop=lambda: False)
         _warmed.add(key)
 
 
