@@ -320,15 +320,13 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
                                     p.corridor_weight, guided, p.route_guide, rs.exit_box, rs.hrest, tc, goal[0],
                                     goal[1], cm.indptr, cm.pid, cm.portals, rs.hp, rs.toward, cs.seen, stamp,
                                     cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, b)
-            if code != K.BUDGET:
-                break
-            if 0 <= probe <= cs.ctr[0]:
+            if code == K.BUDGET and 0 <= probe <= cs.ctr[0]:
                 probe = -1
                 first = _first_path(grid, cm, rs, s_cell, t_cell, tc, start, goal, span, stop)
                 if first is None:  # stop() said stop in it
                     break
                 exp_first = first[3]
-            if stop is not None and stop():
+            if code != K.BUDGET or (stop is not None and stop()):
                 break
         exp2 = int(cs.ctr[0])
         if code == K.EXHAUSTED:  # cannot happen (the route's components are connected); keep the promise anyway
