@@ -409,11 +409,12 @@ def _first_path(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, s_cell: int
     try:
         if stop is not None and not cs.fault_in(span[0], span[1], stop):
             return None
-        if rs.hp.shape[0] < cm.npor:  # the local A* is octile-guided (``probe``): these are free to use
-            rs.hp = np.empty(cm.npor)
+        if rs.hp.shape[0] < cm.npor or rs.ppos.shape[0] < cm.npor:  # the local A* is octile-guided (``probe``):
+            rs.hp = np.empty(cm.npor)                                  # these are free to use
             rs.toward = np.empty(cm.npor, np.int32)
+            rs.ppos = np.empty(cm.npor, np.int32)
         K.portal_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, rs.cmark, rs.cstamp, tc, goal[0], goal[1], rs.hp,
-                           rs.toward, _dheap(rs, cm), rs.dnode)
+                           rs.toward, _dheap(rs, cm), rs.dnode, rs.ppos)
         stamp = cs.next_stamp()
         cs.ctr[:] = 0
         budget = 1 << 62 if stop is None else CELL_BUDGET
