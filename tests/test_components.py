@@ -315,7 +315,8 @@ def test_reduced_set_picks_beta_by_rank_and_marks_their_chains():
         route = np.array([5, 6], np.int32)
         cmark = np.zeros(cap, np.int32)
         picks = np.empty(max(beta, 1), np.int32)
-        npk, nmark = K.reduced_set(fwd, parent, route, 2, goal, beta, indptr, nbr, 1, cmark, 1,
+        vcomp = np.arange(cap, dtype=np.int32)  # vertices are components here
+        npk, nmark = K.reduced_set(fwd, parent, vcomp, route, 2, goal, beta, indptr, nbr, 1, cmark, 1,
                                    np.empty(cap, np.int32), np.empty(cap, np.int32), picks)
         order = [int(v) for v in sorted(opened, key=lambda v: key[v]) if v != goal]
         if len(order) <= beta:

@@ -161,6 +161,37 @@ def _border_line(label, first, stride, across, count, at, vertical, out, k):
 
 
 @njit(cache=True)
+def merge_portals(portals, npor, gap, back, out):
+    """Crossings: the portals joining the same two components along one border line, at most ``gap``
+    cells apart, merged into one row (a, b, x0, y0, x1, y1) spanning them (the rows of ``out``); returns
+    the row count. A portal is merged into one of the last ``back`` rows (the portals of one line come in
+    order along it, other pairs' short runs in between)."""
+    k = 0
+    for p in range(npor):
+        a = portals[p, 0]
+        b = portals[p, 1]
+        vertical = portals[p, 2] == portals[p, 4]
+        done = False
+        for q in range(k - 1, max(k - back, 0) - 1, -1):
+            if out[q, 0] != a or out[q, 1] != b:
+                continue
+            if vertical and out[q, 2] == out[q, 4] and out[q, 2] == portals[p, 2] and \
+                    portals[p, 3] - out[q, 5] <= gap:
+                out[q, 5] = portals[p, 5]
+                done = True
+            elif not vertical and out[q, 3] == out[q, 5] and out[q, 3] == portals[p, 3] and \
+                    out[q, 2] != out[q, 4] and portals[p, 2] - out[q, 4] <= gap:
+                out[q, 4] = portals[p, 4]
+                done = True
+            break
+        if not done:
+            for j in range(6):
+                out[k, j] = portals[p, j]
+            k += 1
+    return k
+
+
+@njit(cache=True)
 def build_csr(ncomp, portals, npor, indptr, nbr, pid):
     """Adjacency of the component graph in CSR form: each portal gives an edge both ways.
 

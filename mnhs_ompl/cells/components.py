@@ -31,6 +31,8 @@ from mnhs_ompl.errors import SearchStopped
 
 #: unit cells labelled (or border cells scanned) between two calls of stop() (a few milliseconds)
 BUILD_SLICE = 1 << 16
+#: portals of one pair of components on one border at most this many cells apart form one crossing
+CROSSING_GAP = 8
 
 
 class _Build:
@@ -129,11 +131,25 @@ class ComponentMap:
         self.nbr = np.empty(2 * npor, np.int32)
         self.pid = np.empty(2 * npor, np.int32)
         K.build_csr(n, self.portals, npor, self.indptr, self.nbr, self.pid)
+        # crossings: the portals of one pair of components close together on one border merged (clutter
+        # breaks a border into many short portals: 7 per crossing on a 10 % map), the vertices of the route
+        # search; their CSR arrays as the portals'
+        xs = np.empty_like(self.portals)
+        nxr = int(K.merge_portals(self.portals, npor, CROSSING_GAP, 4, xs))
+        self.crossings = xs[:nxr].copy()
+        self.ncross = nxr
+        self.xmx = 0.5 * (self.crossings[:, 2] + self.crossings[:, 4]).astype(np.float64)
+        self.xmy = 0.5 * (self.crossings[:, 3] + self.crossings[:, 5]).astype(np.float64)
+        self.xindptr = np.empty(n + 1, np.int64)
+        self.xnbr = np.empty(2 * nxr, np.int32)
+        self.xid = np.empty(2 * nxr, np.int32)
+        K.build_csr(n, self.crossings, nxr, self.xindptr, self.xnbr, self.xid)
 
     @property
     def nbytes(self) -> int:
         return sum(a.nbytes for a in (self.label, self.size, self.cx, self.cy, self.comp_chunk, self.gray,
-                                      self.portals, self.pmx, self.pmy, self.indptr, self.nbr, self.pid))
+                                      self.portals, self.pmx, self.pmy, self.indptr, self.nbr, self.pid,
+                                      self.crossings, self.xmx, self.xmy, self.xindptr, self.xnbr, self.xid))
 
     def component_at(self, ix: int, iy: int) -> int:
         """Component of unit cell (ix, iy); -1 when it is blocked."""

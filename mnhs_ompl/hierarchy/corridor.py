@@ -5,11 +5,14 @@ again; on gray-heavy maps (mazes, clutter, game maps) the coarse graph claims cr
 not have, so generation after generation is refuted (issue 11). This engine keeps the scheme and makes
 the coarse graph honest:
 
-- *Generation 1* runs MNHS (alpha neurons) over the ``ComponentMap``: one vertex per free 4-connected
-  component of a chunk, adjacent only through real crossings. Its path is never refuted: every
-  component is connected and every portal is a crossing, so it ranks by distance (``route_fitness``;
-  eq. 4-5 with each component's grayness on request) and ends when neuron 1 holds the goal
-  (``goal_neuron``).
+- *Generation 1* runs MNHS (alpha neurons) over the ``ComponentMap``: free 4-connected components of
+  a chunk, adjacent only through real crossings (portals). Its vertices are the portal crossings, as
+  in HPA*'s abstract graph (Botea, Mueller, Schaeffer 2004), with edges between the portals of one
+  component costed midpoint to midpoint, so the route's cost tracks a real path's length (a vertex per
+  component at its centroid charged large components a detour to the centre). Its path is never
+  refuted: every component is connected and every portal is a crossing, so it ranks by distance
+  (``route_fitness``; eq. 4-5 with each component's grayness on request) and ends when neuron 1 holds
+  the goal (``goal_neuron``).
 - *Transfer* (3.4): beta open vertices spread from best to worst key are picked and their paths traced;
   the components on them, the found path's components (and with ``corridor_ring`` their neighbours)
   form the *reduced graph set*.
@@ -62,15 +65,22 @@ FUSED_CELLS = 2048
 
 
 class _RouteSpace(VertexArrays):
-    """Per-component arrays of the generation-1 search, kept with the ComponentMap between queries."""
+    """Arrays of the generation-1 search, kept with the ComponentMap between queries: per vertex (2x + j
+    crosses crossing x into component ``crossings[x, j]``, then the start and the goal: ``vcomp``) and
+    per component."""
 
-    def __init__(self, n: int):
-        super().__init__(n, 2)
-        self.ppar = np.empty(n, np.int32)
+    def __init__(self, cm: ComponentMap):
+        n = cm.n
+        nv = 2 * cm.ncross + 2
+        super().__init__(nv, 2)
+        self.sv, self.tv = nv - 2, nv - 1
+        self.vcomp = np.empty(nv, np.int32)
+        self.vcomp[:nv - 2] = cm.crossings[:, :2].reshape(-1)
+        self.entered = np.empty(nv, np.int32)
         self.cmark = np.zeros(n, np.int32)
         self.cstamp = 0
         self.touched = np.empty(n, np.int32)
-        self.buf = np.empty(n, np.int32)
+        self.buf = np.empty(max(n, nv), np.int32)
         self.hc = np.empty(n)
         self.exit_box = np.empty((n, 4))
         self.succ = np.empty(n, np.int32)
@@ -140,7 +150,7 @@ def _take(cm: ComponentMap, ncells: int) -> tuple[_RouteSpace, _CellSpace]:
     with _spaces_lock:
         r = _route_spaces.pop(id(cm), None)
         c = _cell_spaces.pop(ncells, None)
-    rs = r[1] if r is not None and r[0] is cm else _RouteSpace(cm.n)
+    rs = r[1] if r is not None and r[0] is cm else _RouteSpace(cm)
     cs = c if c is not None else _CellSpace(ncells)
     return rs, cs
 
@@ -221,31 +231,33 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         rs.reset()
         mode = _MODES[p.route_fitness or p.fitness]
         invk = 1.0 / p.scale
-        K.route_init(sc, cm.gray[sc], start[0], start[1], goal[0], goal[1], mode, invk, fmax, rs.g, rs.lg,
-                     rs.key, rs.parent, rs.ppar, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl, rs.rng, rs.ctr)
+        sv, tv = rs.sv, rs.tv
+        rs.vcomp[sv], rs.vcomp[tv] = sc, tc
+        K.route_init(sv, cm.gray[sc], start[0], start[1], goal[0], goal[1], mode, invk, fmax, rs.g, rs.lg,
+                     rs.key, rs.parent, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl, rs.rng, rs.ctr)
         sel = np.empty(max(p.alpha, 1), np.int32)
         budget = 1 << 62 if stop is None else max(p.budget, 1)
         while True:
             if stop is not None and stop():
                 raise SearchStopped(f"stopped before the first path ({int(rs.ctr[1])} expansions)")
-            code = K.route_search(cm.indptr, cm.nbr, cm.pid, cm.pmx, cm.pmy, cm.cx, cm.cy, cm.gray, sc, tc, start[0],
-                                  start[1], goal[0], goal[1], p.alpha, mode, invk, fmax, p.route_weight, p.goal_neuron == "best",
-                                  budget, rs.g, rs.lg,
-                                  rs.key, rs.parent, rs.ppar, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl,
-                                  rs.rng, rs.ctr, sel)
+            code = K.route_search(cm.xindptr, cm.xnbr, cm.xid, cm.xmx, cm.xmy, cm.gray, rs.vcomp, sv, tv, goal[0],
+                                  goal[1], p.alpha, mode, invk, fmax, p.route_weight, p.goal_neuron == "best",
+                                  budget, rs.g, rs.lg, rs.key, rs.parent, rs.state, rs.tie, rs.px, rs.py, rs.fwd,
+                                  rs.lvl, rs.rng, rs.ctr, sel)
             if code != K.BUDGET:
                 break
         if code == K.EXHAUSTED:
             raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal "
-                              f"({int(rs.ctr[1])} components expanded)")
+                              f"({int(rs.ctr[1])} portal crossings expanded)")
         exp1 = int(rs.ctr[1])
-        k = K.trace(rs.parent, tc, rs.buf)
-        route = rs.buf[:k].copy()
+        nchain = K.trace(rs.parent, tv, rs.buf)
+        route = np.empty(nchain - 1, np.int32)
+        k = K.route_components(rs.buf, nchain, rs.vcomp, route, rs.entered)
         route_pts = np.empty((k + 1, 2))
         rects = np.empty((k, 4), np.int64)
-        grey, route_len = K.route_points(route, k, rs.ppar, cm.pmx, cm.pmy, cm.gray, cm.comp_chunk, cm.mx, cm.chunk,
-                                         cm.nx, cm.ny, start[0], start[1], goal[0], goal[1], route_pts, rects)
-        cost = float(rs.g[tc])
+        grey, route_len = K.route_points(route, k, rs.entered, cm.xmx, cm.xmy, cm.gray, cm.comp_chunk, cm.mx,
+                                         cm.chunk, cm.nx, cm.ny, start[0], start[1], goal[0], goal[1], route_pts, rects)
+        cost = float(rs.g[tv])
         fit = _fitness(cost, grey, p, fmax)
         now = time.perf_counter()
         t_first_coarse = now - t0
@@ -260,8 +272,8 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             rs.cstamp = 1
         if rs.picks.shape[0] < max(p.beta, 1):
             rs.picks = np.empty(max(p.beta, 1), np.int32)
-        npk, ncorr = K.reduced_set(rs.fwd, rs.parent, route, k, tc, p.beta, cm.indptr, cm.nbr, p.corridor_ring,
-                                   rs.cmark, rs.cstamp, rs.touched, rs.buf, rs.picks)
+        npk, ncorr = K.reduced_set(rs.fwd, rs.parent, rs.vcomp, route, k, tv, p.beta, cm.indptr, cm.nbr,
+                                   p.corridor_ring, rs.cmark, rs.cstamp, rs.touched, rs.buf, rs.picks)
         picks = rs.picks[:npk]
         tr1.beta_points = np.empty((npk, 2))  # (np.stack costs ~10 us of Python a query)
         tr1.beta_points[:, 0] = rs.px[picks]

@@ -140,7 +140,8 @@ class HMNHSParams:
     #: components engine, ``corridor_heuristic="auto"``: "route" when the generation-1 route is longer
     #: than this times the straight start-goal distance, else "octile". Routes through centroids run
     #: 1.0-1.5 x the straight distance in clutter and 2.3-6.7 x in mazes (bundled scatter 1.40, maze 2.34;
-    #: Moving AI random512 median 1.25, maze512 10th percentile 2.76)
+    #: Moving AI random512 median 1.25, maze512 10th percentile 2.76; measured with the route through
+    #: component centroids, which the route through crossings replaced: its costs are a little lower)
     winding_above: float = 1.8
     #: components engine: factor on the route estimate of ``corridor_heuristic="route"``
     route_guide: float = 1.0

@@ -1,8 +1,9 @@
 """numba kernels of the component-graph engine (issue 11): MNHS over components, corridor A*.
 
 1. ``route_search``: MNHS (paper section 2: alpha neurons over equal cost bands; alpha = 1 is A*) over
-   the component graph of ``cells._components`` (CSR arrays), with the probability-based fitness of
-   section 5 (eq. 4-5, the same three key modes as ``search._mnhs``).
+   the portal crossings of the component graph of ``cells._components`` (CSR arrays; HPA*'s abstract
+   graph of entrances, Botea, Mueller, Schaeffer 2004), with the probability-based fitness of section 5
+   (eq. 4-5 with the entered component's grayness, the same three key modes as ``search._mnhs``).
 2. ``corridor_astar``: A* on the unit grid (8-connected, no corner cutting, octile heuristic) over the
    cells whose component is marked: the local A* over the reduced graph set (paper 3.4 and 4) at unit
    resolution. Per-cell arrays are reused between queries with a stamp (no per-query clearing), so a
@@ -84,59 +85,86 @@ def _point(c, t, gx, gy, cx, cy):
 
 
 @njit(cache=True)
-def route_search(indptr, nbr, pid, pmx, pmy, cx, cy, gray, s, t, sx, sy, gx, gy, alpha, mode, invk, fmax,
-                 hweight, goal_best, max_rounds, g, lg, key, parent, ppar, state, tie, px, py, fwd, lvl, rng, ctr, sel):
-    """MNHS from component s to component t; state 0 unseen, 1 open, 2 closed. Returns a code.
+def route_search(indptr, nbr, pid, pmx, pmy, gray, vcomp, sv, tv, gx, gy, alpha, mode, invk, fmax, hweight,
+                 goal_best, max_rounds, g, lg, key, parent, state, tie, px, py, fwd, lvl, rng, ctr, sel):
+    """MNHS from vertex ``sv`` (the start) to ``tv`` (the goal); state 0 unseen, 1 open, 2 closed.
 
-    A vertex's point is its component's centroid (the start and goal for their components), and the
-    edge through portal p costs |point(a) - mid(p)| + |mid(p) - point(b)|: a static graph on which the
-    Euclidean heuristic is consistent, so parent chains never loop whatever the reopen rule does.
-    ``ppar[m]`` is the portal through which m was entered. ``ctr``: [push counter, expansions].
+    The vertices are crossings between components, as HPA*'s abstract graph (Botea, Mueller, Schaeffer
+    2004: transitions at entrances, intra-cluster edges): vertex 2x + j crosses crossing x (CSR arrays
+    ``indptr, nbr, pid`` over ``ComponentMap.crossings``: portals of one component pair close together
+    on a border, merged) into component ``vcomp[2x + j]``, at the crossing's midpoint; ``sv`` and ``tv``
+    are the start and goal points in their components. From a crossing into component c the search moves
+    to every other crossing of c (cost: midpoint to midpoint) and, in the goal's component, to the goal.
+    Distances between points where a path really passes, not through component centroids: a centroid
+    in the middle of a large component (a city block's streets, a room) charged every route through it
+    a detour to the centre and back, so the coarse route took a homotopy that wiggles and the corridor
+    missed the short one (issue 11). The graph is static and the Euclidean heuristic consistent, so parent chains never
+    loop whatever the reopen rule does. ``ctr``: [push counter, expansions].
     With ``goal_best`` the search ends only when neuron 1 (the best key) holds the goal; the other
     neurons still expand their bands (the backup paths) but a goal found in a worse band waits.
     Arrays must be initialised by ``route_init`` (only entries of touched vertices are read).
     """
+    t = vcomp[tv]
     for _ in range(max_rounds):
         ns = sl_neurons(fwd, lvl, key, alpha, sel)
         if ns == 0:
             return EXHAUSTED
         for q in range(ns):
-            if sel[q] == t and (q == 0 or not goal_best):
+            if sel[q] == tv and (q == 0 or not goal_best):
                 return FOUND
         for q in range(ns):
             n = sel[q]
-            if state[n] != 1 or n == t:
+            if state[n] != 1 or n == tv:
                 continue
             sl_remove(fwd, lvl, key, tie, n)
             state[n] = 2
             ctr[1] += 1
             pxn = px[n]
             pyn = py[n]
-            for e in range(indptr[n], indptr[n + 1]):
+            c = vcomp[n]
+            if c == t:
+                gnew = g[n] + math.hypot(gx - pxn, gy - pyn)
+                lnew, knew = child_key(mode, lg[n], gray[t], gnew, 0.0, invk, fmax)
+                if state[tv] == 0 or key[tv] > knew:
+                    reopen(n, tv, gnew, lnew, knew, gx, gy, False, g, lg, key, parent, state, tie, px, py, fwd,
+                           lvl, rng, ctr)
+            back = n >> 1 if n != sv else -1
+            for e in range(indptr[c], indptr[c + 1]):
+                r = pid[e]
+                if r == back:
+                    continue  # back through the crossing it came in by
                 m = nbr[e]
-                if m == s:
-                    continue
-                p = pid[e]
-                qx, qy = _point(m, t, gx, gy, cx, cy)
-                mpx = pmx[p]
-                mpy = pmy[p]
-                gnew = g[n] + math.hypot(mpx - pxn, mpy - pyn) + math.hypot(qx - mpx, qy - mpy)
+                v = 2 * r + 1 if vcomp[2 * r + 1] == m else 2 * r
+                qx = pmx[r]
+                qy = pmy[r]
+                gnew = g[n] + math.hypot(qx - pxn, qy - pyn)
                 hh = hweight * math.hypot(qx - gx, qy - gy)
                 lnew, knew = child_key(mode, lg[n], gray[m], gnew, hh, invk, fmax)
-                if state[m] != 0 and key[m] <= knew:
+                if state[v] != 0 and key[v] <= knew:
                     continue  # steps 10-11
-                reopen(n, m, gnew, lnew, knew, qx, qy, False, g, lg, key, parent, state, tie, px, py, fwd, lvl,
+                reopen(n, v, gnew, lnew, knew, qx, qy, False, g, lg, key, parent, state, tie, px, py, fwd, lvl,
                        rng, ctr)
-                ppar[m] = p
     return EXHAUSTED if sl_first(fwd) == -1 else BUDGET
 
 
 @njit(cache=True)
-def route_init(s, gray_s, sx, sy, gx, gy, mode, invk, fmax, g, lg, key, parent, ppar, state, tie, px, py,
-               fwd, lvl, rng, ctr):
-    seed(s, gray_s, sx, sy, gx, gy, mode, invk, fmax, g, lg, key, parent, state, tie, px, py, fwd, lvl, rng,
+def route_init(sv, gray_s, sx, sy, gx, gy, mode, invk, fmax, g, lg, key, parent, state, tie, px, py, fwd, lvl,
+               rng, ctr):
+    seed(sv, gray_s, sx, sy, gx, gy, mode, invk, fmax, g, lg, key, parent, state, tie, px, py, fwd, lvl, rng,
          ctr)
-    ppar[s] = -1
+
+
+@njit(cache=True)
+def route_components(chain, nchain, vcomp, route, entered):
+    """The component route of a traced vertex chain (start vertex ... goal vertex): ``route`` the
+    component of every vertex but the goal's, ``entered`` the crossing each was entered by (-1 for the
+    start's). Returns the route's length."""
+    k = nchain - 1
+    for i in range(k):
+        v = chain[i]
+        route[i] = vcomp[v]
+        entered[i] = -1 if i == 0 else v >> 1
+    return k
 
 
 @njit(cache=True)
@@ -453,11 +481,12 @@ def trace_cells(parent, s, t, out):
 
 
 @njit(cache=True)
-def reduced_set(fwd, parent, route, nroute, goal, beta, indptr, nbr, ring, cmark, stamp, touched, order, picks):
+def reduced_set(fwd, parent, vcomp, route, nroute, goal, beta, indptr, nbr, ring, cmark, stamp, touched, order,
+                picks):
     """The transfer (paper 3.4) in one pass: pick ``beta`` open vertices evenly spaced by rank from the
     best key to the worst (the goal skipped) into ``picks``, and mark (``cmark = stamp``) the route's
-    components, the components on the picks' parent chains and, ``ring`` steps out, their neighbours:
-    the reduced graph set. Returns (picks, marked components)."""
+    components, the components (``vcomp`` of a vertex) on the picks' parent chains and, ``ring`` steps
+    out, their neighbours: the reduced graph set. Returns (picks, marked components)."""
     n = 0
     cur = fwd[fwd.shape[0] - 1, 0]
     while cur != -1:
@@ -488,12 +517,14 @@ def reduced_set(fwd, parent, route, nroute, goal, beta, indptr, nbr, ring, cmark
             touched[k] = c
             k += 1
     for i in range(npk):
-        c = picks[i]
-        while c != -1 and cmark[c] != stamp:
-            cmark[c] = stamp
-            touched[k] = c
-            k += 1
-            c = parent[c]
+        v = picks[i]
+        while v != -1:  # the whole chain: two crossings of one component can have different parents
+            c = vcomp[v]
+            if cmark[c] != stamp:
+                cmark[c] = stamp
+                touched[k] = c
+                k += 1
+            v = parent[v]
     lo = 0
     for _r in range(ring):
         hi = k
@@ -510,13 +541,14 @@ def reduced_set(fwd, parent, route, nroute, goal, beta, indptr, nbr, ring, cmark
 
 
 @njit(cache=True)
-def route_points(route, k, ppar, pmx, pmy, gray, comp_chunk, mx, chunk, nx, ny, sx, sy, gx, gy, pts, rects):
-    """Generation 1's path and cells: ``pts`` (k + 1, 2) start, the midpoints of the portals crossed,
-    goal; ``rects`` (k, 4) each component's chunk (x0, y0, w, h). Returns (Grey(P), polyline length)."""
+def route_points(route, k, entered, pmx, pmy, gray, comp_chunk, mx, chunk, nx, ny, sx, sy, gx, gy, pts, rects):
+    """Generation 1's path and cells: ``pts`` (k + 1, 2) start, the midpoints (``pmx, pmy``) of the
+    crossings ``entered``, goal; ``rects`` (k, 4) each component's chunk (x0, y0, w, h). Returns (Grey(P),
+    polyline length)."""
     pts[0, 0] = sx
     pts[0, 1] = sy
     for i in range(1, k):
-        pp = ppar[route[i]]
+        pp = entered[i]
         pts[i, 0] = pmx[pp]
         pts[i, 1] = pmy[pp]
     pts[k, 0] = gx
