@@ -360,3 +360,47 @@ def test_short_queries_on_a_labelled_grid_are_astar(kind):
             assert np.allclose(r.path_uv[0], (s[0] + 0.5, s[1] + 0.5)) and np.allclose(r.path_uv[-1], (g[0] + 0.5, g[1] + 0.5))
             seen_path += 1
     assert seen_path > 0 and (kind != "wall" or seen_none > 0)
+
+
+def test_crossings_merge_close_portals_of_one_pair_along_a_border():
+    """A border broken into portals of one component pair by gaps of at most CROSSING_GAP cells is one
+    crossing spanning them; a wider gap starts a new crossing; every portal lies inside its crossing."""
+    from mnhs_ompl.cells.components import CROSSING_GAP
+
+    b = np.zeros((60, 100), bool)  # chunk 50: one vertical border at x = 50, two chunk rows (border y = 50)
+    b[5, 49:51] = True  # gap of 1
+    b[10:10 + CROSSING_GAP, 49:51] = True  # gap of CROSSING_GAP: still merged
+    b[30:30 + CROSSING_GAP + 1, 49:51] = True  # one more: a new crossing
+    cm = ComponentMap(CSpaceGrid(b), 50)
+    vertical = [tuple(r) for r in cm.crossings.tolist() if r[2] == 50 and r[4] == 50 and r[5] <= 50]
+    assert sorted(v[3:6:2] for v in vertical) == [(0, 30), (30 + CROSSING_GAP + 1, 50)]
+    assert sum(1 for r in cm.portals.tolist() if r[2] == 50 and r[4] == 50 and r[5] <= 50) == 4
+    for p in cm.portals.tolist():  # each portal inside one crossing of the same pair
+        assert any(x[:2] == p[:2] and x[2] <= p[2] and x[3] <= p[3] and p[4] <= x[4] and p[5] <= x[5]
+                   for x in cm.crossings.tolist())
+
+
+def test_route_cost_is_the_length_through_its_crossings():
+    """Generation 1's cost is the length of its polyline (start, crossing midpoints, goal): a route is
+    costed by where a path passes, not by detours to component centroids (issue 11: city streets)."""
+    rng = np.random.default_rng(5)
+    b = np.zeros((300, 300), bool)  # city-like: blocks of buildings between streets of varying width
+    for y in range(0, 300, 37):
+        for x in range(0, 300, 29):
+            b[y + int(rng.integers(3, 9)):y + 37 - int(rng.integers(0, 4)),
+              x + int(rng.integers(3, 9)):x + 29 - int(rng.integers(0, 4))] = True
+    grid = CSpaceGrid(b)
+    free = np.argwhere(~b)
+    seen = 0
+    for _ in range(6):
+        i, j = rng.choice(len(free), 2, replace=False)
+        s, g = (free[i][1] + 0.5, free[i][0] + 0.5), (free[j][1] + 0.5, free[j][0] + 0.5)
+        try:
+            r = hmnhs(grid, s, g, HMNHSParams(flat_below=0, direct_check=False))
+        except NoPathError:
+            continue
+        g1 = r.generations[0]
+        assert g1.cost == pytest.approx(polyline_length(g1.path_uv))
+        assert len(g1.cells) == g1.path_uv.shape[0] - 1
+        seen += 1
+    assert seen >= 3
