@@ -6,9 +6,9 @@ not have, so generation after generation is refuted (issue 11). This engine keep
 the coarse graph honest:
 
 - *Generation 1* runs MNHS (alpha neurons) over the ``ComponentMap``: free 4-connected components of
-  a chunk, adjacent only through real crossings (portals). Its vertices are the portal crossings, as
-  in HPA*'s abstract graph (Botea, Mueller, Schaeffer 2004), with edges between the portals of one
-  component costed midpoint to midpoint, so the route's cost tracks a real path's length (a vertex per
+  a chunk, adjacent only through real crossings (portals). Its vertices are the crossings (a pair's
+  portals close together on a border merged), as in HPA*'s abstract graph (Botea, Mueller, Schaeffer
+  2004), with edges between the crossings of one component costed midpoint to midpoint, so the route's cost tracks a real path's length (a vertex per
   component at its centroid charged large components a detour to the centre). Its path is never
   refuted: every component is connected and every portal is a crossing, so it ranks by distance
   (``route_fitness``; eq. 4-5 with each component's grayness on request) and ends when neuron 1 holds

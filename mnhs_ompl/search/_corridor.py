@@ -98,8 +98,8 @@ def route_search(indptr, nbr, pid, pmx, pmy, gray, vcomp, sv, tv, gx, gy, alpha,
     Distances between points where a path really passes, not through component centroids: a centroid
     in the middle of a large component (a city block's streets, a room) charged every route through it
     a detour to the centre and back, so the coarse route took a homotopy that wiggles and the corridor
-    missed the short one (issue 11). The graph is static and the Euclidean heuristic consistent, so parent chains never
-    loop whatever the reopen rule does. ``ctr``: [push counter, expansions].
+    missed the short one (issue 11). The graph is static and the Euclidean heuristic consistent, so
+    parent chains never loop whatever the reopen rule does. ``ctr``: [push counter, expansions].
     With ``goal_best`` the search ends only when neuron 1 (the best key) holds the goal; the other
     neurons still expand their bands (the backup paths) but a goal found in a worse band waits.
     Arrays must be initialised by ``route_init`` (only entries of touched vertices are read).
