@@ -8,11 +8,11 @@ the coarse graph honest:
 - *Generation 1* runs MNHS (alpha neurons) over the ``ComponentMap``: free 4-connected components of
   a chunk, adjacent only through real crossings (portals). Its vertices are the crossings (a pair's
   portals close together on a border merged), as in HPA*'s abstract graph (Botea, Mueller, Schaeffer
-  2004), with edges between the crossings of one component costed midpoint to midpoint, so the route's cost tracks a real path's length (a vertex per
-  component at its centroid charged large components a detour to the centre). Its path is never
-  refuted: every component is connected and every portal is a crossing, so it ranks by distance
-  (``route_fitness``; eq. 4-5 with each component's grayness on request) and ends when neuron 1 holds
-  the goal (``goal_neuron``).
+  2004), with edges between the crossings of one component costed midpoint to midpoint, so the route's
+  cost tracks a real path's length (a vertex per component at its centroid charged large components a
+  detour to the centre). Its path is never refuted: every component is connected and every portal is
+  a crossing, so it ranks by distance (``route_fitness``; eq. 4-5 with each component's grayness on
+  request) and ends when neuron 1 holds the goal (``goal_neuron``).
 - *Transfer* (3.4): beta open vertices spread from best to worst key are picked and their paths traced;
   the components on them, the found path's components (and with ``corridor_ring`` their neighbours)
   form the *reduced graph set*.
