@@ -18,6 +18,8 @@ from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, Searc
 from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
 from mnhs_ompl.hierarchy import warm_up as _warm_up_hmnhs
 from mnhs_ompl.outcome import PlanOutcome
+from mnhs_ompl.parallel_compile import finish as finish_path_kernels
+from mnhs_ompl.parallel_compile import start_path_kernels
 from mnhs_ompl.pathgeom import first_blocked, polyline_free, polyline_length, shorten, yaw_along
 from mnhs_ompl.registry import GRID_PLANNERS, planner_key
 from mnhs_ompl.search.astar import grid_astar
@@ -93,6 +95,15 @@ def plan_world(world: World, planner: str = "hmnhs", *, time_limit: float | None
 _warm: set[str] = set()
 
 
+def _warm_hmnhs(p: HMNHSParams | None) -> None:
+    """``hierarchy.warm_up``; on a cold cache a second process compiles the path kernels meanwhile."""
+    start_path_kernels()
+    try:
+        _warm_up_hmnhs(p)
+    finally:
+        finish_path_kernels()
+
+
 def warm_up(planners: tuple[str, ...] = GRID_PLANNERS) -> None:
     """Load (or, on a cold cache, compile) the kernels of the given grid planners, once per process.
 
@@ -106,7 +117,7 @@ def warm_up(planners: tuple[str, ...] = GRID_PLANNERS) -> None:
         if key in _warm:
             continue
         if key == "hmnhs":
-            _warm_up_hmnhs()
+            _warm_hmnhs(None)
         else:
             b = np.zeros((16, 16), bool)
             b[2:14, 7] = True
@@ -124,7 +135,7 @@ def plan_grid(grid, start_uv, goal_uv, planner: str = "hmnhs", *, time_limit: fl
     start = (float(start_uv[0]), float(start_uv[1]))
     goal = (float(goal_uv[0]), float(goal_uv[1]))
     if key == "hmnhs":  # kernel loading/compiling happens before the time limit starts
-        _warm_up_hmnhs(p)  # only the engine and settings this query runs (a cold cache compiles less)
+        _warm_hmnhs(p)  # only the engine and settings this query runs (a cold cache compiles less)
     else:
         warm_up((key,))
     stop = _deadline(time_limit)

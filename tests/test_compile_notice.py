@@ -50,3 +50,29 @@ def test_a_cold_command_says_it_compiles_and_a_warm_one_is_quiet(tmp_path):
     assert warm.returncode == 0 and warm.stderr == "", warm.stderr
     a, b = json.loads(cold.stdout), json.loads(warm.stdout)
     assert a["status"] == b["status"] == "exact" and a["waypoints"] == b["waypoints"]
+
+
+_PROBE = """
+import json, sys
+from mnhs_ompl.hierarchy import HMNHSParams, warm_up
+from mnhs_ompl.parallel_compile import _path_kernels
+warm_up(HMNHSParams())
+ks = _path_kernels()
+print(json.dumps({k.py_func.__name__: [sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values())]
+                  for k in ks}))
+"""
+
+
+def test_the_path_kernels_compiled_by_the_child_are_the_ones_a_query_loads(tmp_path):
+    # the second process of a cold start (parallel_compile) must compile the specialisations a query
+    # runs: a query's warm-up on its cache then loads every path kernel and compiles none of them
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"), MNHS_COMPILE_CHILD="1")
+    child = subprocess.run([sys.executable, "-c", "from mnhs_ompl.parallel_compile import _compile; _compile()"],
+                           env=env, capture_output=True, text=True, timeout=900)
+    assert child.returncode == 0, child.stderr
+    probe = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, timeout=900)
+    assert probe.returncode == 0, probe.stderr
+    counts = json.loads(probe.stdout.strip().splitlines()[-1])
+    assert len(counts) == 6
+    for name, (hits, misses) in counts.items():
+        assert hits >= 1 and misses == 0, (name, hits, misses)
