@@ -380,65 +380,6 @@ def shortcut(blocked, pts, keep, samples):
 
 
 @njit(cache=True)
-def _stop_corner(blocked, ux, uy, vx, vy, wx, wy, lo, hi):
-    """The grid vertex that stopped ``tighten``'s cut of the corner u-v-w: (found, x, y).
-
-    The cut at depth t is the segment v + t(u - v) -> v + t(w - v), parallel to u-w; it was free at
-    ``lo`` and not at ``hi``, so what stopped it lies in the thin band between the two: a corner of a
-    blocked cell (the obstacle's extreme point towards v). Returns the corner in that band and inside
-    the triangle u-v-w with the least depth, scanning the band's columns (rows where u-w is steep).
-    Floating point: the caller tests both segments to it exactly before it takes it."""
-    nx_ = -(wy - uy)  # n, perpendicular to u-w: depth t(c) = n.(c - v) / n.(u - v)
-    ny_ = wx - ux
-    den = nx_ * (ux - vx) + ny_ * (uy - vy)
-    if den == 0.0:
-        return False, 0.0, 0.0
-    steep = abs(wy - uy) > abs(wx - ux)
-    # the band's two edges in the scan coordinate s (x, or y when steep) and the cross coordinate r
-    if steep:
-        s0 = min(vy + lo * (uy - vy), vy + lo * (wy - vy), vy + hi * (uy - vy), vy + hi * (wy - vy))
-        s1 = max(vy + lo * (uy - vy), vy + lo * (wy - vy), vy + hi * (uy - vy), vy + hi * (wy - vy))
-        slope = (wx - ux) / (wy - uy)
-    else:
-        s0 = min(vx + lo * (ux - vx), vx + lo * (wx - vx), vx + hi * (ux - vx), vx + hi * (wx - vx))
-        s1 = max(vx + lo * (ux - vx), vx + lo * (wx - vx), vx + hi * (ux - vx), vx + hi * (wx - vx))
-        slope = (wy - uy) / (wx - ux)
-    # a point of the cut at depth t: v + t(u - v); its cross coordinate at scan coordinate S
-    if steep:
-        pl_s, pl_r = vy + lo * (uy - vy), vx + lo * (ux - vx)
-        ph_s, ph_r = vy + hi * (uy - vy), vx + hi * (ux - vx)
-    else:
-        pl_s, pl_r = vx + lo * (ux - vx), vy + lo * (uy - vy)
-        ph_s, ph_r = vx + hi * (ux - vx), vy + hi * (uy - vy)
-    suv = (ux - vx) * (wy - vy) - (uy - vy) * (wx - vx)  # orientation of u, w about v
-    best = np.inf
-    bx = 0.0
-    by = 0.0
-    for S in range(int(math.ceil(s0)), int(math.floor(s1)) + 1):
-        r0 = pl_r + (S - pl_s) * slope
-        r1 = ph_r + (S - ph_s) * slope
-        for R in range(int(math.ceil(min(r0, r1))), int(math.floor(max(r0, r1))) + 1):
-            cx = float(R) if steep else float(S)
-            cy = float(S) if steep else float(R)
-            ix = int(cx)
-            iy = int(cy)
-            if not (_blocked(blocked, ix - 1, iy - 1) or _blocked(blocked, ix, iy - 1) or _blocked(blocked, ix - 1, iy)
-                    or _blocked(blocked, ix, iy)):
-                continue
-            # inside the wedge at v between v->u and v->w
-            a1 = (ux - vx) * (cy - vy) - (uy - vy) * (cx - vx)
-            a2 = (cx - vx) * (wy - vy) - (cy - vy) * (wx - vx)
-            if a1 * suv < 0.0 or a2 * suv < 0.0:
-                continue
-            t = (nx_ * (cx - vx) + ny_ * (cy - vy)) / den
-            if t < best and t > 0.0:
-                best = t
-                bx = cx
-                by = cy
-    return best < np.inf, bx, by
-
-
-@njit(cache=True)
 def tighten(blocked, pts, passes, steps, min_gain):
     """Pull a free polyline taut: at each interior vertex cut the corner as deep as the grid allows.
 
@@ -496,16 +437,6 @@ def tighten(blocked, pts, passes, steps, min_gain):
                     lo = mid
                 else:
                     hi = mid
-            found, cx, cy = _stop_corner(blocked, ux, uy, vx, vy, wx, wy, lo, hi)
-            if found:
-                g = math.hypot(vx - ux, vy - uy) + math.hypot(wx - vx, wy - vy) - math.hypot(cx - ux, cy - uy) \
-                    - math.hypot(wx - cx, wy - cy)
-                if g > min_gain and segment_free(blocked, ux, uy, cx, cy) and segment_free(blocked, cx, cy, wx, wy):
-                    out[k, 0] = cx
-                    out[k, 1] = cy
-                    k += 1
-                    gained += g
-                    continue
             ax = vx + lo * (ux - vx)
             ay = vy + lo * (uy - vy)
             bx = vx + lo * (wx - vx)

@@ -180,8 +180,6 @@ def final_path(blocked, cells, nx, sx, sy, gx, gy, shorten, tighten_max, passes,
     shortcut again (``pathgeom.tighten``). The first of (tightened, shortcut, taut) that passes the
     exact segment test is returned with its rank 0, 1, 2; rank 3 when none does. On a short path the
     Python between these steps cost more than the steps (~0.1-0.2 ms a query).
-    numba's cache keys this kernel on this file only: the kernels it calls from ``_pathgeom`` are
-    compiled into it, so a change there needs a change here (or a cleared cache) to take effect.
     """
     m = cells.shape[0]
     if m < 2:
