@@ -579,7 +579,8 @@ def test_a_bundled_world_through_a_counting_python_checker_evaluates_under_5_per
     ss.setPlanner(planner)
     ss.setup()
     grid = planner.cell_source()
-    assert isinstance(grid, LazyValidityGrid) and grid.nx * grid.ny >= 250_000
+    # the default grid: 250 cells a side (50 m / 250 = 0.2 m, coarser than OMPL's 2.5 cm validity step)
+    assert isinstance(grid, LazyValidityGrid) and grid.nx * grid.ny == 250 * 250
     assert ss.solve(60.0).getStatus() == S.EXACT_SOLUTION
     assert planner.last_info["known_fraction"] <= 0.05  # setup's grayness samples included
     assert planner.last_info["solve_checks"] <= 0.05 * grid.nx * grid.ny

@@ -27,8 +27,10 @@ What a solve does (the OMPL contract of issue 12):
   path was found; INVALID_START / INVALID_GOAL; INFEASIBLE only with a proof (``proof``: a ``World``'s
   certainly-blocked cells separate start and goal) -- never from a grid read from a sampled checker.
 - *Adaptive resolution.* A motion that ``checkMotion`` rejects on a path of known-free cells blocks the
-  cell of the invalid state (a thin obstacle) and the search runs again; when the search exhausts the
-  grid (or a world grid's path cannot be repaired), the resolution is halved and the search goes on.
+  cell of the invalid state (a thin obstacle, or a corner clipped between cell centres; the path's bends
+  are probed first, and every rejected motion of a path is learned in one round) and the search runs
+  again; when the search exhausts the grid (or a world grid's path cannot be repaired), the resolution
+  is halved and the search goes on.
 - *Anytime.* Knowledge of the map and the best paths survive between ``solve`` calls; ``clear()`` drops
   both (so every Benchmark run does the same work).
 
@@ -176,7 +178,7 @@ class GridPlanner(ob.Planner):
     """An OMPL planner that runs a grid search function (see the module docstring for the contract)."""
 
     def __init__(self, si: ob.SpaceInformation, search: SearchFn | None = None, *, name: str = "GridPlanner",
-                 world: Any = None, grid: Any = None, resolution: float | None = None, max_cells: int = 500,
+                 world: Any = None, grid: Any = None, resolution: float | None = None, max_cells: int = 250,
                  samples: int = DEFAULT_SAMPLES, max_goal_samples: int = 8, snap_cells: int = 3,
                  chunk: int = 50):
         check_planar(si.getStateSpace(), name)
