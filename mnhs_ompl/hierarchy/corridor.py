@@ -38,6 +38,7 @@ import math
 import threading
 import time
 import weakref
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -193,19 +194,7 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
                     t0: float, fmax: float) -> PlanResult:
     """The component engine behind ``hmnhs`` (endpoints already validated; ``p`` is its HMNHSParams)."""
     if p.direct_check and segment_free(grid.blocked, start, goal):
-        # the straight segment is free: it is the shortest path, no generation can improve on it
-        seg = np.array([start, goal], float)
-        now = time.perf_counter()
-        tr = GenerationTrace(index=1, cells=np.empty(0, np.int32), cell_rects=np.empty((0, 4), np.int64),
-                             path_uv=seg, length=polyline_length(seg), cost=polyline_length(seg), grayness=1.0,
-                             fitness=_fitness(polyline_length(seg), 1.0, p, fmax), leaves=0, time_s=now - t0,
-                             elapsed_s=now - t0)
-        if on_generation is not None:
-            on_generation(tr)
-        return PlanResult(path_uv=seg, raw_uv=seg, length=tr.length, raw_length=tr.length, certain=True,
-                          stopped=False, cells=np.empty((0, 2), np.int64), generations=[tr], expanded=0,
-                          time_s=now - t0, time_to_first_s=now - t0, cellmap=None, time_to_first_free_s=now - t0,
-                          from_generation=1)
+        return _straight(start, goal, p, fmax, on_generation, t0)
     sx, sy = _cell_of(grid, start)
     gx, gy = _cell_of(grid, goal)
     dx, dy = abs(sx - gx), abs(sy - gy)
@@ -222,130 +211,35 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     ncells = grid.nx * grid.ny
     s_cell = sy * nx + sx
     t_cell = gy * nx + gx
-    sc = int(cm.label[s_cell])
     tc = int(cm.label[t_cell])
     rs, cs = _take(cm, ncells)
     try:
-        # -- generation 1: MNHS over the component graph (route_fitness: distance or eq. 4-5) --------
-        tg = time.perf_counter()
-        rs.reset()
-        mode = _MODES[p.route_fitness or p.fitness]
-        invk = 1.0 / p.scale
-        sv, tv = rs.sv, rs.tv
-        rs.vcomp[sv], rs.vcomp[tv] = sc, tc
-        K.route_init(sv, cm.gray[sc], start[0], start[1], goal[0], goal[1], mode, invk, fmax, rs.g, rs.lg,
-                     rs.key, rs.parent, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl, rs.rng, rs.ctr)
-        sel = np.empty(max(p.alpha, 1), np.int32)
-        budget = 1 << 62 if stop is None else max(p.budget, 1)
-        while True:
-            if stop is not None and stop():
-                raise SearchStopped(f"stopped before the first path ({int(rs.ctr[1])} expansions)")
-            code = K.route_search(cm.xindptr, cm.xnbr, cm.xid, cm.xmx, cm.xmy, cm.gray, rs.vcomp, sv, tv, goal[0],
-                                  goal[1], p.alpha, mode, invk, fmax, p.route_weight, p.goal_neuron == "best",
-                                  budget, rs.g, rs.lg, rs.key, rs.parent, rs.state, rs.tie, rs.px, rs.py, rs.fwd,
-                                  rs.lvl, rs.rng, rs.ctr, sel)
-            if code != K.BUDGET:
-                break
-        if code == K.EXHAUSTED:
-            raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal "
-                              f"({int(rs.ctr[1])} portal crossings expanded)")
-        exp1 = int(rs.ctr[1])
-        nchain = K.trace(rs.parent, tv, rs.buf)
-        route = np.empty(nchain - 1, np.int32)
-        k = K.route_components(rs.buf, nchain, rs.vcomp, route, rs.entered)
-        route_pts = np.empty((k + 1, 2))
-        rects = np.empty((k, 4), np.int64)
-        grey, route_len = K.route_points(route, k, rs.entered, cm.xmx, cm.xmy, cm.gray, cm.comp_chunk, cm.mx,
-                                         cm.chunk, cm.nx, cm.ny, start[0], start[1], goal[0], goal[1], route_pts, rects)
-        cost = float(rs.g[tv])
-        fit = _fitness(cost, grey, p, fmax)
-        now = time.perf_counter()
-        t_first_coarse = now - t0
-        traces: list[GenerationTrace] = []
-        tr1 = GenerationTrace(index=1, cells=route, cell_rects=rects, path_uv=route_pts, length=route_len,
-                              cost=cost, grayness=grey, fitness=fit, leaves=cm.n, expanded=exp1, time_s=now - tg,
-                              elapsed_s=now - t0)
-        # -- transfer: beta points spread over the open list, their paths join the reduced graph set ---
-        rs.cstamp += 1
-        if rs.cstamp >= 2**31 - 1:
-            rs.cmark[:] = 0
-            rs.cstamp = 1
-        if rs.picks.shape[0] < max(p.beta, 1):
-            rs.picks = np.empty(max(p.beta, 1), np.int32)
-        npk, ncorr = K.reduced_set(rs.fwd, rs.parent, rs.vcomp, route, k, tv, p.beta, cm.indptr, cm.nbr,
-                                   p.corridor_ring, rs.cmark, rs.cstamp, rs.touched, rs.buf, rs.picks)
-        picks = rs.picks[:npk]
-        tr1.beta_points = np.empty((npk, 2))  # (np.stack costs ~10 us of Python a query)
-        tr1.beta_points[:, 0] = rs.px[picks]
-        tr1.beta_points[:, 1] = rs.py[picks]
-        tr1.passed = int(ncorr)
-        traces.append(tr1)
+        g1 = _route(cm, rs, start, goal, int(cm.label[s_cell]), tc, p, fmax, stop, t0)
+        tr1 = g1.trace
+        traces = [tr1]
+        ncorr = _transfer(cm, rs, g1, p)
         if on_generation is not None:
             on_generation(tr1)
-        reached = p.certainty is not None and grey >= p.certainty  # the abstract's stop rule
+        reached = p.certainty is not None and g1.grey >= p.certainty  # the abstract's stop rule
         # the local A* touches cells of the marked components only: the rows of their chunks
         chunks = cm.comp_chunk[rs.touched[:ncorr]]  # chunk ids are row-major: their rows span min..max // mx
         span = (int(chunks.min()) // cm.mx * cm.chunk * nx, min(cm.ny, (int(chunks.max()) // cm.mx + 1) * cm.chunk) * nx)
         if reached or (stop is not None and (stop() or not cs.fault_in(span[0], span[1], stop))):
             # anytime: the coarse path through the portals is all there is (not verified)
-            return PlanResult(path_uv=route_pts, raw_uv=route_pts, length=tr1.length, raw_length=tr1.length,
-                              certain=False, stopped=not reached, cells=route, generations=traces, expanded=exp1,
-                              time_s=time.perf_counter() - t0, time_to_first_s=t_first_coarse, cellmap=None,
-                              from_generation=1, reached_certainty=reached)
+            return PlanResult(path_uv=g1.route_pts, raw_uv=g1.route_pts, length=tr1.length, raw_length=tr1.length,
+                              certain=False, stopped=not reached, cells=g1.route, generations=traces,
+                              expanded=tr1.expanded, time_s=time.perf_counter() - t0, time_to_first_s=g1.t_first,
+                              cellmap=None, from_generation=1, reached_certainty=reached)
         # -- generation 2: the local A* over the reduced graph set at unit resolution -------------------
         tg = time.perf_counter()
-        if p.corridor_heuristic == "auto":
-            # the route winds (a maze, rooms, a large obstacle): let it guide the unit search; it runs
-            # nearly straight (clutter): the octile distance does better, route guidance only bends it
-            straight = math.hypot(goal[0] - start[0], goal[1] - start[1])
-            guided = 1 if cost > p.winding_above * max(straight, 1e-9) else 0
-        else:
-            guided = {"octile": 0, "route": 1, "portals": 2}[p.corridor_heuristic]
-        if guided and rs.dkey.shape[0] < 2 * cm.npor + 2:
-            rs.dkey = np.empty(2 * cm.npor + 2)
-            rs.dnode = np.empty(2 * cm.npor + 2, np.int32)
-        if guided == 2:
-            if rs.hp.shape[0] < cm.npor:
-                rs.hp = np.empty(cm.npor)
-                rs.toward = np.empty(cm.npor, np.int32)
-                rs.ppos = np.empty(cm.npor, np.int32)
-            K.portal_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, rs.cmark, rs.cstamp, tc, goal[0], goal[1],
-                               rs.hp, rs.toward, rs.dkey, rs.dnode, rs.ppos)
-        elif guided == 1:
-            K.route_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, cm.pmx, cm.pmy, cm.cx, cm.cy, rs.cmark,
-                              rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.succ, rs.dkey,
-                              rs.dnode, rs.cpos)
-        stamp = cs.next_stamp()
-        cs.ctr[:] = 0
-        cbudget = 1 << 62 if stop is None else CELL_BUDGET
-        # the anytime first answer: a local A* still running after ``first_path_after`` x the route's
-        # cost in expansions (it floods a pocket before an obstacle: the route runs nearly straight)
-        # pauses for a greedy search; after FIRST_PROBE expansions already when that is >= half as many
-        probe = -1
-        if p.first_path_after is not None and not guided and ncells <= FIRST_MAX_CELLS:
-            probe = int(min(p.first_path_after * cost, max(0.5 * p.first_path_after * cost, FIRST_PROBE)))
-        first = None
-        exp_first = 0
-        while True:
-            b = cbudget if probe < 0 else max(1, min(cbudget, probe - int(cs.ctr[0])))
-            code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
-                                    p.corridor_weight, guided, p.route_guide, rs.exit_box, rs.hrest, tc, goal[0],
-                                    goal[1], cm.indptr, cm.pid, cm.portals, rs.hp, rs.toward, cs.seen, stamp,
-                                    cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, b)
-            if code == K.BUDGET and 0 <= probe <= cs.ctr[0]:
-                probe = -1
-                first = _first_path(grid, cm, rs, s_cell, t_cell, tc, start, goal, span, stop)
-                if first is None:  # stop() said stop in it
-                    break
-                exp_first = first[3]
-            if code != K.BUDGET or (stop is not None and stop()):
-                break
-        exp2 = int(cs.ctr[0])
+        code, first = _local_astar(grid, cm, rs, cs, s_cell, t_cell, tc, start, goal, span, g1.cost, p, stop)
+        exp1, exp2 = tr1.expanded, int(cs.ctr[0])
+        exp_first = first[3] if first is not None else 0
         if code == K.EXHAUSTED:  # cannot happen (the route's components are connected); keep the promise anyway
             raise RuntimeError(f"local A* found no path inside a connected corridor ({start} -> {goal})")
         if code == K.BUDGET and first is not None:
             # out of time after the first answer: the best path so far, complete and collision-free
-            return _first_result(traces, first, exp1, exp2, t0, t_first_coarse, tg, tr1, p, fmax, on_generation,
+            return _first_result(traces, first, exp1, exp2, t0, g1.t_first, tg, tr1, p, fmax, on_generation,
                                  True, nx)
         if code == K.BUDGET:
             # out of time in the local A*: the cell path to the expanded cell nearest the goal, a valid
@@ -355,13 +249,169 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             pts = np.stack([part % nx, part // nx], 1) + 0.5
             pts[0] = start
             pts = drop_straight(pts)  # valid by construction (see _any_angle): no O(length) check
-            return _stopped(traces, pts, route, exp1 + exp2 + exp_first, t0, t_first_coarse, tg, tr1, p, fmax,
+            return _stopped(traces, pts, g1.route, exp1 + exp2 + exp_first, t0, g1.t_first, tg, tr1, p, fmax,
                             on_generation)
         kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
         flat = cs.out[:kc].copy()
         ulen = float(cs.g[t_cell])
     finally:
         _give(cm, rs, cs, ncells)
+    return _final(grid, flat, ulen, start, goal, traces, first, exp1, exp2, exp_first, t0, g1.t_first, tg, p, fmax,
+                  stop, on_generation)
+
+
+def _straight(start, goal, p: Any, fmax: float, on_generation, t0: float) -> PlanResult:
+    """The straight segment is free: it is the shortest path, no generation can improve on it."""
+    seg = np.array([start, goal], float)
+    now = time.perf_counter()
+    length = polyline_length(seg)
+    tr = GenerationTrace(index=1, cells=np.empty(0, np.int32), cell_rects=np.empty((0, 4), np.int64), path_uv=seg,
+                         length=length, cost=length, grayness=1.0, fitness=_fitness(length, 1.0, p, fmax), leaves=0,
+                         time_s=now - t0, elapsed_s=now - t0)
+    if on_generation is not None:
+        on_generation(tr)
+    return PlanResult(path_uv=seg, raw_uv=seg, length=length, raw_length=length, certain=True, stopped=False,
+                      cells=np.empty((0, 2), np.int64), generations=[tr], expanded=0, time_s=now - t0,
+                      time_to_first_s=now - t0, cellmap=None, time_to_first_free_s=now - t0, from_generation=1)
+
+
+@dataclass
+class _Generation1:
+    """What generation 1 hands on: its trace, the route's components and points, cost and grayness."""
+    trace: GenerationTrace
+    route: np.ndarray
+    k: int
+    route_pts: np.ndarray
+    cost: float
+    grey: float
+    t_first: float  # seconds from the query's start to the coarse path
+
+
+def _route(cm: ComponentMap, rs: _RouteSpace, start, goal, sc: int, tc: int, p: Any, fmax: float,
+           stop: Callable[[], bool] | None, t0: float) -> _Generation1:
+    """Generation 1: MNHS over the crossings of the component graph (route_fitness: distance or eq. 4-5).
+    Raises SearchStopped, and NoPathError when the start's free region does not reach the goal."""
+    tg = time.perf_counter()
+    rs.reset()
+    mode = _MODES[p.route_fitness or p.fitness]
+    invk = 1.0 / p.scale
+    sv, tv = rs.sv, rs.tv
+    rs.vcomp[sv], rs.vcomp[tv] = sc, tc
+    K.route_init(sv, cm.gray[sc], start[0], start[1], goal[0], goal[1], mode, invk, fmax, rs.g, rs.lg,
+                 rs.key, rs.parent, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl, rs.rng, rs.ctr)
+    sel = np.empty(max(p.alpha, 1), np.int32)
+    budget = 1 << 62 if stop is None else max(p.budget, 1)
+    while True:
+        if stop is not None and stop():
+            raise SearchStopped(f"stopped before the first path ({int(rs.ctr[1])} expansions)")
+        code = K.route_search(cm.xindptr, cm.xnbr, cm.xid, cm.xmx, cm.xmy, cm.gray, rs.vcomp, sv, tv, goal[0],
+                              goal[1], p.alpha, mode, invk, fmax, p.route_weight, p.goal_neuron == "best",
+                              budget, rs.g, rs.lg, rs.key, rs.parent, rs.state, rs.tie, rs.px, rs.py, rs.fwd,
+                              rs.lvl, rs.rng, rs.ctr, sel)
+        if code != K.BUDGET:
+            break
+    if code == K.EXHAUSTED:
+        raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal "
+                          f"({int(rs.ctr[1])} portal crossings expanded)")
+    nchain = K.trace(rs.parent, tv, rs.buf)
+    route = np.empty(nchain - 1, np.int32)
+    k = K.route_components(rs.buf, nchain, rs.vcomp, route, rs.entered)
+    route_pts = np.empty((k + 1, 2))
+    rects = np.empty((k, 4), np.int64)
+    grey, route_len = K.route_points(route, k, rs.entered, cm.xmx, cm.xmy, cm.gray, cm.comp_chunk, cm.mx,
+                                     cm.chunk, cm.nx, cm.ny, start[0], start[1], goal[0], goal[1], route_pts, rects)
+    cost = float(rs.g[tv])
+    now = time.perf_counter()
+    tr1 = GenerationTrace(index=1, cells=route, cell_rects=rects, path_uv=route_pts, length=route_len,
+                          cost=cost, grayness=grey, fitness=_fitness(cost, grey, p, fmax), leaves=cm.n,
+                          expanded=int(rs.ctr[1]), time_s=now - tg, elapsed_s=now - t0)
+    return _Generation1(tr1, route, k, route_pts, cost, grey, now - t0)
+
+
+def _transfer(cm: ComponentMap, rs: _RouteSpace, g1: _Generation1, p: Any) -> int:
+    """Transfer (3.4): beta points spread over the open list; their paths, the route's components (and
+    ``corridor_ring`` neighbours) are marked as the reduced graph set. Returns how many were marked."""
+    rs.cstamp += 1
+    if rs.cstamp >= 2**31 - 1:
+        rs.cmark[:] = 0
+        rs.cstamp = 1
+    if rs.picks.shape[0] < max(p.beta, 1):
+        rs.picks = np.empty(max(p.beta, 1), np.int32)
+    npk, ncorr = K.reduced_set(rs.fwd, rs.parent, rs.vcomp, g1.route, g1.k, rs.tv, p.beta, cm.indptr, cm.nbr,
+                               p.corridor_ring, rs.cmark, rs.cstamp, rs.touched, rs.buf, rs.picks)
+    picks = rs.picks[:npk]
+    tr1 = g1.trace
+    tr1.beta_points = np.empty((npk, 2))  # (np.stack costs ~10 us of Python a query)
+    tr1.beta_points[:, 0] = rs.px[picks]
+    tr1.beta_points[:, 1] = rs.py[picks]
+    tr1.passed = int(ncorr)
+    return int(ncorr)
+
+
+def _guidance(cm: ComponentMap, rs: _RouteSpace, tc: int, start, goal, cost: float, p: Any) -> int:
+    """The local A*'s estimate (0 octile, 1 route, 2 portals), its tables filled for the marked set."""
+    if p.corridor_heuristic == "auto":
+        # the route winds (a maze, rooms, a large obstacle): let it guide the unit search; it runs
+        # nearly straight (clutter): the octile distance does better, route guidance only bends it
+        straight = math.hypot(goal[0] - start[0], goal[1] - start[1])
+        guided = 1 if cost > p.winding_above * max(straight, 1e-9) else 0
+    else:
+        guided = {"octile": 0, "route": 1, "portals": 2}[p.corridor_heuristic]
+    if guided and rs.dkey.shape[0] < 2 * cm.npor + 2:
+        rs.dkey = np.empty(2 * cm.npor + 2)
+        rs.dnode = np.empty(2 * cm.npor + 2, np.int32)
+    if guided == 2:
+        if rs.hp.shape[0] < cm.npor:
+            rs.hp = np.empty(cm.npor)
+            rs.toward = np.empty(cm.npor, np.int32)
+            rs.ppos = np.empty(cm.npor, np.int32)
+        K.portal_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, rs.cmark, rs.cstamp, tc, goal[0], goal[1],
+                           rs.hp, rs.toward, rs.dkey, rs.dnode, rs.ppos)
+    elif guided == 1:
+        K.route_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, cm.pmx, cm.pmy, cm.cx, cm.cy, rs.cmark,
+                          rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.succ, rs.dkey,
+                          rs.dnode, rs.cpos)
+    return guided
+
+
+def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSpace, s_cell: int, t_cell: int,
+                 tc: int, start, goal, span: tuple[int, int], cost: float, p: Any, stop: Callable[[], bool] | None):
+    """Generation 2: the local A* over the reduced graph set in budgets under ``stop``, pausing once for
+    the anytime first answer. Returns (the kernel's code, the first answer or None); counters in cs.ctr."""
+    guided = _guidance(cm, rs, tc, start, goal, cost, p)
+    stamp = cs.next_stamp()
+    cs.ctr[:] = 0
+    cbudget = 1 << 62 if stop is None else CELL_BUDGET
+    # the anytime first answer: a local A* still running after ``first_path_after`` x the route's
+    # cost in expansions (it floods a pocket before an obstacle: the route runs nearly straight)
+    # pauses for a greedy search; after FIRST_PROBE expansions already when that is >= half as many
+    probe = -1
+    if p.first_path_after is not None and not guided and grid.nx * grid.ny <= FIRST_MAX_CELLS:
+        probe = int(min(p.first_path_after * cost, max(0.5 * p.first_path_after * cost, FIRST_PROBE)))
+    first = None
+    while True:
+        b = cbudget if probe < 0 else max(1, min(cbudget, probe - int(cs.ctr[0])))
+        code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
+                                p.corridor_weight, guided, p.route_guide, rs.exit_box, rs.hrest, tc, goal[0],
+                                goal[1], cm.indptr, cm.pid, cm.portals, rs.hp, rs.toward, cs.seen, stamp,
+                                cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, b)
+        if code == K.BUDGET and 0 <= probe <= cs.ctr[0]:
+            probe = -1
+            first = _first_path(grid, cm, rs, s_cell, t_cell, tc, start, goal, span, stop)
+            if first is None:  # stop() said stop in it
+                break
+        if code != K.BUDGET or (stop is not None and stop()):
+            break
+    return code, first
+
+
+def _final(grid: CSpaceGrid, flat: np.ndarray, ulen: float, start, goal, traces: list, first, exp1: int, exp2: int,
+           exp_first: int, t0: float, t_first: float, tg: float, p: Any, fmax: float, stop, on_generation
+           ) -> PlanResult:
+    """The local A*'s cell path made any-angle: the final answer (or the first one, when shorter)."""
+    nx = grid.nx
+    kc = flat.shape[0]
+    tr1 = traces[0]
     cells_xy = np.empty((kc, 2), np.int64)
     raw = np.empty((kc, 2))
     rects2 = np.empty((kc, 4), np.int64)
@@ -378,7 +428,7 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
     if first is not None and (not certain or first[2] < length):
         # anytime answers only get shorter: the first answer stays if the final path is longer (a stop in
         # the any-angle step may leave the cell path)
-        return _first_result(traces, first, exp1, exp2, t0, t_first_coarse, tg, tr1, p, fmax, on_generation,
+        return _first_result(traces, first, exp1, exp2, t0, t_first, tg, tr1, p, fmax, on_generation,
                              stop is not None and stop(), nx)
     now = time.perf_counter()
     tr2 = GenerationTrace(index=2, cells=flat, cell_rects=rects2, path_uv=raw, length=raw_len, cost=ulen, grayness=1.0,
