@@ -294,7 +294,7 @@ def test_a_grid_that_learns_its_cells_runs_the_leaf_engine():
 def test_reduced_set_picks_beta_by_rank_and_marks_their_chains():
     """The transfer kernel: beta open vertices at the ranks np.unique(np.round(np.linspace(0, n - 1, beta)))
     of the open list (goal skipped); marked = route + the picks' parent chains + ring-1 neighbours."""
-    from mnhs_ompl.search import _corridor as K
+    from mnhs_ompl.hierarchy import _corridor as K
     from mnhs_ompl.search._openlist import new_skiplist, sl_insert
 
     rng = np.random.default_rng(3)

@@ -50,7 +50,7 @@ from mnhs_ompl.hierarchy import _anyangle as A
 from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
 from mnhs_ompl.pathgeom import (SHORTCUT_SAMPLES, TIGHTEN_MIN_GAIN, TIGHTEN_STEPS, drop_straight, polyline_free,
                                 polyline_length, segment_free, tighten)
-from mnhs_ompl.search import _corridor as K
+from mnhs_ompl.hierarchy import _corridor as K
 from mnhs_ompl.search.astar import STOP_EVERY, grid_astar
 from mnhs_ompl.search.vertex_arrays import VertexArrays
 

@@ -1,7 +1,11 @@
 """numba steps of the MNHS listing (paper section 2; the fitness of section 5, eq. 4-5) that the leaf-graph
-kernel (``search._mnhs``) and the component-graph kernel (``search._corridor``) share: the key of a vertex
+kernel (``search._mnhs``) and the component-graph kernel (``hierarchy._corridor``) share: the key of a vertex
 in the three modes, seeding the start (steps 1-3), the key of a generated vertex (step 9), its re-opening
 (steps 12-15) and the traced path.
+
+A numba kernel composes only with numba functions, not through a Python facade: these building blocks (and
+``_openlist``'s skip list) are what the search package offers kernels of other packages; Python code calls
+the facades (``search.mnhs``, ``hierarchy.corridor``).
 
 The two kernels differ in their graphs (leaf neighbours with cell-centre points; components joined by
 portals) and in their goal tests, not in these steps. The per-vertex arrays are
