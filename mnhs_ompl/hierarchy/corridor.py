@@ -357,21 +357,23 @@ def _guidance(cm: ComponentMap, rs: _RouteSpace, tc: int, start, goal, cost: flo
         guided = 1 if cost > p.winding_above * max(straight, 1e-9) else 0
     else:
         guided = {"octile": 0, "route": 1, "portals": 2}[p.corridor_heuristic]
-    if guided and rs.dkey.shape[0] < 2 * cm.npor + 2:
-        rs.dkey = np.empty(2 * cm.npor + 2)
-        rs.dnode = np.empty(2 * cm.npor + 2, np.int32)
     if guided == 2:
-        if rs.hp.shape[0] < cm.npor:
-            rs.hp = np.empty(cm.npor)
-            rs.toward = np.empty(cm.npor, np.int32)
-            rs.ppos = np.empty(cm.npor, np.int32)
-        K.portal_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, rs.cmark, rs.cstamp, tc, goal[0], goal[1],
-                           rs.hp, rs.toward, rs.dkey, rs.dnode, rs.ppos)
+        _portal_estimate(cm, rs, tc, goal)
     elif guided == 1:
         K.route_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, cm.pmx, cm.pmy, cm.cx, cm.cy, rs.cmark,
-                          rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.succ, rs.dkey,
+                          rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.succ, _dheap(rs, cm),
                           rs.dnode, rs.cpos)
     return guided
+
+
+def _portal_estimate(cm: ComponentMap, rs: _RouteSpace, tc: int, goal) -> None:
+    """Fill ``rs.hp`` / ``rs.toward``: each marked portal's cost on to the goal (``portal_heuristic``)."""
+    if rs.hp.shape[0] < cm.npor or rs.ppos.shape[0] < cm.npor:
+        rs.hp = np.empty(cm.npor)
+        rs.toward = np.empty(cm.npor, np.int32)
+        rs.ppos = np.empty(cm.npor, np.int32)
+    K.portal_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, rs.cmark, rs.cstamp, tc, goal[0], goal[1], rs.hp,
+                       rs.toward, _dheap(rs, cm), rs.dnode, rs.ppos)
 
 
 def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSpace, s_cell: int, t_cell: int,
@@ -471,12 +473,7 @@ def _first_path(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, s_cell: int
     try:
         if stop is not None and not cs.fault_in(span[0], span[1], stop):
             return None
-        if rs.hp.shape[0] < cm.npor or rs.ppos.shape[0] < cm.npor:  # the local A* is octile-guided (``probe``):
-            rs.hp = np.empty(cm.npor)                                  # these are free to use
-            rs.toward = np.empty(cm.npor, np.int32)
-            rs.ppos = np.empty(cm.npor, np.int32)
-        K.portal_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, rs.cmark, rs.cstamp, tc, goal[0], goal[1], rs.hp,
-                           rs.toward, _dheap(rs, cm), rs.dnode, rs.ppos)
+        _portal_estimate(cm, rs, tc, goal)  # the local A* is octile-guided (``probe``): rs.hp is free to use
         stamp = cs.next_stamp()
         cs.ctr[:] = 0
         budget = 1 << 62 if stop is None else CELL_BUDGET
