@@ -9,9 +9,9 @@ from __future__ import annotations
 from mnhs_ompl.cells import CellMap
 from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, WorldError
-from mnhs_ompl.hierarchy import HMNHSParams, PlanResult, hmnhs
+from mnhs_ompl.hierarchy import HMNHSParams, PlanResult, Preparation, hmnhs
 from mnhs_ompl.outcome import PlanOutcome
-from mnhs_ompl.planning import plan_world
+from mnhs_ompl.planning import plan_world, prepare
 from mnhs_ompl.search import grid_astar, mnhs
 from mnhs_ompl.worlds import Obstacle, Pose, Robot, World, bundled_worlds, load_world
 
@@ -47,6 +47,8 @@ __all__ = [
     "hmnhs",
     "HMNHSParams",
     "plan_world",
+    "prepare",
+    "Preparation",
     "PlanOutcome",
     "PlanResult",
     "grid_astar",

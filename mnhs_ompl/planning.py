@@ -15,7 +15,8 @@ import numpy as np
 
 from mnhs_ompl.cspace import CSpaceGrid, check_endpoints
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, SearchStopped
-from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+from mnhs_ompl.hierarchy import HMNHSParams, Preparation, hmnhs
+from mnhs_ompl.hierarchy import prepare as prepare_grid
 from mnhs_ompl.hierarchy import warm_up as _warm_up_hmnhs
 from mnhs_ompl.outcome import PlanOutcome
 from mnhs_ompl.parallel_compile import finish as finish_path_kernels
@@ -123,6 +124,35 @@ def warm_up(planners: tuple[str, ...] = GRID_PLANNERS) -> None:
             b[2:14, 7] = True
             _unit_outcome(CSpaceGrid(b), (1.5, 1.5), (14.5, 14.5), key, 2, None, key, time.perf_counter())
         _warm.add(key)
+
+
+def prepare(map_: CSpaceGrid | World, planner: str = "hmnhs", *, time_limit: float | None = None,
+            params: HMNHSParams | None = None, **settings: Any) -> Preparation:
+    """Prepare a map for the queries of a grid planner, once, before them: load its kernels (not
+    timed), then build what every query on the map shares (``hierarchy.prepare``: HMNHS's component
+    map and per-grid search arrays; A* and flat MNHS have nothing to prepare). ``map_`` is a C-space
+    grid or a World (its ``cspace``, which ``plan_world`` plans on). Returns what was built;
+    ``stopped`` when ``time_limit`` ran out first (the part built is kept and the next ``prepare`` or
+    query goes on from it). Settings as ``plan_grid``'s: prepare with the ones the queries use."""
+    key = planner_key(planner)
+    if key not in GRID_PLANNERS:
+        raise MnhsError(f"{planner!r} is not a grid planner: nothing to prepare (the OMPL planners HMNHS, MNHS "
+                        f"and GridAStar prepare their world in setup())")
+    if time_limit is not None and not time_limit > 0:
+        raise MnhsError(f"time limit must be positive, got {time_limit}")
+    grid = map_.cspace if isinstance(map_, World) else map_
+    p = grid_params(params, **settings)
+    if key != "hmnhs":
+        warm_up((key,))
+        return Preparation(0.0, False)
+    _warm_hmnhs(p)
+    stop = _deadline(time_limit)
+    t0 = time.perf_counter()
+    try:
+        prep = prepare_grid(grid, p, stop=stop)
+    except SearchStopped:
+        return Preparation(time.perf_counter() - t0, False, stopped=True)
+    return prep
 
 
 def plan_grid(grid, start_uv, goal_uv, planner: str = "hmnhs", *, time_limit: float | None = 10.0,

@@ -337,9 +337,9 @@ def test_component_map_is_built_in_slices_under_stop(monkeypatch):
     grid = CSpaceGrid(_maze())
     stop = CountingStop()
     cm = components.ComponentMap(grid, 16, stop=stop)
-    chunks, lines = 15 * 15, 14 + 14
-    per_chunks, per_lines = 4096 // 256, 4096 // 240
-    assert stop.calls == -(-chunks // per_chunks) + -(-lines // per_lines)
+    bands, lines = 15, 14 + 14  # a band is a row of chunks (16 x 240 cells)
+    per_bands, per_lines = max(1, 4096 // (16 * 240)), 4096 // 240
+    assert stop.calls == -(-bands // per_bands) + -(-lines // per_lines)
     _same_map(cm, components.ComponentMap(grid, 16))
     with pytest.raises(SearchStopped, match="component map"):
         components.ComponentMap(grid, 16, stop=CountingStop(3))

@@ -20,89 +20,122 @@ from numba import njit
 
 
 @njit(cache=True)
-def label_chunks(blocked, sat, c, label, stack, k0, k1, ncomp, size, sx, sy, chunk_of, area):
-    """Label the free 4-connected components of chunks ``k0 .. k1 - 1`` (row-major chunk index).
+def label_bands(blocked, c, label, rx0, rx1, rpar, rid, rstart, b0, b1, ncomp, size, sx, sy, chunk_of, area):
+    """Label the free 4-connected components of the chunks of bands ``b0 .. b1 - 1`` (a band is a row
+    of chunks: grid rows ``b * c .. b * c + c - 1``).
 
-    Resumable: the map is labelled in slices of chunks, ``stop()`` asked between them (issue 15).
-    Components are numbered chunk by chunk from ``ncomp`` (cells row-major inside a chunk), so the
-    components of one chunk have consecutive ids. A chunk the summed-area table ``sat`` shows fully free
-    is one component without a flood fill; a fully blocked one has none. ``stack`` needs c * c entries.
-    Per component: ``size`` cell count, ``sx``/``sy`` sums of cell-centre coordinates, ``chunk_of``
-    chunk index, ``area`` chunk area (unit cells). Stops before a chunk when fewer than c * c entries of
-    those arrays are left (the caller grows them and calls again). Returns (next chunk, ncomp).
+    Run-based, one sequential pass over the band's rows (a flood fill per chunk jumped across rows
+    and divided per cell: 15-45 ns a cell, against a few here): each row of a chunk is cut into runs
+    of free cells, a run is joined (union-find, the root the run first in row-major order) to the runs
+    of the row above in the same chunk it overlaps (4-connectivity), then each chunk's runs are
+    numbered and written into ``label``. Resumable band by band, ``stop()`` asked between slices of
+    bands (issue 15).
+
+    Components are numbered chunk by chunk (row-major chunk index) from ``ncomp``, inside a chunk in
+    the row-major order of their first cell, so the components of one chunk have consecutive ids.
+    Per component: ``size`` cell count, ``sx``/``sy`` sums of cell-centre coordinates (half-integers:
+    exact in any order), ``chunk_of`` chunk index, ``area`` chunk area (unit cells). Workspace: ``rx0``,
+    ``rx1``, ``rpar``, ``rid`` one entry per run of a band (``band_runs``), ``rstart`` c * mx + 1.
+    Stops before a band when the per-component arrays have fewer entries left than the band can have
+    runs (the caller grows them and calls again). Returns (next band, ncomp).
     """
     ny, nx = blocked.shape
     mx = (nx + c - 1) // c
     cap = size.shape[0]
-    for ck in range(k0, k1):
-        if ncomp + c * c > cap:
-            return ck, ncomp
-        cy0 = (ck // mx) * c
-        cx0 = (ck % mx) * c
-        cy1 = min(cy0 + c, ny)
-        cx1 = min(cx0 + c, nx)
-        nb = sat[cy1, cx1] - sat[cy0, cx1] - sat[cy1, cx0] + sat[cy0, cx0]
-        ar = (cx1 - cx0) * (cy1 - cy0)
-        if nb == ar:
-            for y in range(cy0, cy1):
-                label[y * nx + cx0:y * nx + cx1] = -1
-            continue
-        if nb == 0:
-            for y in range(cy0, cy1):
-                label[y * nx + cx0:y * nx + cx1] = ncomp
-            size[ncomp] = ar
-            sx[ncomp] = ar * 0.5 * (cx0 + cx1)
-            sy[ncomp] = ar * 0.5 * (cy0 + cy1)
-            chunk_of[ncomp] = ck
-            area[ncomp] = ar
-            ncomp += 1
-            continue
-        for y in range(cy0, cy1):
-            for x in range(cx0, cx1):
-                label[y * nx + x] = -1 if blocked[y, x] else -2  # -2: free, not yet labelled
-        for y in range(cy0, cy1):
-            for x in range(cx0, cx1):
-                i = y * nx + x
-                if label[i] != -2:
-                    continue
-                label[i] = ncomp
-                top = 0
-                stack[top] = i
-                top += 1
-                cnt = 0
-                ax = 0.0
-                ay = 0.0
-                while top > 0:
-                    top -= 1
-                    j = stack[top]
-                    jy = j // nx
-                    jx = j - jy * nx
-                    cnt += 1
-                    ax += jx + 0.5
-                    ay += jy + 0.5
-                    if jx > cx0 and label[j - 1] == -2:
-                        label[j - 1] = ncomp
-                        stack[top] = j - 1
-                        top += 1
-                    if jx + 1 < cx1 and label[j + 1] == -2:
-                        label[j + 1] = ncomp
-                        stack[top] = j + 1
-                        top += 1
-                    if jy > cy0 and label[j - nx] == -2:
-                        label[j - nx] = ncomp
-                        stack[top] = j - nx
-                        top += 1
-                    if jy + 1 < cy1 and label[j + nx] == -2:
-                        label[j + nx] = ncomp
-                        stack[top] = j + nx
-                        top += 1
-                size[ncomp] = cnt
-                sx[ncomp] = ax
-                sy[ncomp] = ay
-                chunk_of[ncomp] = ck
-                area[ncomp] = ar
-                ncomp += 1
-    return k1, ncomp
+    bound = band_runs(nx, c)
+    for bi in range(b0, b1):
+        if ncomp + bound > cap:
+            return bi, ncomp
+        y0 = bi * c
+        h = min(y0 + c, ny) - y0
+        nr = 0
+        for r in range(h):
+            row = blocked[y0 + r]
+            for kx in range(mx):
+                rstart[r * mx + kx] = nr
+                x = kx * c
+                xe = min(x + c, nx)
+                # the runs of this row of the chunk, branch-free (clutter's runs are short: a branch per
+                # cell mispredicts at random); rx0/rx1 have a spare entry for the write past the last
+                r0 = nr
+                ne = nr
+                prev = 1
+                for x in range(x, xe):
+                    cur = 1 if row[x] else 0
+                    rx0[nr] = x
+                    nr += prev & (1 - cur)
+                    rx1[ne] = x
+                    ne += cur & (1 - prev)
+                    prev = cur
+                if prev == 0:
+                    rx1[ne] = xe
+                q = rstart[(r - 1) * mx + kx] if r > 0 else 0  # the runs of the row above, this chunk
+                qe = rstart[(r - 1) * mx + kx + 1] if r > 0 else 0
+                for t in range(r0, nr):
+                    s = rx0[t]
+                    e = rx1[t]
+                    while q < qe and rx1[q] <= s:  # runs above ending before this one: done with them
+                        q += 1
+                    u = q
+                    # overlaps: one component. The first one's root is the run's (every run above has
+                    # a smaller index); a later one's set is joined to it
+                    b = _root(rpar, u) if u < qe and rx0[u] < e else t
+                    rpar[t] = b
+                    u += 1
+                    while u < qe and rx0[u] < e:
+                        a = _root(rpar, u)
+                        if a < b:
+                            rpar[b] = a
+                            b = a
+                        elif b < a:
+                            rpar[a] = b
+                        u += 1
+        rstart[h * mx] = nr
+        for i in range(y0 * nx, (y0 + h) * nx):
+            label[i] = -1
+        for kx in range(mx):
+            ck = bi * mx + kx
+            cx0 = kx * c
+            ar = (min(cx0 + c, nx) - cx0) * h
+            for r in range(h):
+                y = y0 + r
+                base = y * nx
+                for q in range(rstart[r * mx + kx], rstart[r * mx + kx + 1]):
+                    root = _root(rpar, q)
+                    if root == q:  # the component's first run (the least index of its set)
+                        rid[q] = ncomp
+                        size[ncomp] = 0
+                        sx[ncomp] = 0.0
+                        sy[ncomp] = 0.0
+                        chunk_of[ncomp] = ck
+                        area[ncomp] = ar
+                        ncomp += 1
+                    k = rid[root]
+                    a = rx0[q]
+                    b = rx1[q]
+                    n = b - a
+                    size[k] += n
+                    sx[k] += 0.5 * (n * (a + b))
+                    sy[k] += n * (y + 0.5)
+                    for i in range(base + a, base + b):
+                        label[i] = k
+    return b1, ncomp
+
+
+@njit(cache=True)
+def band_runs(nx, c):
+    """Entries for the runs of free cells of one band: at most a run per two cells of a row and one
+    more per chunk of it, c rows; and a spare."""
+    mx = (nx + c - 1) // c
+    return c * ((nx + 1) // 2 + mx) + 1
+
+
+@njit(cache=True)
+def _root(par, i):
+    while par[i] != i:  # path halving
+        par[i] = par[par[i]]
+        i = par[i]
+    return i
 
 
 @njit(cache=True)
@@ -111,7 +144,7 @@ def border_portals(label, nx, ny, c, out, k, l0, l1):
     row ``k``; returns the new row count.
 
     Lines 0 .. (nx - 1) // c - 1 are the vertical borders (x = c, 2c, ...), the next (ny - 1) // c the
-    horizontal ones (y = c, 2c, ...): resumable line by line like ``label_chunks``.
+    horizontal ones (y = c, 2c, ...): resumable line by line like ``label_bands``.
     (x0, y0)-(x1, y1) is the shared boundary segment in grid units (a vertical border at x = x0 = x1,
     a horizontal one at y = y0 = y1). ``out`` needs one row per border cell pair.
     """

@@ -45,17 +45,19 @@ class _Build:
         ny, nx = grid.blocked.shape
         self.nx, self.ny = nx, ny
         self.mx = -(-nx // chunk)
-        self.nchunks = self.mx * -(-ny // chunk)
         self.label = np.empty(nx * ny, np.int32)
-        self.stack = np.empty(chunk * chunk, np.int64)
-        cap = max(1024, 2 * chunk * chunk)
+        self.nbands = -(-ny // chunk)
+        nrun = K.band_runs(nx, chunk)
+        self.rx0, self.rx1, self.rpar, self.rid = (np.empty(nrun, np.int32) for _ in range(4))
+        self.rstart = np.empty(chunk * self.mx + 1, np.int32)
+        cap = max(1024, 2 * nrun)
         self.size = np.empty(cap, np.int64)
         self.sx = np.empty(cap)
         self.sy = np.empty(cap)
         self.chunk_of = np.empty(cap, np.int32)
         self.area = np.empty(cap, np.int64)
         self.ncomp = 0
-        self.next_chunk = 0
+        self.next_band = 0
         self.nlines = (nx - 1) // chunk + (ny - 1) // chunk
         nb = ((nx - 1) // chunk) * ny + ((ny - 1) // chunk) * nx
         self.out = np.empty((max(nb, 1), 6), np.int32)
@@ -64,27 +66,28 @@ class _Build:
 
     @property
     def done(self) -> bool:
-        return self.next_line >= self.nlines and self.next_chunk >= self.nchunks
+        return self.next_line >= self.nlines and self.next_band >= self.nbands
 
     @property
     def progress(self) -> float:
-        return (self.next_chunk + self.next_line) / max(1, self.nchunks + self.nlines)
+        return (self.next_band + self.next_line) / max(1, self.nbands + self.nlines)
 
     def run(self, stop: Callable[[], bool] | None) -> None:
         """Build on until done; ``SearchStopped`` (the work so far kept) when ``stop()`` says so."""
         c = self.chunk
-        per = max(1, BUILD_SLICE // (c * c))
-        while self.next_chunk < self.nchunks:
+        per = max(1, BUILD_SLICE // (c * self.nx))
+        while self.next_band < self.nbands:
             if stop is not None and stop():
                 raise SearchStopped(f"stopped while labelling the component map ({self.progress:.0%} built)")
-            k1 = self.nchunks if stop is None else min(self.nchunks, self.next_chunk + per)
-            self.next_chunk, self.ncomp = K.label_chunks(self.grid.blocked, self.grid.sat, c, self.label, self.stack,
-                                                         self.next_chunk, k1, self.ncomp, self.size, self.sx, self.sy,
-                                                         self.chunk_of, self.area)
-            if self.next_chunk < k1:  # the per-component arrays are full: grow them and go on
+            b1 = self.nbands if stop is None else min(self.nbands, self.next_band + per)
+            self.next_band, self.ncomp = K.label_bands(self.grid.blocked, c, self.label, self.rx0, self.rx1,
+                                                       self.rpar, self.rid, self.rstart, self.next_band, b1,
+                                                       self.ncomp, self.size, self.sx, self.sy, self.chunk_of,
+                                                       self.area)
+            if self.next_band < b1:  # the per-component arrays are full: grow them and go on
                 for name in ("size", "sx", "sy", "chunk_of", "area"):
                     old = getattr(self, name)
-                    new = np.empty(2 * old.shape[0] + c * c, old.dtype)
+                    new = np.empty(2 * old.shape[0] + self.rx0.shape[0], old.dtype)
                     new[:self.ncomp] = old[:self.ncomp]
                     setattr(self, name, new)
         per = max(1, BUILD_SLICE // max(self.nx, self.ny))

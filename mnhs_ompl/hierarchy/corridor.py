@@ -86,12 +86,14 @@ class _RouteSpace(VertexArrays):
         self.exit_box = np.empty((n, 4))
         self.succ = np.empty(n, np.int32)
         self.hrest = np.empty(n)
-        self.dkey = np.empty(0)
-        self.hp = np.empty(0)
-        self.toward = np.empty(0, np.int32)
-        self.dnode = np.empty(0, np.int32)
+        # the guidance tables of the local A* and the first answer (``_guidance``, ``_portal_estimate``):
+        # sized here, so that a prepared grid's queries allocate nothing O(map)
+        self.dkey = np.empty(2 * cm.npor + 2)
+        self.hp = np.empty(cm.npor)
+        self.toward = np.empty(cm.npor, np.int32)
+        self.dnode = np.empty(2 * cm.npor + 2, np.int32)
         self.cpos = np.empty(n, np.int32)  # heap slots of the components (route_heuristic)
-        self.ppos = np.empty(0, np.int32)  # and of the portals (portal_heuristic)
+        self.ppos = np.empty(cm.npor, np.int32)  # and of the portals (portal_heuristic)
         self.picks = np.empty(16, np.int32)
         self.unmarked = np.zeros(n, np.int32)  # every component at stamp 0: the whole grid (``_flat``)
 
@@ -165,6 +167,35 @@ def _give(cm: ComponentMap | None, rs: _RouteSpace | None, cs: _CellSpace, ncell
         while len(_cell_spaces) >= 2:
             _cell_spaces.pop(next(iter(_cell_spaces)))
         _cell_spaces[ncells] = cs
+
+
+def prepare_components(grid: CSpaceGrid, p: Any, stop: Callable[[], bool] | None) -> ComponentMap:
+    """Everything the queries of ``grid`` share, built before them (``hierarchy.prepare``): the component
+    map (cached per grid, ``cells.components``), the generation-1 route space of its crossings, the local
+    A*'s per-cell arrays with every page touched, and the first answer's (grids up to
+    ``FIRST_MAX_CELLS``). Queries then do no O(map) work of their own. ``stop`` is asked between slices
+    (``SearchStopped``); what was done is kept and the next call or query goes on from there."""
+    cm = component_map(grid, p.chunk, cache=True, stop=stop)
+    go = stop if stop is not None else (lambda: False)
+    ncells = grid.nx * grid.ny
+    rs, cs = _take(cm, ncells)
+    try:
+        if not cs.fault_in(0, ncells, go):
+            raise SearchStopped("stopped while touching the local A*'s memory")
+    finally:
+        _give(cm, rs, cs, ncells)
+    if p.first_path_after is not None and ncells <= FIRST_MAX_CELLS:
+        with _spaces_lock:
+            fs = _first_spaces.pop(ncells, None)
+        fs = fs if fs is not None else _CellSpace(ncells)
+        try:
+            if not fs.fault_in(0, ncells, go):
+                raise SearchStopped("stopped while touching the first answer's memory")
+        finally:
+            with _spaces_lock:
+                _first_spaces.clear()
+                _first_spaces[ncells] = fs
+    return cm
 
 
 _free_labels: "weakref.WeakKeyDictionary[CSpaceGrid, np.ndarray]" = weakref.WeakKeyDictionary()

@@ -60,7 +60,8 @@ Deviations of the components engine (each a setting; ``engine="leaves"`` turns t
   pauses while a greedy search finds a first collision-free path, the paper's "best path generated so
   far" for a stop before the final one (``None``: the local A*'s path is the first).
 - *The labelled component map is kept per grid* (``keep_map``, bounded by
-  ``cells.components.CACHE_BYTES``): it depends on the map only.
+  ``cells.components.CACHE_BYTES``): it depends on the map only. ``prepare(grid, params)`` builds it
+  (and the per-grid search arrays) before the queries, as HPA* preprocesses its map.
 """
 from __future__ import annotations
 
@@ -470,6 +471,52 @@ def hmnhs(grid: CSpaceGrid, start_uv, goal_uv, params: HMNHSParams | None = None
             return _result(run, stopped=True, stop=stop)
 
 
+@dataclass(frozen=True)
+class Preparation:
+    """What ``prepare`` built for a grid, kept for the grid's later queries."""
+
+    #: seconds the preparation took (this call; a resumed one counts only its own part)
+    time_s: float
+    #: False: nothing is kept for this engine and grid (the leaf engine refines its map per query; a
+    #: grid that learns its cells, or ``keep_map=False``, is labelled per query)
+    kept: bool
+    #: the component map's vertices (free components of chunks) and crossings (route vertices)
+    components: int = 0
+    crossings: int = 0
+    #: bytes of the component map (the per-cell arrays of the local A* come on top: ~21 bytes a cell
+    #: touched, twice with the first answer)
+    nbytes: int = 0
+    #: the stop condition fired first (``planning.prepare``; ``prepare`` raises SearchStopped): the part
+    #: built is kept and the next preparation or query goes on from it
+    stopped: bool = False
+
+
+def prepare(grid: CSpaceGrid, params: HMNHSParams | None = None, *,
+            stop: Callable[[], bool] | None = None) -> Preparation:
+    """Build what every query of ``hmnhs(grid, ..., params)`` shares, once, before the queries.
+
+    With the default components engine: the labelled component map (free components of the chunks,
+    portals, crossings), the generation-1 search arrays over its crossings and the local A*'s per-cell
+    arrays with their memory touched. It is knowledge about the map, not about a query (HPA*'s
+    preprocessing): a query after it does no O(map) work, so the first long query costs what the
+    others cost. Without it the first query that needs the map builds it inside its own time.
+
+    Kept in bounded caches (``cells.components.CACHE_BYTES`` of component maps, oldest dropped first;
+    the per-cell arrays of the last two grid sizes) and forgotten with the grid; ``grid.blocked`` must
+    not change afterwards. ``stop`` is asked between slices of a few milliseconds (``SearchStopped``):
+    the part built is kept and the next ``prepare`` or query goes on from it. Call ``warm_up`` first
+    when compilation should not count (``planning.prepare`` does both).
+    """
+    p = params or HMNHSParams()
+    t0 = time.perf_counter()
+    if p.engine != "components" or type(grid) is not CSpaceGrid or not p.keep_map:
+        return Preparation(time.perf_counter() - t0, False)
+    from mnhs_ompl.hierarchy.corridor import prepare_components
+
+    cm = prepare_components(grid, p, stop)
+    return Preparation(time.perf_counter() - t0, True, cm.n, cm.ncross, cm.nbytes)
+
+
 def _fmax(grid: CSpaceGrid, start, goal, p: HMNHSParams) -> float:
     """f_max of the literal normalisation (``literal_fmax``); the paper only says f is "normalized to lie
     between 0 and 1", so both bounds are our choice."""
@@ -538,4 +585,4 @@ def warm_up(params: HMNHSParams | None = None) -> None:
         _warmed.add(key)
 
 
-__all__ = ["HMNHSParams", "PlanResult", "hmnhs", "warm_up"]
+__all__ = ["HMNHSParams", "PlanResult", "Preparation", "hmnhs", "prepare", "warm_up"]
