@@ -5,7 +5,7 @@ For every case -- the five bundled 1000 x 1000 worlds (their start and goal) and
 planners run on the same grid, ``world.cspace.blocked``:
 
 - HMNHS (``mnhs_ompl.hierarchy.hmnhs``, default ``HMNHSParams``): *time to first path* is
-  ``PlanResult.time_to_first_s`` (from the call, through the CellMap build, to the end of generation 1:
+  ``PlanResult.time_to_first_s`` (from the call to the end of generation 1:
   a coarse path of cells, not yet collision-free); *final* is the whole call: every generation plus the
   funnel, shortening and the exact grid check of the collision-free polyline.
 - our A* (``mnhs_ompl.search.grid_astar``: 8-connected, sqrt 2 diagonals, no corner cutting, octile
@@ -16,11 +16,13 @@ planners run on the same grid, ``world.cspace.blocked``:
 
 Per-map work is excluded from the per-query times and reported on its own: the C-space grid
 (rasterisation with the robot's inflation, or a copy for the point robot of Moving AI) and its
-summed-area table (``worlds.raster.cspace_grid``), and pyastar2d's weight array. HMNHS builds its CellMap
-inside the call (the map is refined per query), so that is in its times; its cost alone is shown too.
+summed-area table (``worlds.raster.cspace_grid``), pyastar2d's weight array, and HMNHS's preparation of
+the map (``hierarchy.prepare``: its component map and per-grid search arrays, knowledge about the map,
+not a query, as HPA*'s preprocessing), shown in ms and as a multiple of one median A* query.
 
-Method: numba kernels are warmed up first, and each planner runs once untimed on the first query of
-every map (A* then holds its per-grid-size workspace, as it does in use); every time is ``time.perf_counter`` wall time; each repeat
+Method: numba kernels are warmed up first, each map is prepared for HMNHS, and each planner runs once
+untimed on the first query of every map (A* then holds its per-grid-size workspace, as it does in use);
+every time is ``time.perf_counter`` wall time; each repeat
 runs the three planners on each query one after the other in an order rotated from repeat to repeat,
 so that load noise hits all of them alike; the table gives medians over the repeats (per query), and
 for Moving AI maps the median and the sum over queries of those medians, and the median over queries
@@ -64,7 +66,7 @@ class Case:
     queries: list[Query]
     cspace_s: float  # C-space grid + summed-area table, once per map
     sat_s: float  # the summed-area table alone
-    cellmap_s: float  # CellMap(grid, chunk) alone (inside every HMNHS call)
+    prepare_s: float  # HMNHS's preparation of the map (hierarchy.prepare), once, before its queries
 
 
 @dataclass
@@ -82,39 +84,39 @@ class Timing:
     failures: int = 0
 
 
-def _per_map_costs(world, chunk: int) -> tuple[object, float, float, float]:
-    from mnhs_ompl.cells import CellMap
+def _per_map_costs(world, params) -> tuple[object, float, float, float]:
     from mnhs_ompl.cspace import summed_area_table
+    from mnhs_ompl.hierarchy import prepare
 
     t_cs, grid = C.timed(C.build_cspace, world)
     t_sat = min(C.timed(summed_area_table, grid.blocked)[0] for _ in range(3))
-    t_cm = min(C.timed(CellMap, grid, chunk)[0] for _ in range(5))
-    return grid, t_cs, t_sat, t_cm
+    t_prep = C.timed(prepare, grid, params)[0]  # once: it is kept for the grid's queries
+    return grid, t_cs, t_sat, t_prep
 
 
-def world_cases(names: list[str], chunk: int) -> list[Case]:
+def world_cases(names: list[str], params) -> list[Case]:
     from mnhs_ompl.worlds import load_world
 
     out = []
     for name in names:
         w = load_world(name)
-        grid, t_cs, t_sat, t_cm = _per_map_costs(w, chunk)
+        grid, t_cs, t_sat, t_prep = _per_map_costs(w, params)
         q = Query(grid.to_units(*w.start.xy), grid.to_units(*w.goal.xy), grid.cell_of(*w.start.xy),
                   grid.cell_of(*w.goal.xy))
-        out.append(Case(name, "world", grid, [q], t_cs, t_sat, t_cm))
+        out.append(Case(name, "world", grid, [q], t_cs, t_sat, t_prep))
     return out
 
 
-def movingai_case_list(per_map: int | None, chunk: int) -> list[Case]:
+def movingai_case_list(per_map: int | None, params) -> list[Case]:
     from mnhs_ompl.worlds.movingai import load_movingai_world
 
     out = []
     for mc in C.movingai_cases(C.MOVINGAI, per_map):
         w = load_movingai_world(mc.map_path, query=0)
-        grid, t_cs, t_sat, t_cm = _per_map_costs(w, chunk)
+        grid, t_cs, t_sat, t_prep = _per_map_costs(w, params)
         qs = [Query((q.start[0] + 0.5, q.start[1] + 0.5), (q.goal[0] + 0.5, q.goal[1] + 0.5), q.start, q.goal,
                     q.optimal) for q in mc.queries]
-        out.append(Case(mc.name, "movingai", grid, qs, t_cs, t_sat, t_cm))
+        out.append(Case(mc.name, "movingai", grid, qs, t_cs, t_sat, t_prep))
     return out
 
 
@@ -210,7 +212,8 @@ class Row:
 
 
 def print_tables(rows: list[Row], repeats: dict[str, int]) -> None:
-    cols = ["case", "queries", "C-space+SAT ms (per map)", "SAT ms", "CellMap ms", "HMNHS first ms",
+    cols = ["case", "queries", "C-space+SAT ms (per map)", "SAT ms", "HMNHS prepare ms (per map)",
+            "prepare / A*", "HMNHS first ms",
             "HMNHS final ms", "A* ms", "pyastar2d ms", "final / A*", "final / pyastar2d", "first / A*",
             "final / A* (CPU)",
             "len HMNHS / A*", "generations", "certain"]
@@ -220,7 +223,8 @@ def print_tables(rows: list[Row], repeats: dict[str, int]) -> None:
         lr = np.array(r.tm.h_len) / np.array(r.tm.a_len)
         body.append([
             r.case.name, len(r.case.queries), C.fmt_ms(r.case.cspace_s), C.fmt_ms(r.case.sat_s),
-            C.fmt_ms(r.case.cellmap_s), C.fmt_ms(np.median(first)), C.fmt_ms(np.median(final)),
+            C.fmt_ms(r.case.prepare_s), C.fmt(r.case.prepare_s / np.nanmedian(astar), ".1f"),
+            C.fmt_ms(np.median(first)), C.fmt_ms(np.median(final)),
             C.fmt_ms(np.nanmedian(astar)), C.fmt_ms(np.median(pya)), C.fmt(np.nanmedian(final / astar)),
             C.fmt(np.median(final / pya)), C.fmt(np.nanmedian(first / astar)),
             C.fmt(np.nanmedian(r.cpu("hmnhs") / r.cpu("astar"))), C.fmt(np.nanmedian(lr), ".4f"),
@@ -230,7 +234,8 @@ def print_tables(rows: list[Row], repeats: dict[str, int]) -> None:
         "HMNHS vs grid A* (numba) vs pyastar2d (C++), same C-space grid: medians", cols, body,
         caption=(f"repeats: worlds {repeats['world']}, Moving AI {repeats['movingai']}; Moving AI rows: median "
                  "over queries of per-query medians; ratios are medians of per-query ratios. C-space, SAT "
-                 "and CellMap are one-off per-map costs (CellMap is also inside every HMNHS time). Times are wall "
+                 "and HMNHS's preparation are one-off per-map costs, not in the query times (prepare / A*: in "
+                 "median A* queries of that map). Times are wall "
                  "time (perf_counter); the CPU column is the same ratio in process CPU time, less disturbed by "
                  "other jobs on a shared machine."))
     mai = [r for r in rows if r.case.kind == "movingai"]
@@ -332,9 +337,9 @@ def main(argv: list[str] | None = None) -> int:
     per_map = args.per_map if args.per_map is not None else (20 if args.quick else None)
     print(C.load_note())
     C.warm_up()
-    cases = world_cases(args.worlds, params.chunk)
+    cases = world_cases(args.worlds, params)
     if not args.no_movingai:
-        mai = movingai_case_list(per_map, params.chunk)
+        mai = movingai_case_list(per_map, params)
         if not mai:
             print(C.movingai_missing_message())
         cases += mai

@@ -6,11 +6,13 @@ note when absent), a generated set (``benchmarks/maps.py``: rooms, clutter 10-35
 1000 x 1000 worlds (their start and goal).
 
 Per query, side by side in one warm process (every kernel is loaded or compiled first on a small map,
-``planning.warm_up``, and both planners run once untimed on every map, so A* holds its per-grid
-workspace as in use): our grid A* (``grid_astar``: 8-connected, no corner cutting, octile; search and
-traceback) and HMNHS (``hmnhs`` with default ``HMNHSParams`` or ``--params k=v,...``; the whole call,
-under a per-query time limit ``--time-limit``). Wall time by ``time.perf_counter``; ``--repeats`` takes
-the per-query median over repeats (planners alternating).
+``planning.warm_up``; on every map A* runs once untimed, so it holds its per-grid workspace as in use,
+and HMNHS prepares the map, ``hierarchy.prepare``: its component map and search arrays, timed apart
+from the queries and printed in ms and as a multiple of one median A* query; ``--no-prepare``: one
+untimed HMNHS query instead, as before preparation existed): our grid A* (``grid_astar``: 8-connected,
+no corner cutting, octile; search and traceback) and HMNHS (``hmnhs`` with default ``HMNHSParams`` or
+``--params k=v,...``; the whole call, under a per-query time limit ``--time-limit``). Wall time by
+``time.perf_counter``; ``--repeats`` takes the per-query median over repeats (planners alternating).
 
 Honesty: a query counts as *exact* only if HMNHS says so (``certain``) **and** its polyline passes the
 exact reference check (``tests/reference.polyline_free_exact``: plain Python with exact fractions,
@@ -88,6 +90,7 @@ class QueryResult:
 class MapResult:
     case: Case
     results: list[QueryResult] = field(default_factory=list)
+    prepare_s: float | None = None  # HMNHS's preparation of the map (``hierarchy.prepare``), before the queries
 
     def summary(self) -> dict:
         rs = self.results
@@ -100,10 +103,12 @@ class MapResult:
              "claimed_but_failed_reference": sum(r.claimed_exact and not r.verified for r in rs),
              "ratio_median": _q(ratios, 50), "ratio_p95": _q(ratios, 95), "ratio_max": max(ratios, default=None),
              "astar_median_s": _q([r.astar_s for r in rs], 50), "hmnhs_median_s": _q([r.hmnhs_s for r in rs], 50),
-             "hmnhs_max_s": max((r.hmnhs_s for r in rs), default=None),
+             "hmnhs_max_s": max((r.hmnhs_s for r in rs), default=None), "prepare_s": self.prepare_s,
              "first_free_median_s": _q(first, 50), "first_free_max_s": max(first, default=None),
              "length_median": _q(lens, 50), "length_worst": max(lens, default=None),
              "statuses": dict(sorted({s: sum(r.status == s for r in rs) for s in {r.status for r in rs}}.items()))}
+        d["prepare_per_astar"] = (None if self.prepare_s is None or not d["astar_median_s"] else
+                                  self.prepare_s / d["astar_median_s"])
         d["targets"] = targets(d, self.case)
         return d
 
@@ -258,20 +263,28 @@ def run_query(blocked, grid, q, params, time_limit: float, repeats: int) -> Quer
     return QueryResult(astar_s, hmnhs_s, opt, float(res.length), claimed, verified, _first_free(res), status)
 
 
-def run_case(case: Case, params, time_limit: float, repeats: int, progress, task) -> MapResult:
+def run_case(case: Case, params, time_limit: float, repeats: int, progress, task, prepare: bool = True) -> MapResult:
     from mnhs_ompl.cspace import CSpaceGrid
     from mnhs_ompl.hierarchy import hmnhs
+    from mnhs_ompl.hierarchy import prepare as prepare_grid
     from mnhs_ompl.search import grid_astar
 
     grid = CSpaceGrid(case.blocked)
     s_uv, g_uv, s_cell, g_cell = case.queries[0]
-    try:  # untimed: A*'s per-grid workspace, and anything HMNHS sets up once per grid size
+    mr = MapResult(case)
+    try:  # untimed: A*'s per-grid workspace
         grid_astar(case.blocked, tuple(int(v) for v in s_cell), tuple(int(v) for v in g_cell))
-        end = time.perf_counter() + time_limit
-        hmnhs(grid, s_uv, g_uv, params, stop=lambda: time.perf_counter() >= end)
     except Exception:  # noqa: BLE001 - the timed run reports it
         pass
-    mr = MapResult(case)
+    if prepare:  # HMNHS's per-map work (component map, search arrays), timed apart from the queries
+        end = time.perf_counter() + time_limit
+        mr.prepare_s, _ = C.timed(prepare_grid, grid, params, stop=lambda: time.perf_counter() >= end)
+    else:  # as before preparation existed: one untimed query (it builds the map only if it is long)
+        try:
+            end = time.perf_counter() + time_limit
+            hmnhs(grid, s_uv, g_uv, params, stop=lambda: time.perf_counter() >= end)
+        except Exception:  # noqa: BLE001 - the timed run reports it
+            pass
     for q in case.queries:
         mr.results.append(run_query(case.blocked, grid, q, params, time_limit, repeats))
         progress.advance(task)
@@ -292,14 +305,19 @@ def print_tables(summaries: list[dict]) -> None:
         rows.append([d["map"], d["kind"], d["side"], f"{d['exact']}/{d['queries']}",
                      C.fmt(d["ratio_median"], ".2f"), C.fmt(d["ratio_p95"], ".2f"), C.fmt(d["ratio_max"], ".1f"),
                      C.fmt_ms(d["astar_median_s"]), C.fmt_ms(d["hmnhs_median_s"]), C.fmt_ms(d["hmnhs_max_s"], 0),
+                     C.fmt_ms(d["prepare_s"]), C.fmt(d["prepare_per_astar"], ".1f"),
                      C.fmt_ms(d["first_free_median_s"]) if d["first_free_median_s"] is not None else "n/a",
                      C.fmt(d["length_median"], ".4f"), C.fmt(d["length_worst"], ".4f"),
                      ", ".join(f"{k} {v}" for k, v in d["statuses"].items() if k != "exact") or "-"])
     C.print_table("HMNHS vs our grid A* (ratio = HMNHS / A* wall time per query)",
                   ["map", "kind", "side", "exact (verified)", "ratio med", "p95", "max", "A* med ms",
-                   "HMNHS med ms", "HMNHS max ms", "first free ms", "len/opt med", "worst", "not exact"], rows,
+                   "HMNHS med ms", "HMNHS max ms", "prepare ms", "prepare / A* med", "first free ms", "len/opt med",
+                   "worst", "not exact"], rows,
                   caption="exact = certain AND passes the exact fraction reference AND right ends; "
-                          "len/opt over verified queries, vs the 8-connected optimum (A* in the same run)")
+                          "len/opt over verified queries, vs the 8-connected optimum (A* in the same run); "
+                          "prepare = HMNHS's per-map preparation (component map, search arrays), once before the "
+                          "queries and not in their times ('-': --no-prepare), also as a multiple of one median "
+                          "A* query")
     names = []
     for d in summaries:
         for k in d["targets"]:
@@ -351,6 +369,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--params", default=None, help="HMNHS settings k=v,k=v ('literal,...' for paper_literal)")
     ap.add_argument("--time-limit", type=float, default=10.0, help="HMNHS seconds per query (default 10)")
     ap.add_argument("--repeats", type=int, default=1, help="repeats per query, median taken (default 1)")
+    ap.add_argument("--no-prepare", action="store_true",
+                    help="no per-map preparation: the map's first long query builds its component map in its time")
     ap.add_argument("-o", "--output", type=Path, default=None, help="PNG (default out/issue11.png)")
     args = ap.parse_args(argv)
     from rich.progress import Progress
@@ -384,10 +404,15 @@ def main(argv: list[str] | None = None) -> int:
         task = progress.add_task("issue 11", total=sum(len(c.queries) for c in cases))
         for case in cases:
             progress.update(task, description=f"{case.name} ({len(case.queries)} queries)")
-            results.append(run_case(case, params, args.time_limit, args.repeats, progress, task))
+            results.append(run_case(case, params, args.time_limit, args.repeats, progress, task,
+                                    prepare=not args.no_prepare))
     summaries = [m.summary() for m in results]
     print_tables(summaries)
     print(f"HMNHS parameters: {params.tag()}; set {M.set_folder(args.set, args.seed)}; benchmark time {time.perf_counter() - t0:.0f} s")
+    prep = [d["prepare_s"] for d in summaries if d["prepare_s"] is not None]
+    if prep:
+        print(f"maps prepared before their queries (not in the query times): {len(prep)} in {sum(prep) * 1e3:.0f} ms, "
+              f"the longest {max(prep) * 1e3:.1f} ms")
     out_png = C.figure_path("issue11.png", args.output)
     out_json = out_png.with_suffix(".json")
     out_json.write_text(json.dumps({"note": C.load_note(), "params": params.tag(), "set": M.set_folder(args.set, args.seed),

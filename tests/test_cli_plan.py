@@ -82,6 +82,9 @@ def test_movingai_command_on_a_written_scenario(tmp_path):
     lines = [json.loads(x) for x in r.stdout.strip().splitlines()]
     queries, summary = lines[:-1], lines[-1]
     assert len(queries) == 2 and summary["solved"] == 2
+    # the map is prepared once, before its first query, and timed apart from the queries
+    assert queries[0]["prepare_s"] > 0 and queries[1]["prepare_s"] == 0
+    assert summary["maps"] == 1 and summary["prepare_s"] == queries[0]["prepare_s"]
     for q in queries:
         assert q["status"] == "exact"
         # any-angle paths are never longer than the 8-connected optimum

@@ -130,3 +130,36 @@ def test_planning_prepare_keeps_its_time_limit_and_says_what_it_did():
     with pytest.raises(mnhs_ompl.MnhsError, match="not a grid planner"):
         mnhs_ompl.prepare(grid, "rrtstar")
     _forget()
+
+
+def test_the_ompl_planner_prepares_its_world_in_setup(monkeypatch):
+    """issue 12: the map's work happens in setup(), not inside solve; a lazy grid (no world=) is not
+    labelled there (its cells are learned during the solves)."""
+    import ompl.base as ob
+
+    from mnhs_ompl.ompl_bridge import HMNHS, make_problem
+    from mnhs_ompl.worlds import load_world
+
+    _forget()
+    world = load_world("small")
+    ss = make_problem(world)
+    planner = HMNHS(ss.getSpaceInformation(), world=world, chunk=20)
+    ss.setPlanner(planner)
+    assert planner.preparation is None
+    ss.setup()
+    assert planner.preparation.kept and planner.preparation.components > 0
+    assert components.cached_component_map(world.cspace, 20) is not None
+    built = []
+    init = components._Build.__init__
+    def spy(self, *a, **kw):
+        built.append(1)
+        init(self, *a, **kw)
+    monkeypatch.setattr(components._Build, "__init__", spy)
+    assert ss.solve(10.0).getStatus() == ob.PlannerStatus.EXACT_SOLUTION
+    assert built == []
+    lazy = make_problem(world)
+    lazy_planner = HMNHS(lazy.getSpaceInformation(), chunk=20)
+    lazy.setPlanner(lazy_planner)
+    lazy.setup()
+    assert lazy_planner.preparation is None
+    _forget()

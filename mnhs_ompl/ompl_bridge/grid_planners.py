@@ -54,7 +54,7 @@ import ompl.base as ob
 import ompl.util as ou
 
 from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, SearchStopped
-from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+from mnhs_ompl.hierarchy import HMNHSParams, hmnhs, prepare
 from mnhs_ompl.ompl_bridge.goals import goal_targets
 from mnhs_ompl.ompl_bridge.lazygrid import DEFAULT_SAMPLES, MAX_GRID_CELLS, LazyValidityGrid
 from mnhs_ompl.ompl_bridge.spaces import (
@@ -242,7 +242,13 @@ class GridPlanner(ob.Planner):
             _warm_up_lazy()
             self._prime(grid)
             self._primed = grid.copy()
+        else:
+            self.prepare_map(grid)
         self._is_setup = True
+
+    def prepare_map(self, grid: Any) -> None:
+        """Work on a fixed grid (``world=``, ``grid=``) that every solve shares, done in ``setup()``, before
+        the time limit (issue 12: work that belongs to the map is not done inside solve). None here."""
 
     def clear(self) -> None:
         super().clear()
@@ -685,6 +691,8 @@ class HMNHS(GridPlanner):
         self.params = params if params is not None else HMNHSParams(alpha=int(alpha), beta=int(beta),
                                                                     chunk=int(chunk))
         self.alpha, self.beta, self.chunk = self.params.alpha, self.params.beta, self.params.chunk
+        #: what setup() prepared (``hierarchy.Preparation``); None before setup() or on a lazy grid
+        self.preparation = None
         kw.setdefault("name", f"HMNHS[{self.params.tag()}{_res_tag(resolution)}]")
         kw.setdefault("chunk", self.params.chunk)
         super().__init__(si, resolution=resolution, world=world, **kw)
@@ -697,6 +705,11 @@ class HMNHS(GridPlanner):
             grid = grid.snapshot()
         self.last_map = grid
         return hmnhs(grid, start_uv, goal_uv, p, stop=stop)
+
+    def prepare_map(self, grid: Any) -> None:
+        """The component map and per-grid search arrays of a fixed grid (``hierarchy.prepare``), so that
+        no solve builds them inside its time; ``self.preparation`` says what was built, in how long."""
+        self.preparation = prepare(grid, self.params_for(grid))
 
     def params_for(self, grid: Any) -> HMNHSParams:
         """The settings a search on ``grid`` runs with: on a lazy grid the leaf engine (grayness only),
