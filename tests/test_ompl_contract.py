@@ -161,14 +161,15 @@ def test_a_door_finer_than_the_default_grid_is_found_not_declared_infeasible(che
     assert path_is_valid(ss)
 
 
-def test_a_door_between_the_default_grid_cell_centres_is_found_by_halving_the_resolution():
-    """The C-space door (0.10 m) lies between two cell centres of the default grid, on a centre of the
-    grid at half that resolution: the default grid cannot see it, the halved one must."""
+def test_a_door_between_the_default_grid_cell_centres_is_found_by_refining_the_resolution():
+    """The C-space door (0.10 m) lies between two cell centres of the default grid, a twelfth of a cell
+    from a centre of the grid refined to a third of that resolution: the default grid cannot see it, the
+    refined one must."""
     probe, _, _, _ = _hmnhs(DOOR, DOOR_BOXES, (2, 2), (18, 18))
     probe_planner = probe.getPlanner()
     probe.setup()
     r0 = probe_planner.cell_source().resolution  # the default resolution of this space and checker
-    y = DOOR[1] + 35.75 * r0  # a centre of the half grid, a quarter cell from the default grid's centres
+    y = DOOR[1] + 35.75 * r0  # a quarter cell from the default grid's centres, r0 / 12 from the refined one's
     half = 0.25 + 0.05  # robot radius + half the C-space door
     boxes = [(9.8, 0.0, 10.2, y - half), (9.8, y + half, 10.2, 20.0)]
     ss, planner, _, state = _hmnhs(DOOR, boxes, (2, 2), (18, 18))
@@ -181,11 +182,11 @@ def test_a_door_between_the_default_grid_cell_centres_is_found_by_halving_the_re
     st = ss.solve(20.0)
     assert st.getStatus() == S.EXACT_SOLUTION, st.asString()
     assert path_is_valid(ss)
-    assert planner.last_info.get("halvings", 0) >= 1 and planner.last_info["resolution"] < r0
+    assert planner.last_info.get("refinements", 0) >= 1 and planner.last_info["resolution"] < r0
 
 
 def test_a_closed_wall_is_never_infeasible_from_a_sampled_checker():
-    """No door at all: a grid read from a checker proves nothing, so the planner keeps halving until the
+    """No door at all: a grid read from a checker proves nothing, so the planner keeps refining until the
     limit and answers with the best valid path towards the goal, or TIMEOUT (docs/ompl-bridge.md,
     "When INFEASIBLE")."""
     ss, planner, _, _ = _hmnhs(DOOR, [(9.8, 0.0, 10.2, 20.0)], (2, 2), (18, 18))
@@ -194,7 +195,7 @@ def test_a_closed_wall_is_never_infeasible_from_a_sampled_checker():
     assert st.getStatus() in (S.TIMEOUT, S.APPROXIMATE_SOLUTION), st.asString()
     if st.getStatus() == S.APPROXIMATE_SOLUTION:
         assert path_is_valid(ss) and all(x < 9.8 for x, _ in path_xy(ss))
-    assert planner.last_info.get("halvings", 0) >= 1
+    assert planner.last_info.get("refinements", 0) >= 1
 
 
 
@@ -202,7 +203,7 @@ def test_a_motion_rejected_along_the_edge_of_blocked_cells_blocks_the_free_cells
     """An any-angle path may run along the shared edge of a blocked and a free column (the grid allows
     it); when checkMotion rejects it there, every cell the segment crosses is already blocked, so the
     free cells whose squares hold the invalid state are blocked instead (before, the planner gave the
-    grid up and halved the resolution)."""
+    grid up and refined the resolution)."""
     from mnhs_ompl.ompl_bridge.grid_planners import GridPlanner
 
     grid = LazyValidityGrid(lambda x, y, a: True, (0, 0, 10, 10), resolution=1.0)
@@ -211,7 +212,7 @@ def test_a_motion_rejected_along_the_edge_of_blocked_cells_blocks_the_free_cells
         grid.mark_blocked(5.5, y)
     assert GridPlanner._block_before(grid, (5.0, 2.0, 0.0), (5.0, 4.0, 0.0))
     assert grid.blocked[3:5, 4].all() and not grid.blocked[2, 4] and not grid.blocked[5, 4]
-    # nothing free touches the invalid state any more: nothing is learned, the caller halves
+    # nothing free touches the invalid state any more: nothing is learned, the caller refines
     assert not GridPlanner._block_before(grid, (5.0, 2.0, 0.0), (5.0, 4.0, 0.0))
 
 
@@ -275,9 +276,9 @@ def test_invalid_corners_of_a_lazy_grid_path_are_learned_before_its_motions_are_
                                               lambda: False)
 
 
-def test_the_maze_on_a_coarse_grid_is_solved_without_halving():
+def test_the_maze_on_a_coarse_grid_is_solved_without_refining():
     """The maze's any-angle paths hug its walls; on a 125 x 125 grid checkMotion rejects some of them
-    along the edge of cells already blocked. Those are repaired on the grid (above), not by halving."""
+    along the edge of cells already blocked. Those are repaired on the grid (above), not by refining."""
     from mnhs_ompl.collision import FclChecker
     from mnhs_ompl.ompl_bridge import make_problem
     from mnhs_ompl.worlds import load_world
@@ -292,7 +293,7 @@ def test_the_maze_on_a_coarse_grid_is_solved_without_halving():
     assert st.getStatus() == S.EXACT_SOLUTION, st.asString()
     assert path_is_valid(ss)
     assert planner.last_info.get("marked", 0) >= 1  # rejected motions were repaired on the grid
-    assert planner.last_info.get("halvings", 0) == 0 and planner.last_info["cells"] == 125 * 125
+    assert planner.last_info.get("refinements", 0) == 0 and planner.last_info["cells"] == 125 * 125
 
 # -- row 4: planner.solve(1.0), the idiom of OMPL's demos ----------------------------------------------
 
@@ -526,7 +527,10 @@ def test_planner_data_holds_the_component_graph_of_the_last_search():
 # -- the lazy map: a query checks a small fraction of the unit cells ---------------------------------------------
 
 def test_a_query_checks_a_small_fraction_of_the_cells():
-    ss, planner, chk, _ = _hmnhs(SERPENT, SERPENT_BOXES, (2, 2), (28, 28))
+    # a fine grid (250 cells a side, 0.12 m): laziness, not coarseness, keeps the reads down
+    ss, _, chk, _ = _hmnhs(SERPENT, SERPENT_BOXES, (2, 2), (28, 28))
+    planner = HMNHS(ss.getSpaceInformation(), max_cells=250)
+    ss.setPlanner(planner)
     ss.setup()
     grid = planner.cell_source()
     assert isinstance(grid, LazyValidityGrid)
@@ -539,6 +543,33 @@ def test_a_query_checks_a_small_fraction_of_the_cells():
     assert planner.last_info["known_fraction"] < 0.5
     assert planner.last_info["solve_checks"] == grid.known_count - sampled
     assert chk.calls - n >= planner.last_info["solve_checks"]  # the rest: si.checkMotion of the paths
+
+
+def test_a_refined_grid_keeps_the_checkers_answers_at_its_centres():
+    """Refining by 3 puts every evaluated centre on a centre of the finer grid: those cells are known
+    there without a call; a cell blocked by a rejected motion (its centre valid) is not carried over."""
+    calls = []
+
+    def valid(x, y, a):
+        calls.append((x, y))
+        return not (3.0 <= x <= 5.0 and 3.0 <= y <= 5.0)
+
+    grid = LazyValidityGrid(valid, (0, 0, 10, 10), resolution=1.0)
+    grid.ensure(2, 2, 4, 4)
+    grid.mark_blocked(7.5, 7.5)
+    fine = grid.refined(3)
+    assert fine.resolution == pytest.approx(1 / 3) and (fine.nx, fine.ny) == (30, 30) and fine.checks == 0
+    kx, ky = np.nonzero(fine.known.T)
+    assert len(kx) == 16 and set(zip(kx % 3, ky % 3)) == {(1, 1)}  # the centre sub-cells of the 4 x 4 block
+    for ix, iy in zip(kx, ky):
+        x, y = fine.from_units(ix + 0.5, iy + 0.5)
+        assert fine.blocked[iy, ix] == (not valid(float(x), float(y), 0.0))
+    assert not fine.known[22, 22]  # the marked cell's centre sub-cell
+    n = len(calls)
+    fine.ensure(7, 7, 1, 1)  # the centre of coarse cell (2, 2): known already
+    assert len(calls) == n and fine.checks == 0
+    with pytest.raises(ValueError, match="odd"):
+        grid.refined(2)
 
 
 def test_the_outline_walk_evaluates_a_band_along_the_obstacle_not_its_inside():
@@ -579,9 +610,10 @@ def test_a_bundled_world_through_a_counting_python_checker_evaluates_under_5_per
     ss.setPlanner(planner)
     ss.setup()
     grid = planner.cell_source()
-    # the default grid: 250 cells a side (50 m / 250 = 0.2 m, coarser than OMPL's 2.5 cm validity step)
-    assert isinstance(grid, LazyValidityGrid) and grid.nx * grid.ny == 250 * 250
+    # the default first grid: 64 cells a side (50 m / 64 = 0.78 m), refined by 3 only where it fails
+    assert isinstance(grid, LazyValidityGrid) and grid.nx * grid.ny == 64 * 64
     assert ss.solve(60.0).getStatus() == S.EXACT_SOLUTION
-    assert planner.last_info["known_fraction"] <= 0.05  # setup's grayness samples included
-    assert planner.last_info["solve_checks"] <= 0.05 * grid.nx * grid.ny
+    # the map's checks (setup's grayness samples included) against a 250 x 250 grid (0.2 m cells, the
+    # former default): a coarse read of the corridor, not a read of the map
+    assert planner.last_info["grid_checks"] <= 0.05 * 250 * 250
     assert calls[0] >= grid.checks  # the map's checks are calls of the user's function (the rest: checkMotion)

@@ -108,7 +108,7 @@ def test_a_gap_the_conservative_grid_closes_is_not_infeasible():
     ss.setPlanner(planner)
     st = ss.solve(20.0)
     assert st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION, st.asString()
-    assert planner.last_info.get("halvings", 0) >= 1
+    assert planner.last_info.get("refinements", 0) >= 1
     path = ss.getSolutionPath()
     states = [path.getState(i) for i in range(path.getStateCount())]
     assert all(si.checkMotion(a, b) for a, b in zip(states, states[1:]))

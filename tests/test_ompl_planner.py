@@ -134,7 +134,7 @@ def test_timeout_when_the_condition_fires_before_any_path(small):
 
 
 def test_a_path_checkMotion_rejects_is_never_returned_as_such(small):
-    """The straight 'search' proposes a diagonal through the L polygon: the planner refines (halves the
+    """The straight 'search' proposes a diagonal through the L polygon: the planner refines (a finer
     resolution, blocks the cells of invalid states) until the time is up and returns a *valid* prefix
     ending nearest to the goal, with its true goal distance as the difference."""
     ss, planner = _setup(small, straight_line(certain=False))

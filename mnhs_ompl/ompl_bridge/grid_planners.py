@@ -17,10 +17,12 @@ What a solve does (the OMPL contract of issue 12):
   (every 256 checker calls), the verification of a proposed path (one ``checkMotion`` per segment).
   ``solve(1.0)`` (a float, as in OMPL's demos) and ``solve(ptc)`` both work.
 - *Map.* ``world=``: the world's rasterised C-space grid (built in ``setup()``); ``grid=``: that grid;
-  otherwise a ``LazyValidityGrid`` read from ``si``'s own checker at resolution ``resolution`` (default:
-  the larger of OMPL's validity step and the longest side / ``max_cells``). Coarse-cell grayness is
-  sampled in ``setup()``; the unit cells along each proposed path are evaluated under the time limit
-  and the search repeated until the path lies on known cells (``lazygrid``). Only the corridor is read.
+  otherwise a ``LazyValidityGrid`` read from ``si``'s own checker, starting coarse at resolution
+  ``resolution`` (default: the larger of OMPL's validity step and the longest side / ``max_cells``, 64:
+  a first grid of a few thousand cells, the number of checks a sampling planner's first solution
+  takes). Coarse-cell grayness is sampled in ``setup()``; the unit cells along each proposed path are
+  evaluated under the time limit and the search repeated until the path lies on known cells
+  (``lazygrid``). Only the corridor is read.
 - *Statuses* (``verify``): EXACT only when every segment passes ``si.checkMotion`` and the last state
   satisfies the goal (the path is cut at the first state inside a goal threshold); APPROXIMATE: a valid
   prefix ending at its state nearest to the goal, difference = its ``distanceGoal``; TIMEOUT when no valid
@@ -29,8 +31,11 @@ What a solve does (the OMPL contract of issue 12):
 - *Adaptive resolution.* A motion that ``checkMotion`` rejects on a path of known-free cells blocks the
   cell of the invalid state (a thin obstacle, or a corner clipped between cell centres; the path's bends
   are probed first, and every rejected motion of a path is learned in one round) and the search runs
-  again; when the search exhausts the grid (or a world grid's path cannot be repaired), the resolution
-  is halved and the search goes on.
+  again; when the search exhausts a lazy grid, or ``LEVEL_ROUNDS`` searches on it found no valid path
+  (its cells are too coarse for the obstacles met), it is refined by 3 (``LazyValidityGrid.refined``:
+  every centre the checker answered is a centre of the finer grid, so no answer is asked twice) and
+  the search goes on; a world grid whose path cannot be repaired is replaced by a lazy grid at half
+  its resolution.
 - *Anytime.* Knowledge of the map and the best paths survive between ``solve`` calls; ``clear()`` drops
   both (so every Benchmark run does the same work).
 
@@ -178,7 +183,7 @@ class GridPlanner(ob.Planner):
     """An OMPL planner that runs a grid search function (see the module docstring for the contract)."""
 
     def __init__(self, si: ob.SpaceInformation, search: SearchFn | None = None, *, name: str = "GridPlanner",
-                 world: Any = None, grid: Any = None, resolution: float | None = None, max_cells: int = 250,
+                 world: Any = None, grid: Any = None, resolution: float | None = None, max_cells: int = 64,
                  samples: int = DEFAULT_SAMPLES, max_goal_samples: int = 8, snap_cells: int = 3,
                  chunk: int = 50):
         check_planar(si.getStateSpace(), name)
@@ -196,8 +201,10 @@ class GridPlanner(ob.Planner):
         self.max_goal_samples = max_goal_samples
         self.snap_cells = snap_cells
         self.chunk = int(chunk)
-        #: obstacles met along a proposed path are outlined this far (cells) around the hits
-        self.trace_radius = 4 * int(chunk)
+        #: obstacles met along a proposed path are outlined this far (cells) around the hits: far enough
+        #: that the next search goes round the obstacle, not so far that a wall network (a maze) is read
+        #: whole (at 200 cells, the old 4 chunks, the outline walk read most of every maze grid)
+        self.trace_radius = 24
         #: what the planner does (OMPL's PlannerSpecs are not reachable from Python, see SPECS)
         self.specs = dict(SPECS)
         self._grid: Any = None
@@ -213,7 +220,7 @@ class GridPlanner(ob.Planner):
         self._best: list[Pose3] | None = None  # the exact path found so far (kept until clear())
         self._approx: list[Pose3] | None = None  # the valid prefix nearest to the goal so far
         self._approx_d = math.inf
-        self._grid_checks = 0  # checker calls of grids dropped by halving
+        self._grid_checks = 0  # checker calls of grids replaced by finer ones
         self._verifier: PathVerifier | None = None  # made at the first solve (the checker is set by then)
         #: the grid the last search ran on (for a lazy grid: the snapshot the components engine labelled)
         self.last_map: Any = None
@@ -372,7 +379,7 @@ class GridPlanner(ob.Planner):
 
                         if all(proved_disconnected(self.world, s, g) for s, g in pairs):
                             return _S.INFEASIBLE, f"proved: no path exists ({e})"
-                    if not self._halve(grid):
+                    if not self._refine(grid):
                         why = f"{e}; no finer grid fits in {MAX_GRID_CELLS} cells"
                         break
                     continue
@@ -411,17 +418,33 @@ class GridPlanner(ob.Planner):
         elif g is not None:
             self.last_info.update(resolution=getattr(g, "resolution", None))
 
-    def _halve(self, grid: Any) -> bool:
-        """Replace the grid by a lazy one at half its resolution; False when it would be too large."""
-        r = float(grid.resolution) / 2.0
+    #: a lazy grid is refined by this (odd) factor: its evaluated centres are centres of the finer grid
+    REFINE = 3
+    #: searches on one lazy grid before it is refined: a grid much coarser than the obstacles' features
+    #: keeps proposing paths that checkMotion rejects, each round learning a cell or two
+    LEVEL_ROUNDS = 16
+
+    def _finer(self, grid: Any) -> float | None:
+        """The resolution the grid is refined to, None when that grid would be too large."""
+        r = float(grid.resolution) / (self.REFINE if isinstance(grid, LazyValidityGrid) else 2.0)
         x0, y0, x1, y1 = planar_bounds(self._si.getStateSpace())
-        if math.ceil((x1 - x0) / r) * math.ceil((y1 - y0) / r) > MAX_GRID_CELLS:
+        if math.ceil((x1 - x0) / r - 1e-9) * math.ceil((y1 - y0) / r - 1e-9) > MAX_GRID_CELLS:
+            return None
+        return r
+
+    def _refine(self, grid: Any) -> bool:
+        """Replace the grid by a finer lazy one (a lazy grid's answers carried over, ``refined``; a
+        world's grid by a lazy grid from the checker at half its resolution); False when too large."""
+        r = self._finer(grid)
+        if r is None:
             return False
         if isinstance(grid, LazyValidityGrid):
             self._grid_checks += grid.checks
             grid.stop = None
-        self._grid = LazyValidityGrid.from_space_information(self._si, resolution=r, samples=self.samples)
-        self.last_info["halvings"] = self.last_info.get("halvings", 0) + 1
+            self._grid = grid.refined(self.REFINE)
+        else:
+            self._grid = LazyValidityGrid.from_space_information(self._si, resolution=r, samples=self.samples)
+        self.last_info["refinements"] = self.last_info.get("refinements", 0) + 1
         return True
 
     def _attempt(self, grid: Any, pairs: list[tuple[Pose3, Pose3]], goal: Any,
@@ -440,9 +463,13 @@ class GridPlanner(ob.Planner):
     def _plan_pair(self, grid: Any, s: Pose3, g: Pose3, goal: Any, stop: Callable[[], bool]) -> list[Pose3]:
         lazy = isinstance(grid, LazyValidityGrid)
         V = self._verifier
+        rounds = 0
         while True:
             if stop():
                 raise SearchStopped("stopped")
+            rounds += 1
+            if lazy and rounds > self.LEVEL_ROUNDS and self._finer(grid) is not None:
+                raise _Exhausted(f"{self.LEVEL_ROUNDS} searches on a grid of {grid.resolution:g} found no valid path")
             s_uv, s_snap = self._snap(grid, s)
             g_uv, g_snap = self._snap(grid, g)
             self.last_info["searches"] += 1
@@ -519,20 +546,14 @@ class GridPlanner(ob.Planner):
 
     @staticmethod
     def _block_before(grid: LazyValidityGrid, a: Pose3, bad: Pose3) -> bool:
-        """The invalid state lies in a cell already blocked (the segment clips its corner): block the
-        last free cell the segment crosses before it instead; when the segment crosses only blocked
-        cells (an any-angle path runs along the edge of blocked cells, which the grid allows), block
-        the free cells whose closed square holds the invalid state, so that the next path keeps off
-        that edge. False when there is none."""
+        """The invalid state lies in a cell already blocked. On the border of that cell (an any-angle
+        path runs along the edge of blocked cells or through their corner, which the grid allows):
+        block the free cells whose closed square holds it, so that the next path keeps off that edge;
+        inside it (the segment clips the obstacle between centres): block the last free cell the
+        segment crosses before it. False when there is none."""
         from mnhs_ompl.ompl_bridge.lazygrid import cells_along
 
         uv = np.array([grid.to_units(a[0], a[1]), grid.to_units(bad[0], bad[1])], dtype=float)
-        ix, iy = cells_along(uv, 0)
-        order = np.argsort((ix + 0.5 - uv[1, 0]) ** 2 + (iy + 0.5 - uv[1, 1]) ** 2)
-        for k in order:
-            x, y = grid.from_units(ix[k] + 0.5, iy[k] + 0.5)
-            if 0 <= ix[k] < grid.nx and 0 <= iy[k] < grid.ny and grid.mark_blocked(float(x), float(y)):
-                return True
         u, v = uv[1]
         eps = 1e-6
         touching = {(i, j) for i in (math.floor(u - eps), math.floor(u + eps))
@@ -542,7 +563,15 @@ class GridPlanner(ob.Planner):
             if 0 <= i < grid.nx and 0 <= j < grid.ny:
                 x, y = grid.from_units(i + 0.5, j + 0.5)
                 marked = grid.mark_blocked(float(x), float(y)) or marked
-        return marked
+        if marked:
+            return True
+        ix, iy = cells_along(uv, 0)
+        order = np.argsort((ix + 0.5 - uv[1, 0]) ** 2 + (iy + 0.5 - uv[1, 1]) ** 2)
+        for k in order:
+            x, y = grid.from_units(ix[k] + 0.5, iy[k] + 0.5)
+            if 0 <= ix[k] < grid.nx and 0 <= iy[k] < grid.ny and grid.mark_blocked(float(x), float(y)):
+                return True
+        return False
 
     def _offer(self, prefix: list[Pose3], goal: Any) -> None:
         """Keep the valid prefix whose end is nearest to the goal (refined densely only at the end)."""

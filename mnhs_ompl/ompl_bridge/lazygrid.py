@@ -84,6 +84,8 @@ class LazyValidityGrid(CSpaceGrid):
         self.poll = int(poll)
         self._blocked = np.zeros((self._ny, self._nx), dtype=bool)
         self._known = np.zeros((self._ny, self._nx), dtype=bool)
+        #: cells blocked by ``mark_blocked`` without the checker saying their centre is invalid
+        self._marks = np.zeros((self._ny, self._nx), dtype=bool)
         self._sat = np.zeros((self._ny + 1, self._nx + 1), dtype=np.int64)
         self._dirty = self._ny  # first row of ``blocked`` whose summed-area rows are stale
         # the same for ``known``; int32 (at most 2048^2 cells): only this module reads it, half the traffic
@@ -274,6 +276,7 @@ class LazyValidityGrid(CSpaceGrid):
         ix, iy = c
         if self._known[iy, ix] and self._blocked[iy, ix]:
             return False
+        self._marks[iy, ix] = True
         self._known[iy, ix] = True
         self._blocked[iy, ix] = True
         self._dirty = min(self._dirty, iy)
@@ -285,11 +288,30 @@ class LazyValidityGrid(CSpaceGrid):
         """An independent grid with the same knowledge (and the same checker)."""
         new = object.__new__(LazyValidityGrid)
         new.__dict__.update(self.__dict__)
-        for name in ("_blocked", "_known", "_sat", "_ksat"):
+        for name in ("_blocked", "_known", "_marks", "_sat", "_ksat"):
             setattr(new, name, getattr(self, name).copy())
         new._p = dict(self._p)
         new.stop = None
         return new
+
+    def refined(self, factor: int = 3) -> LazyValidityGrid:
+        """A grid over the same bounds with cells ``factor`` (odd) times smaller that keeps what the
+        checker said: with an odd factor the centre of cell (i, j) is the centre of the fine cell
+        (f*i + f//2, f*j + f//2), so every centre evaluated here is known there without a call (cells
+        blocked by ``mark_blocked`` are not: their centre is valid, the invalid state somewhere else in
+        the cell, and the fine cell holding it is learned again if a path goes there)."""
+        if factor < 3 or factor % 2 == 0:
+            raise ValueError(f"factor must be odd and >= 3, got {factor}")
+        fine = LazyValidityGrid(self._valid, self._bounds, resolution=self.resolution / factor,
+                                samples=self.samples, yaws=self.yaws, tile=self.tile, poll=self.poll)
+        iy, ix = np.nonzero(self._known & ~self._marks)
+        fx, fy = factor * ix + factor // 2, factor * iy + factor // 2
+        keep = (fx < fine.nx) & (fy < fine.ny)
+        fx, fy, b = fx[keep], fy[keep], self._blocked[iy[keep], ix[keep]]
+        fine._known[fy, fx] = True
+        fine._blocked[fy, fx] = b
+        fine._kdirty = fine._dirty = 0
+        return fine
 
     def snapshot(self) -> CSpaceGrid:
         """A plain ``CSpaceGrid`` of the current knowledge (unknown cells free), for engines that label
