@@ -6,8 +6,10 @@ in a plain counting function (``make_problem(world)``'s space, motion resolution
 user problems of ``tests/ompl_helpers.py`` (20-40 m rooms, plain-Python box checker).
 
 - HMNHS: ``ss.setup()`` (its map samples, outside the clock, as ``SimpleSetup.solve`` does), then one
-  ``ss.solve(B)``: it returns at its first exact path. Reported: solve time, checker calls of the solve
-  (map cells and ``checkMotion`` together), unit cells evaluated / cells of the grid.
+  ``ss.solve(B)``: it returns at its first exact path. Reported: solve time (wall and process CPU),
+  checker calls of the solve (map cells and ``checkMotion`` together), the map's share of them (also as
+  a fraction of the cells of the grid it used to be read on: OMPL's validity step, at most 250 a side),
+  unit cells evaluated / cells of the grid the solve ended on.
 - RRT* and BIT*: time to the first exact solution, measured: one solve of at most B whose termination
   condition polls the planner's ``bestCost()`` and stops as soon as it is finite (the first solution),
   and the checker calls until then. PRM has no such accessor in the bindings (nor a first-solution
@@ -22,7 +24,8 @@ user problems of ``tests/ompl_helpers.py`` (20-40 m rooms, plain-Python box chec
 Ratios HMNHS / planner are printed per problem (time and calls), measured side by side in one run; with
 ``--runs N`` every entry is the median of N runs.
 
-Run: ``python benchmarks/ompl_user_checker.py [--quick] [--budget B] [--runs N] [--problems a,b]``.
+Run: ``python benchmarks/ompl_user_checker.py [--quick] [--budget B] [--runs N] [--problems a,b]
+[--gen-seed S]`` (``--gen-seed``: other random boxes and mazes for the ``gen-*`` problems).
 """
 from __future__ import annotations
 
@@ -55,8 +58,8 @@ class Counting:
         return self.fn(state)
 
 
-def problems(names: list[str] | None):
-    """name -> () -> (SimpleSetup, Counting): a fresh problem each call."""
+def problems(names: list[str] | None, gen_seed: int = 0):
+    """name -> () -> (SimpleSetup, Counting): a fresh problem each call (``gen_seed``: see ``generated``)."""
     import ompl_helpers as H
 
     from mnhs_ompl.collision import FclChecker
@@ -83,7 +86,7 @@ def problems(names: list[str] | None):
             ss, _ = H.user_setup(b, chk, s, g)
             return ss, chk
         out[name] = make
-    for name, (b, boxes, s, g) in generated().items():
+    for name, (b, boxes, s, g) in generated(gen_seed).items():
         def make(b=b, boxes=boxes, s=s, g=g):
             chk = Counting(H.PyBoxChecker(boxes, 0.3, b))
             ss, _ = H.user_setup(b, chk, s, g)
@@ -139,10 +142,12 @@ def _maze(seed: int, cells: int, size: float = 48.0, wall: float = 0.3) -> tuple
     return (0.0, 0.0, size, size), boxes, (c / 2, c / 2), (size - c / 2, size - c / 2)
 
 
-def generated() -> dict:
-    """The ``gen-*`` problems (see the module docstring): bounds, boxes, start, goal."""
-    return {"gen-boxes40": _random_boxes(1, 40), "gen-boxes80": _random_boxes(2, 80), "gen-slalom": _slalom(),
-            "gen-maze8": _maze(3, 8), "gen-maze12": _maze(4, 12)}
+def generated(seed: int = 0) -> dict:
+    """The ``gen-*`` problems (see the module docstring): bounds, boxes, start, goal. ``seed`` != 0 draws
+    other boxes and mazes (seeds 10 * seed + 1..4), for a check on problems nobody tuned on."""
+    k = 10 * seed
+    return {"gen-boxes40": _random_boxes(k + 1, 40), "gen-boxes80": _random_boxes(k + 2, 80),
+            "gen-slalom": _slalom(), "gen-maze8": _maze(k + 3, 8), "gen-maze12": _maze(k + 4, 12)}
 
 
 def run_hmnhs(make, budget: float) -> dict:
@@ -157,14 +162,28 @@ def run_hmnhs(make, budget: float) -> dict:
     ss.setup()
     setup_s = time.perf_counter() - t
     setup_calls = chk.calls
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     st = ss.solve(budget)
-    dt = time.perf_counter() - t
+    dt, dc = time.perf_counter() - t, time.process_time() - c
     exact = st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION
     info = p.last_info
-    return {"ok": exact, "time": dt if exact else float("inf"), "calls": chk.calls - setup_calls,
+    return {"ok": exact, "time": dt if exact else float("inf"), "cpu": dc if exact else float("inf"),
+            "calls": chk.calls - setup_calls, "map_calls": info.get("solve_checks", 0),
+            "ref_cells": _old_default_cells(ss.getSpaceInformation()),
             "setup_s": setup_s, "setup_calls": setup_calls, "known": info.get("known_fraction", float("nan")),
             "cells": info.get("cells", 0), "length": info.get("length", float("nan"))}
+
+
+def _old_default_cells(si) -> int:
+    """Cells of the grid the lazy map used to start on (and stay on): OMPL's validity step, at most 250
+    a side; the reference for "cells read" (a coarse grid's cell stands for several of these)."""
+    import math
+
+    from mnhs_ompl.ompl_bridge.spaces import planar_bounds, validity_step
+
+    x0, y0, x1, y1 = planar_bounds(si.getStateSpace())
+    r = max(validity_step(si), max(x1 - x0, y1 - y0) / 250)
+    return math.ceil((x1 - x0) / r - 1e-9) * math.ceil((y1 - y0) / r - 1e-9)
 
 
 def run_sampler(make, name: str, budget: float) -> dict:
@@ -219,24 +238,28 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=1, help="runs per (problem, planner); medians printed")
     ap.add_argument("--problems", default="", help="comma-separated subset (default: all)")
     ap.add_argument("--quick", action="store_true", help="budget 1 s, RRT* only")
+    ap.add_argument("--gen-seed", type=int, default=0, help="other gen-* problems (0: the documented ones)")
     a = ap.parse_args()
     import ompl.util as ou
 
     ou.setLogLevel(ou.LOG_NONE)
     planners = ("RRTstar",) if a.quick else PLANNERS
     budget = 1.0 if a.quick else a.budget
-    probs = problems([x for x in a.problems.split(",") if x] or None)
+    probs = problems([x for x in a.problems.split(",") if x] or None, a.gen_seed)
     print(f"# HMNHS vs {', '.join(planners)} through a Python checker; budget {budget:g} s, {a.runs} run(s); "
           f"{C.load_note()}")
-    print("| problem | HMNHS time | HMNHS calls | cells evaluated | "
+    print("| problem | HMNHS time | HMNHS CPU | HMNHS calls | map calls (% of old grid) | cells evaluated | "
           + " | ".join(f"{p} first | {p} calls | time ratio | calls ratio" for p in planners) + " |")
-    print("|---|---|---|---|" + "---|---|---|---|" * len(planners))
+    print("|---|---|---|---|---|---|" + "---|---|---|---|" * len(planners))
     for name, make in probs.items():
         hm = [run_hmnhs(make, budget) for _ in range(a.runs)]
         h_t = C.median(r["time"] for r in hm)
         h_c = C.median(r["calls"] for r in hm)
         known = C.median(r["known"] for r in hm)
-        row = [name, fmt_t(h_t, budget) if h_t != float("inf") else f"> {budget:g} s", f"{h_c:.0f}",
+        h_cpu = C.median(r["cpu"] for r in hm)
+        m_c = C.median(r["map_calls"] for r in hm)
+        row = [name, fmt_t(h_t, budget), fmt_t(h_cpu, budget), f"{h_c:.0f}",
+               f"{m_c:.0f} ({100 * m_c / hm[0]['ref_cells']:.2f} % of {hm[0]['ref_cells']})",
                f"{100 * known:.2f} % of {hm[0]['cells']}"]
         for p in planners:
             rs = [run_sampler(make, p, budget) for _ in range(a.runs)]
@@ -248,7 +271,10 @@ def main() -> None:
                     f"{ratio_t:.2f}", f"{ratio_c:.2f}"]
         print("| " + " | ".join(row) + " |", flush=True)
     print("time ratio = HMNHS solve time / the planner's first-solution time (PRM: a ladder upper bound, see "
-          "the docstring); < 1: HMNHS is faster. HMNHS setup (map samples, outside the clock) not included.")
+          "the docstring); < 1: HMNHS is faster (wall clock, as OMPL's limits are). HMNHS setup (map samples, "
+          "outside the clock) not included. map calls: the lazy map's checker calls in the solve (the rest of "
+          "HMNHS calls: si.checkMotion and probes of its paths); old grid: OMPL's validity step, at most 250 "
+          "cells a side, the grid the map used to be read on; cells evaluated: of the grid the solve ended on.")
 
 
 if __name__ == "__main__":

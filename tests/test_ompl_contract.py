@@ -162,14 +162,14 @@ def test_a_door_finer_than_the_default_grid_is_found_not_declared_infeasible(che
 
 
 def test_a_door_between_the_default_grid_cell_centres_is_found_by_refining_the_resolution():
-    """The C-space door (0.10 m) lies between two cell centres of the default grid, a twelfth of a cell
-    from a centre of the grid refined to a third of that resolution: the default grid cannot see it, the
-    refined one must."""
+    """The C-space door (0.10 m) lies between two cell centres of the default grid, on a centre of the
+    grid refined to a third of that resolution: the default grid cannot see it, the refined one must."""
     probe, _, _, _ = _hmnhs(DOOR, DOOR_BOXES, (2, 2), (18, 18))
     probe_planner = probe.getPlanner()
     probe.setup()
     r0 = probe_planner.cell_source().resolution  # the default resolution of this space and checker
-    y = DOOR[1] + 35.75 * r0  # a quarter cell from the default grid's centres, r0 / 12 from the refined one's
+    # on a centre of the grid refined by 3, a third of a cell from the default grid's centres
+    y = DOOR[1] + (math.floor(10.0 / r0) + 5.0 / 6.0) * r0
     half = 0.25 + 0.05  # robot radius + half the C-space door
     boxes = [(9.8, 0.0, 10.2, y - half), (9.8, y + half, 10.2, 20.0)]
     ss, planner, _, state = _hmnhs(DOOR, boxes, (2, 2), (18, 18))
@@ -513,7 +513,8 @@ def test_planner_data_holds_the_final_leaf_graph():
 
 
 def test_planner_data_holds_the_component_graph_of_the_last_search():
-    ss, planner, _, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19))  # the default (components) engine
+    # the default (components) engine; chunks of 8 cells, so that the 32 x 32 first grid has 16 of them
+    ss, planner, _, _ = _hmnhs(ROOM, ROOM_BOXES, (1, 1), (19, 19), params=HMNHSParams(chunk=8))
     assert ss.solve(2.0).getStatus() == S.EXACT_SOLUTION
     pd = planner.planner_data()
     cm = ComponentMap(planner.last_map, planner.params.chunk)  # the snapshot the last search labelled
@@ -610,8 +611,8 @@ def test_a_bundled_world_through_a_counting_python_checker_evaluates_under_5_per
     ss.setPlanner(planner)
     ss.setup()
     grid = planner.cell_source()
-    # the default first grid: 64 cells a side (50 m / 64 = 0.78 m), refined by 3 only where it fails
-    assert isinstance(grid, LazyValidityGrid) and grid.nx * grid.ny == 64 * 64
+    # the default first grid: 32 cells a side (50 m / 32 = 1.56 m), refined by 3 only where it fails
+    assert isinstance(grid, LazyValidityGrid) and grid.nx * grid.ny == 32 * 32
     assert ss.solve(60.0).getStatus() == S.EXACT_SOLUTION
     # the map's checks (setup's grayness samples included) against a 250 x 250 grid (0.2 m cells, the
     # former default): a coarse read of the corridor, not a read of the map

@@ -18,7 +18,7 @@ What a solve does (the OMPL contract of issue 12):
   ``solve(1.0)`` (a float, as in OMPL's demos) and ``solve(ptc)`` both work.
 - *Map.* ``world=``: the world's rasterised C-space grid (built in ``setup()``); ``grid=``: that grid;
   otherwise a ``LazyValidityGrid`` read from ``si``'s own checker, starting coarse at resolution
-  ``resolution`` (default: the larger of OMPL's validity step and the longest side / ``max_cells``, 64:
+  ``resolution`` (default: the larger of OMPL's validity step and the longest side / ``max_cells``, 32:
   a first grid of a few thousand cells, the number of checks a sampling planner's first solution
   takes). Coarse-cell grayness is sampled in ``setup()``; the unit cells along each proposed path are
   evaluated under the time limit and the search repeated until the path lies on known cells
@@ -117,6 +117,10 @@ def _warm_up_lazy() -> None:
                 break
             if g.ensure_corridor(path_uv_of(res), margin=0, trace_radius=20) == (0, 0):
                 break
+    # a short query round the wall's end: on a snapshot (keep_map off) the components engine answers it
+    # with the grid A* (astar_kernel), which the long query and hierarchy.warm_up (keep_map on) never
+    # run; on the coarse first grids most queries are short
+    hmnhs(g.snapshot(), (28.5, 56.5), (35.5, 56.5), HMNHSParams(chunk=10, alpha=2, beta=3, keep_map=False))
     _warm["lazy"] = True
 
 
@@ -183,7 +187,7 @@ class GridPlanner(ob.Planner):
     """An OMPL planner that runs a grid search function (see the module docstring for the contract)."""
 
     def __init__(self, si: ob.SpaceInformation, search: SearchFn | None = None, *, name: str = "GridPlanner",
-                 world: Any = None, grid: Any = None, resolution: float | None = None, max_cells: int = 64,
+                 world: Any = None, grid: Any = None, resolution: float | None = None, max_cells: int = 32,
                  samples: int = DEFAULT_SAMPLES, max_goal_samples: int = 8, snap_cells: int = 3,
                  chunk: int = 50):
         check_planar(si.getStateSpace(), name)
