@@ -285,10 +285,74 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
         flat = cs.out[:kc].copy()
         ulen = float(cs.g[t_cell])
+        res = _final(grid, flat, ulen, start, goal, traces, first, exp1, exp2, exp_first, t0, g1.t_first, tg, p,
+                     fmax, stop, on_generation)
+        if p.length_bound is None or not res.certain or res.stopped or _guided(start, goal, g1.cost, p):
+            return res
+        better = _second_look(grid, cm, rs, cs, s_cell, t_cell, res.length / p.length_bound,
+                              max(SECOND_MIN, int(SECOND_CAP * (exp1 + exp2))), stop)
+        if better is None:
+            return res
+        flat2, ulen2, exp3 = better
     finally:
         _give(cm, rs, cs, ncells)
-    return _final(grid, flat, ulen, start, goal, traces, first, exp1, exp2, exp_first, t0, g1.t_first, tg, p, fmax,
-                  stop, on_generation)
+    res2 = _final(grid, flat2, ulen2, start, goal, traces[:1], None, exp1, exp2 + exp3, exp_first, t0, g1.t_first, tg,
+                  p, fmax, stop, None)
+    if not res2.certain or res2.length >= res.length:
+        return res
+    if on_generation is not None:
+        on_generation(res2.generations[-1])
+    return res2
+
+
+#: the bounded second look (``HMNHSParams.length_bound``) gives up after this many times the expansions
+#: of generations 1 and 2 (at least ``SECOND_MIN``): it then keeps the first path, unproven
+SECOND_CAP = 4.0
+SECOND_MIN = 1 << 14
+#: expansions of the second look between two looks at its lower bound (and at stop())
+SECOND_SLICE = 1 << 10
+#: the second look is tried only where the bound it must reach is at most this times the octile
+#: distance: paths up to 1.03 x 1.05 = 1.08 x it (nearly straight queries: the weighted local A*'s
+#: staircase around city blocks, fresh-202 city1408 1.061 -> 0.956). There the shell of cells it closes
+#: is thin (tune maps: +4-15 % CPU in all); at 1.1 it cost +20-45 % (rooms, city), the octile bound
+#: being weak wherever the path bends
+SECOND_SPAN = 1.03
+
+
+def _second_look(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSpace, s_cell: int, t_cell: int,
+                 target: float, cap: int, stop: Callable[[], bool] | None):
+    """A bounded-suboptimality check of the final path (its length / ``length_bound`` is ``target``).
+
+    An unweighted A* over the whole grid (octile estimate: consistent, so the least key of its open list
+    never falls and never exceeds the 8-connected optimum) runs until that bound reaches ``target``
+    (the path is proven within ``length_bound`` x the optimum: None) or it pops the goal first (the
+    optimum itself: (flat cells, cost, expansions)). Where the path is within the bound of the octile
+    distance it is proven before the first expansion. It closes every cell whose key lies between the
+    octile distance and ``target``: a thin shell around the straight line while ``target`` is at most
+    ``SECOND_SPAN`` x the octile distance; beyond, nearly what A* closes, so it is not tried (None).
+    None too after ``cap`` expansions (unproven) or when stop() says stop (asked every
+    ``SECOND_SLICE`` expansions).
+    """
+    nx = grid.nx
+    sx, sy, gx, gy = s_cell % nx, s_cell // nx, t_cell % nx, t_cell // nx
+    ax, ay = abs(sx - gx), abs(sy - gy)
+    octile = max(ax, ay) + (math.sqrt(2.0) - 1.0) * min(ax, ay)
+    if octile >= target or target > SECOND_SPAN * octile:
+        return None
+    stamp = cs.next_stamp()
+    cs.ctr[:] = 0
+    while True:
+        if stop is not None and stop():
+            return None
+        code = K.corridor_astar(grid.blocked, cm.label, rs.unmarked, 0, s_cell, t_cell, 1.0, 0, 1.0, _NO_BOX, _NO_F, -1,
+                                0.0, 0.0, _NO_I64, _NO_I32, _NO_PORTALS, _NO_F, _NO_I32, cs.seen, stamp, cs.closed,
+                                cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, SECOND_SLICE)
+        if code == K.FOUND:
+            kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
+            return cs.out[:kc].copy(), float(cs.g[t_cell]), int(cs.ctr[0])
+        # key = f - 1e-9 g <= f: the least key bounds every path still open from below
+        if code != K.BUDGET or cs.hkey[0] >= target or cs.ctr[0] >= cap:
+            return None
 
 
 def _straight(start, goal, p: Any, fmax: float, on_generation, t0: float) -> PlanResult:
@@ -381,13 +445,7 @@ def _transfer(cm: ComponentMap, rs: _RouteSpace, g1: _Generation1, p: Any) -> in
 
 def _guidance(cm: ComponentMap, rs: _RouteSpace, tc: int, start, goal, cost: float, p: Any) -> int:
     """The local A*'s estimate (0 octile, 1 route, 2 portals), its tables filled for the marked set."""
-    if p.corridor_heuristic == "auto":
-        # the route winds (a maze, rooms, a large obstacle): let it guide the unit search; it runs
-        # nearly straight (clutter): the octile distance does better, route guidance only bends it
-        straight = math.hypot(goal[0] - start[0], goal[1] - start[1])
-        guided = 1 if cost > p.winding_above * max(straight, 1e-9) else 0
-    else:
-        guided = {"octile": 0, "route": 1, "portals": 2}[p.corridor_heuristic]
+    guided = _guided(start, goal, cost, p)
     if guided == 2:
         _portal_estimate(cm, rs, tc, goal)
     elif guided == 1:
@@ -395,6 +453,16 @@ def _guidance(cm: ComponentMap, rs: _RouteSpace, tc: int, start, goal, cost: flo
                           rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.succ, _dheap(rs, cm),
                           rs.dnode, rs.cpos)
     return guided
+
+
+def _guided(start, goal, cost: float, p: Any) -> int:
+    """Which estimate the local A* takes (0 octile, 1 route, 2 portals) for a route of ``cost``."""
+    if p.corridor_heuristic == "auto":
+        # the route winds (a maze, rooms, a large obstacle): let it guide the unit search; it runs
+        # nearly straight (clutter): the octile distance does better, route guidance only bends it
+        straight = math.hypot(goal[0] - start[0], goal[1] - start[1])
+        return 1 if cost > p.winding_above * max(straight, 1e-9) else 0
+    return {"octile": 0, "route": 1, "portals": 2}[p.corridor_heuristic]
 
 
 def _portal_estimate(cm: ComponentMap, rs: _RouteSpace, tc: int, goal) -> None:

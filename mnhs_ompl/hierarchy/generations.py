@@ -186,6 +186,13 @@ class HMNHSParams:
     #: finds a first collision-free path; a stop after it returns that path (complete, exact), the local
     #: A*'s path replaces it when shorter. None: never (the first path is the local A*'s)
     first_path_after: float | None = 8.0
+    #: components engine: a bounded second look at the final path of an octile-guided local A*
+    #: (``corridor._second_look``): an unweighted A* whose lower bound either proves the path within
+    #: this factor of the 8-connected optimum or, failing that, finds the optimum, whose any-angle path
+    #: replaces it when shorter. Free where the path is within the factor of the octile distance; tried
+    #: only for paths up to ``corridor.SECOND_SPAN`` x further (nearly straight queries, where the octile
+    #: bound is tight), within an expansion cap. None: never
+    length_bound: float | None = 1.05
 
     def __post_init__(self) -> None:
         for name, low in _MINIMA.items():
@@ -201,6 +208,8 @@ class HMNHSParams:
         if not (self.corridor_weight >= 1.0 and self.route_weight >= 1.0):
             raise ValueError(f"corridor_weight and route_weight must be >= 1, got {self.corridor_weight}, "
                              f"{self.route_weight}")
+        if self.length_bound is not None and not self.length_bound >= 1.0:
+            raise ValueError(f"length_bound must be >= 1 or None, got {self.length_bound}")
         if self.certainty is not None and not 0.0 < self.certainty <= 1.0:
             raise ValueError(f"certainty must be in (0, 1], got {self.certainty}")
 
@@ -240,7 +249,7 @@ class HMNHSParams:
                                 ("direct_check", "direct"), ("route_guide", "guide"),
                                 ("tighten_max_vertices", "tighten"), ("tighten_passes", "tpass"), ("flat_below", "flat"),
                                 ("winding_above", "winding"), ("goal_neuron", "goal"), ("first_path_after", "first"),
-                                ("route_fitness", "rf")):
+                                ("route_fitness", "rf"), ("length_bound", "bound")):
                 if getattr(self, name) != getattr(d, name):
                     t += f",{short}={getattr(self, name)}"
         if self.fitness != "log":
