@@ -124,24 +124,24 @@ def test_an_enclosed_goal_is_proved_infeasible_by_the_certain_cells():
     assert not proved_disconnected(world, (0.5, 0.5), (0.5, 4.5))
 
 
-def test_stopped_inside_the_local_astar_is_approximate_never_exact(monkeypatch):
-    """The OMPL planner goes through the same stop callback: a termination condition that fires inside
-    generation 2 gives the valid beginning of its path as an approximate solution (a stopped search's
-    path used to be taken for a final one: its end pinned to the goal, rejected by checkMotion, a timeout)."""
+def _stopped_in_the_local_astar(monkeypatch, world_name: str, first_answer: bool, chunk: int):
+    """Solve ``world_name`` with a termination condition that fires the second time the local A* asks
+    (after one budget of 16 expansions): (status, path states, the planner, its space information)."""
     import linecache
     import sys
 
     import mnhs_ompl.hierarchy.corridor as corridor
+    from mnhs_ompl.hierarchy import HMNHSParams
 
     monkeypatch.setattr(corridor, "CELL_BUDGET", 16)
-    world = load_world("maze")
+    world = load_world(world_name)
     ss = make_problem(world)
     si = ss.getSpaceInformation()
-    planner = HMNHS(si, world=world, chunk=10)
+    planner = HMNHS(si, world=world, params=HMNHSParams(chunk=chunk, first_answer=first_answer))
     ss.setPlanner(planner)
     asked = {"local": 0}
 
-    def ptc() -> bool:  # fires the second time the local A* asks (after one budget)
+    def ptc() -> bool:
         f = sys._getframe(2)
         if "code != K.BUDGET" in linecache.getline(f.f_code.co_filename, f.f_lineno):
             asked["local"] += 1
@@ -150,9 +150,28 @@ def test_stopped_inside_the_local_astar_is_approximate_never_exact(monkeypatch):
     ss.setup()
     st = planner.solve(ptc)
     assert asked["local"] == 2
-    assert st.getStatus() == ob.PlannerStatus.APPROXIMATE_SOLUTION, st.asString()
-    assert planner.last_result.stopped and not planner.last_result.certain
     path = ss.getProblemDefinition().getSolutionPath()
     states = [path.getState(i) for i in range(path.getStateCount())]
     assert len(states) >= 2 and all(si.checkMotion(a, b) for a, b in zip(states, states[1:]))
+    return st, states, planner, ss
+
+
+def test_stopped_inside_the_local_astar_is_approximate_never_exact(monkeypatch):
+    """The OMPL planner goes through the same stop callback: a termination condition that fires inside
+    generation 2 gives the valid beginning of its path as an approximate solution (a stopped search's
+    path used to be taken for a final one: its end pinned to the goal, rejected by checkMotion, a timeout).
+    Without the anytime first answer, which would be complete."""
+    st, states, planner, ss = _stopped_in_the_local_astar(monkeypatch, "maze", False, 10)
+    assert st.getStatus() == ob.PlannerStatus.APPROXIMATE_SOLUTION, st.asString()
+    assert planner.last_result.stopped and not planner.last_result.certain
     assert not ss.getProblemDefinition().getGoal().isSatisfied(states[-1])
+
+
+def test_stopped_after_the_first_answer_gives_it_as_an_exact_solution(monkeypatch):
+    """The anytime first answer (complete, exact on the grid, before the local A*) is checked with
+    checkMotion past the stop like a stopped search's beginning; passing whole, it is an exact solution
+    (single at chunk 50: a path of a few dozen vertices, within the segments checked past a stop)."""
+    st, states, planner, ss = _stopped_in_the_local_astar(monkeypatch, "single", True, 50)
+    assert st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION, st.asString()
+    assert planner.last_result.stopped and planner.last_result.certain
+    assert ss.getProblemDefinition().getGoal().isSatisfied(states[-1])

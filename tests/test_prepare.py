@@ -15,7 +15,7 @@ from test_time_limits import CountingStop, _maze
 
 def _forget() -> None:
     components.clear_cache()
-    for d in (corridor._route_spaces, corridor._cell_spaces, corridor._first_spaces):
+    for d in (corridor._route_spaces, corridor._cell_spaces):
         d.clear()
 
 
@@ -80,7 +80,7 @@ def test_queries_on_a_prepared_grid_build_nothing_of_the_map(monkeypatch):
             _init(self, *a, **kw)
         monkeypatch.setattr(cls, "__init__", spy)
     cs = corridor._cell_spaces[grid.nx * grid.ny]
-    assert cs.faulted.all() and corridor._first_spaces[grid.nx * grid.ny].faulted.all()
+    assert cs.faulted.all()
     for s, g in (((0.5, 0.5), (159.5, 159.5)), ((3.5, 150.5), (150.5, 3.5)), ((20.5, 20.5), (30.5, 22.5))):
         r = hmnhs(grid, s, g, p)
         assert r.certain

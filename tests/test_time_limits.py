@@ -280,8 +280,9 @@ def test_hmnhs_components_local_astar_asks_stop_and_resumes_exactly(monkeypatch)
 
 @pytest.mark.parametrize("fire_at", [2, 5])
 def test_hmnhs_components_stopped_in_the_local_astar_returns_a_valid_prefix(monkeypatch, fire_at):
-    """Out of time inside generation 2: a valid path that stops short of the goal, never a colliding one,
-    and plan_grid calls it approximate."""
+    """Out of time inside generation 2 without a first answer: a valid path that stops short of the goal,
+    never a colliding one, and plan_grid calls it approximate (with the first answer, tests/
+    test_first_answer.py: that one, exact)."""
     import mnhs_ompl.hierarchy.corridor as corridor
     from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
     import mnhs_ompl.planning as planning
@@ -289,8 +290,8 @@ def test_hmnhs_components_stopped_in_the_local_astar_returns_a_valid_prefix(monk
     b = _maze()
     monkeypatch.setattr(corridor, "CELL_BUDGET", 64)
     stop = StopAfterGeneration(1, fire_at)
-    res = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), HMNHSParams(engine="components"), stop=stop,
-                on_generation=stop.on_generation)
+    res = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), HMNHSParams(engine="components", first_answer=False),
+                stop=stop, on_generation=stop.on_generation)
     assert stop.after == fire_at  # no call after the one that said stop
     assert res.stopped and not res.certain and stop.seen == [1, 2]
     assert 0 < res.generations[1].local_expanded <= (fire_at - 1) * 64
@@ -304,7 +305,7 @@ def test_hmnhs_components_stopped_in_the_local_astar_returns_a_valid_prefix(monk
 
     monkeypatch.setattr(planning, "hmnhs", with_hook)
     monkeypatch.setattr(planning, "_deadline", lambda limit: stop2)
-    out = plan_grid(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), "hmnhs", time_limit=5.0)
+    out = plan_grid(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), "hmnhs", time_limit=5.0, first_answer=False)
     assert out.status == "approximate" and len(out.waypoints) >= 2
     pts = np.array([CSpaceGrid(b).to_units(x, y) for x, y, _ in out.waypoints])
     assert polyline_free(b, pts)
@@ -410,7 +411,8 @@ def test_the_local_astars_memory_is_touched_in_slices_under_stop(monkeypatch):
 
 def test_hmnhs_components_out_of_time_in_the_geometry_returns_the_cell_path_unchecked():
     """Stopped during the any-angle steps (each O(path length)): the cell path without its straight runs'
-    interior points, valid by construction, as the verified path (it is: checked here)."""
+    interior points, valid by construction, as the verified path (it is: checked here). (With the first
+    answer, that one when it is shorter: tests/test_first_answer.py.)"""
     from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
 
     b = _maze()
@@ -418,7 +420,8 @@ def test_hmnhs_components_out_of_time_in_the_geometry_returns_the_cell_path_unch
     def stop() -> bool:  # out of time as soon as the geometry asks
         return sys._getframe(2).f_code.co_name in ("_any_angle", "_any_angle_steps")
 
-    res = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), HMNHSParams(engine="components"), stop=stop)
+    res = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), HMNHSParams(engine="components", first_answer=False),
+                stop=stop)
     assert res.certain and not res.stopped and polyline_free(b, res.path_uv)
     assert res.length == pytest.approx(res.raw_length, rel=1e-12)  # the cell path, not shortened
     assert len(res.path_uv) < len(res.raw_uv) / 2  # straight runs merged

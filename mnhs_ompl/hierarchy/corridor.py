@@ -23,11 +23,11 @@ the coarse graph honest:
 - The cell path is pulled taut through its cells (funnel), shortened by line of sight and checked with
   the exact segment test; any-angle paths come out shorter than the 8-connected optimum.
 - *Anytime* (section 3: stopped at any time, the robot moves along "the best path generated so far"):
-  the local A*'s cell path is the first collision-free answer (a stop in the any-angle step returns
-  it). Where that answer would come late, because an octile-guided local A* fills a pocket before an
-  obstacle (it runs past ``first_path_after`` x the route's cost in expansions), it pauses while a
-  greedy search over the same reduced graph set finds a first answer; a stop after it returns that
-  path, complete and exact, and the local A*'s path replaces it when shorter.
+  before the local A*, generation 1's route is refined into unit cells component by component (an A*
+  inside each component from the crossing it enters by to the next crossing, bounded by the
+  component's size: HPA*'s path refinement), pulled taut and checked: a first collision-free answer in
+  time about its length (``first_answer``). A stop after it returns that path, complete and exact; the
+  local A*'s path replaces it when shorter (a stop in the any-angle step leaves the local A*'s cell path).
 
 Resolution complete: the start's and goal's components are joined by a component path exactly when a
 unit path joins the cells, and the local A* over the path's components always reaches the goal.
@@ -51,6 +51,7 @@ from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
 from mnhs_ompl.pathgeom import (SHORTCUT_SAMPLES, TIGHTEN_MIN_GAIN, TIGHTEN_STEPS, drop_straight, polyline_free,
                                 polyline_length, segment_free, tighten)
 from mnhs_ompl.hierarchy import _corridor as K
+from mnhs_ompl.hierarchy import _refine as R
 from mnhs_ompl.search.astar import STOP_EVERY, grid_astar
 from mnhs_ompl.search.vertex_arrays import VertexArrays
 
@@ -136,12 +137,13 @@ class _CellSpace:
             self.faulted[blk] = True
         return True
 
-    def next_stamp(self) -> int:
-        self.stamp += 1
-        if self.stamp >= 2**31 - 1:
+    def next_stamp(self, n: int = 1) -> int:
+        """The first of ``n`` fresh stamps (``stamp`` is the last)."""
+        if self.stamp + n >= 2**31 - 1:
             self.seen[:] = 0
-            self.stamp = 1
-        return self.stamp
+            self.stamp = 0
+        self.stamp += n
+        return self.stamp - n + 1
 
 
 _spaces_lock = threading.Lock()
@@ -172,8 +174,8 @@ def _give(cm: ComponentMap | None, rs: _RouteSpace | None, cs: _CellSpace, ncell
 def prepare_components(grid: CSpaceGrid, p: Any, stop: Callable[[], bool] | None) -> ComponentMap:
     """Everything the queries of ``grid`` share, built before them (``hierarchy.prepare``): the component
     map (cached per grid, ``cells.components``), the generation-1 route space of its crossings, the local
-    A*'s per-cell arrays with every page touched, and the first answer's (grids up to
-    ``FIRST_MAX_CELLS``). Queries then do no O(map) work of their own. ``stop`` is asked between slices
+    A*'s per-cell arrays with every page touched (the first answer's refinement uses them too). Queries
+    then do no O(map) work of their own. ``stop`` is asked between slices
     (``SearchStopped``); what was done is kept and the next call or query goes on from there."""
     cm = component_map(grid, p.chunk, cache=True, stop=stop)
     go = stop if stop is not None else (lambda: False)
@@ -184,17 +186,6 @@ def prepare_components(grid: CSpaceGrid, p: Any, stop: Callable[[], bool] | None
             raise SearchStopped("stopped while touching the local A*'s memory")
     finally:
         _give(cm, rs, cs, ncells)
-    if p.first_path_after is not None and ncells <= FIRST_MAX_CELLS:
-        with _spaces_lock:
-            fs = _first_spaces.pop(ncells, None)
-        fs = fs if fs is not None else _CellSpace(ncells)
-        try:
-            if not fs.fault_in(0, ncells, go):
-                raise SearchStopped("stopped while touching the first answer's memory")
-        finally:
-            with _spaces_lock:
-                _first_spaces.clear()
-                _first_spaces[ncells] = fs
     return cm
 
 
@@ -256,15 +247,20 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         chunks = cm.comp_chunk[rs.touched[:ncorr]]  # chunk ids are row-major: their rows span min..max // mx
         span = (int(chunks.min()) // cm.mx * cm.chunk * nx, min(cm.ny, (int(chunks.max()) // cm.mx + 1) * cm.chunk) * nx)
         if reached or (stop is not None and (stop() or not cs.fault_in(span[0], span[1], stop))):
-            # anytime: the coarse path through the portals is all there is (not verified)
-            return PlanResult(path_uv=g1.route_pts, raw_uv=g1.route_pts, length=tr1.length, raw_length=tr1.length,
-                              certain=False, stopped=not reached, cells=g1.route, generations=traces,
-                              expanded=tr1.expanded, time_s=time.perf_counter() - t0, time_to_first_s=g1.t_first,
-                              cellmap=None, from_generation=1, reached_certainty=reached)
-        # -- generation 2: the local A* over the reduced graph set at unit resolution -------------------
+            return _coarse(g1, traces, t0, reached)
         tg = time.perf_counter()
-        code, first = _local_astar(grid, cm, rs, cs, s_cell, t_cell, tc, start, goal, span, g1.cost, p, stop)
-        exp1, exp2 = tr1.expanded, int(cs.ctr[0])
+        exp1 = tr1.expanded
+        first = None
+        if p.first_answer:  # the anytime first answer: generation 1's route refined to unit cells
+            first = _first_path(grid, cm, rs, cs, g1, s_cell, t_cell, start, goal, stop)
+            if first is None:  # stop() said stop in it
+                return _coarse(g1, traces, t0, False)
+            if stop is not None and stop():
+                return _first_result(traces, first, exp1, 0, t0, g1.t_first, tg, tr1, p, fmax, on_generation, True,
+                                     nx)
+        # -- generation 2: the local A* over the reduced graph set at unit resolution -------------------
+        code = _local_astar(grid, cm, rs, cs, s_cell, t_cell, tc, start, goal, g1.cost, p, stop)
+        exp2 = int(cs.ctr[0])
         exp_first = first[3] if first is not None else 0
         if code == K.EXHAUSTED:  # cannot happen (the route's components are connected); keep the promise anyway
             raise RuntimeError(f"local A* found no path inside a connected corridor ({start} -> {goal})")
@@ -423,6 +419,16 @@ def _route(cm: ComponentMap, rs: _RouteSpace, start, goal, sc: int, tc: int, p: 
     return _Generation1(tr1, route, k, route_pts, cost, grey, now - t0)
 
 
+def _coarse(g1: _Generation1, traces: list, t0: float, reached: bool) -> PlanResult:
+    """Out of time before a unit path (or the ``certainty`` rule reached): generation 1's path through the
+    crossings is all there is (anytime; not verified)."""
+    tr1 = g1.trace
+    return PlanResult(path_uv=g1.route_pts, raw_uv=g1.route_pts, length=tr1.length, raw_length=tr1.length,
+                      certain=False, stopped=not reached, cells=g1.route, generations=traces, expanded=tr1.expanded,
+                      time_s=time.perf_counter() - t0, time_to_first_s=g1.t_first, cellmap=None, from_generation=1,
+                      reached_certainty=reached)
+
+
 def _transfer(cm: ComponentMap, rs: _RouteSpace, g1: _Generation1, p: Any) -> int:
     """Transfer (3.4): beta points spread over the open list; their paths, the route's components (and
     ``corridor_ring`` neighbours) are marked as the reduced graph set. Returns how many were marked."""
@@ -476,34 +482,21 @@ def _portal_estimate(cm: ComponentMap, rs: _RouteSpace, tc: int, goal) -> None:
 
 
 def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSpace, s_cell: int, t_cell: int,
-                 tc: int, start, goal, span: tuple[int, int], cost: float, p: Any, stop: Callable[[], bool] | None):
-    """Generation 2: the local A* over the reduced graph set in budgets under ``stop``, pausing once for
-    the anytime first answer. Returns (the kernel's code, the first answer or None); counters in cs.ctr."""
+                 tc: int, start, goal, cost: float, p: Any, stop: Callable[[], bool] | None) -> int:
+    """Generation 2: the local A* over the reduced graph set in budgets under ``stop``. Returns the
+    kernel's code; counters in cs.ctr."""
     guided = _guidance(cm, rs, tc, start, goal, cost, p)
     stamp = cs.next_stamp()
     cs.ctr[:] = 0
     cbudget = 1 << 62 if stop is None else CELL_BUDGET
-    # the anytime first answer: a local A* still running after ``first_path_after`` x the route's
-    # cost in expansions (it floods a pocket before an obstacle: the route runs nearly straight)
-    # pauses for a greedy search; after FIRST_PROBE expansions already when that is >= half as many
-    probe = -1
-    if p.first_path_after is not None and not guided and grid.nx * grid.ny <= FIRST_MAX_CELLS:
-        probe = int(min(p.first_path_after * cost, max(0.5 * p.first_path_after * cost, FIRST_PROBE)))
-    first = None
     while True:
-        b = cbudget if probe < 0 else max(1, min(cbudget, probe - int(cs.ctr[0])))
         code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
                                 p.corridor_weight, guided, p.route_guide, rs.exit_box, rs.hrest, tc, goal[0],
                                 goal[1], cm.indptr, cm.pid, cm.portals, rs.hp, rs.toward, cs.seen, stamp,
-                                cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, b)
-        if code == K.BUDGET and 0 <= probe <= cs.ctr[0]:
-            probe = -1
-            first = _first_path(grid, cm, rs, s_cell, t_cell, tc, start, goal, span, stop)
-            if first is None:  # stop() said stop in it
-                break
+                                cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, cbudget)
         if code != K.BUDGET or (stop is not None and stop()):
             break
-    return code, first
+    return code
 
 
 def _final(grid: CSpaceGrid, flat: np.ndarray, ulen: float, start, goal, traces: list, first, exp1: int, exp2: int,
@@ -545,62 +538,51 @@ def _final(grid: CSpaceGrid, flat: np.ndarray, ulen: float, start, goal, traces:
                       from_generation=len(traces), first_free_length=first[2] if first is not None else None)
 
 
-#: weight of the portal estimate in the greedy search of the first answer (``_first_path``; 8 vs 2:
-#: 0.8-1.0 vs 1.0-1.7 x the route's cost in expansions, paths 1.03-1.16 x the final one either way)
-FIRST_WEIGHT = 8.0
-#: expansions of the local A* (a few milliseconds) after which the first answer may be due (see ``probe``)
-FIRST_PROBE = 8192
-#: grids of at most this many cells get the first answer (it needs a second set of per-cell arrays)
-FIRST_MAX_CELLS = 1 << 22
-_first_spaces: dict[int, _CellSpace] = {}
+#: weight of the octile estimate in the first answer's search inside each route component
+#: (``_refine.refine_route``; 1: the shortest path to the next crossing inside the component)
+FIRST_WEIGHT = 1.5
+#: a first answer up to this many cells is pulled taut and checked (each O(length) without a stop(): a
+#: few milliseconds at this length); a longer one is the cell path (valid by construction)
+FIRST_TAUT_CELLS = 1 << 14
 
 
-def _first_path(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, s_cell: int, t_cell: int, tc: int, start,
-                goal, span: tuple[int, int], stop: Callable[[], bool] | None):
-    """The anytime first answer (section 3: "the best path generated so far" when stopped): a greedy
-    search over the reduced graph set, the corridor kernel with the portal estimate weighted by
-    ``FIRST_WEIGHT`` (the least distance to a portal leaving the cell's component plus that portal's
-    cost on to the goal), on its own per-cell arrays (the paused local A* keeps its own), pulled taut
-    through its cells and checked with the exact segment test.
+def _first_path(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSpace, g1: _Generation1, s_cell: int,
+                t_cell: int, start, goal, stop: Callable[[], bool] | None):
+    """The anytime first answer (section 3: "the best path generated so far" when stopped): generation
+    1's route refined component by component into unit cells (``_refine.refine_route``, HPA*'s path
+    refinement), valid by construction, in time about its length; pulled taut through its cells and
+    checked with the exact segment test (the cell path itself when that fails or time is short).
+    The local A*'s per-cell arrays ``cs`` are free before it runs: the refinement takes its own stamps.
 
-    (flat cells, path, length, expansions, time ready), or None when ``stop`` said stop first.
+    (flat cells, path, length, expansions, time ready, the cell path's 8-connected length), or None when
+    ``stop`` said stop first.
     """
-    ncells = grid.nx * grid.ny
-    with _spaces_lock:
-        cs = _first_spaces.pop(ncells, None)
-    cs = cs if cs is not None else _CellSpace(ncells)
-    try:
-        if stop is not None and not cs.fault_in(span[0], span[1], stop):
+    base = cs.next_stamp(g1.k + 1)
+    cs.ctr[:] = 0
+    budget = 1 << 62 if stop is None else CELL_BUDGET
+    while True:
+        n = R.refine_route(grid.blocked, cm.label, g1.route, g1.k, rs.entered, cm.crossings, cm.xmx, cm.xmy, s_cell,
+                           t_cell, FIRST_WEIGHT, cs.seen, base, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell,
+                           cs.out, cs.ctr, budget)
+        if n != R.MORE:
+            break
+        if stop is not None and stop():
             return None
-        _portal_estimate(cm, rs, tc, goal)  # the local A* is octile-guided (``probe``): rs.hp is free to use
-        stamp = cs.next_stamp()
-        cs.ctr[:] = 0
-        budget = 1 << 62 if stop is None else CELL_BUDGET
-        while True:
-            code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell, FIRST_WEIGHT, 2,
-                                    FIRST_WEIGHT, rs.exit_box, rs.hrest, tc, goal[0], goal[1], cm.indptr, cm.pid,
-                                    cm.portals, rs.hp, rs.toward, cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos,
-                                    cs.hkey, cs.hcell, cs.ctr, budget)
-            if code != K.BUDGET:
-                break
-            if stop is not None and stop():
-                return None
-        if code == K.EXHAUSTED:  # cannot happen (the route's components are connected)
-            raise RuntimeError(f"greedy search found no path inside a connected corridor ({start} -> {goal})")
-        kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
-        flat = cs.out[:kc].copy()
-        expanded = int(cs.ctr[0])
-    finally:
-        with _spaces_lock:
-            _first_spaces.clear()
-            _first_spaces[ncells] = cs
-    path = _taut(grid, flat, start, goal)
-    if not polyline_free(grid.blocked, path):  # the funnel's corners touch cell borders: checked
-        raw = np.empty((kc, 2))
-        K.cell_points(flat, grid.nx, start[0], start[1], goal[0], goal[1], np.empty((kc, 2), np.int64), raw,
-                      np.empty((kc, 4), np.int64))
-        path = drop_straight(raw)  # valid by construction
-    return flat, path, polyline_length(path), expanded, time.perf_counter()
+    if n == 0:  # cannot happen (every route component is connected, every crossing holds a portal)
+        raise RuntimeError(f"the route's components hold no path ({start} -> {goal})")
+    flat = cs.out[:n].copy()
+    expanded = int(cs.ctr[0])
+    diag = int(np.count_nonzero((np.diff(flat % grid.nx) != 0) & (np.diff(flat // grid.nx) != 0)))  # corner steps
+    cost = (n - 1 - diag) + math.sqrt(2.0) * diag
+    if n <= FIRST_TAUT_CELLS and not (stop is not None and stop()):
+        path = _taut(grid, flat, start, goal)
+        if polyline_free(grid.blocked, path):  # the funnel's corners touch cell borders: checked
+            return flat, path, polyline_length(path), expanded, time.perf_counter(), cost
+    raw = np.empty((n, 2))
+    K.cell_points(flat, grid.nx, start[0], start[1], goal[0], goal[1], np.empty((n, 2), np.int64), raw,
+                  np.empty((n, 4), np.int64))
+    path = drop_straight(raw)  # valid by construction
+    return flat, path, polyline_length(path), expanded, time.perf_counter(), cost
 
 
 def _dheap(rs: _RouteSpace, cm: ComponentMap) -> np.ndarray:
@@ -613,11 +595,11 @@ def _dheap(rs: _RouteSpace, cm: ComponentMap) -> np.ndarray:
 def _first_result(traces: list, first, exp1: int, exp2: int, t0: float, t_first: float, tg: float,
                   tr1: GenerationTrace, p: Any, fmax: float, on_generation, stopped: bool, nx: int) -> PlanResult:
     """The first answer of ``_first_path`` as the result: out of time before the final path, or shorter."""
-    flat, path, length, exp_first, t_ready = first
+    flat, path, length, exp_first, t_ready, cost = first
     expanded = exp1 + exp2 + exp_first
     now = time.perf_counter()
     tr2 = GenerationTrace(index=2, cells=flat, cell_rects=np.empty((0, 4), np.int64), path_uv=path, length=length,
-                          cost=length, grayness=1.0, fitness=_fitness(length, 1.0, p, fmax), leaves=int(tr1.passed),
+                          cost=cost, grayness=1.0, fitness=_fitness(cost, 1.0, p, fmax), leaves=int(tr1.passed),
                           passed=0, expanded=exp2, local_expanded=exp2, time_s=now - tg, elapsed_s=now - t0)
     traces.append(tr2)
     if on_generation is not None:

@@ -56,9 +56,10 @@ Deviations of the components engine (each a setting; ``engine="leaves"`` turns t
   route) and does not re-open closed cells; any-angle shortening follows.
 - *The straight segment is tried first* (``direct_check``), queries over short distances skip the
   coarse generation (``flat_below``), short final paths are tightened (``tighten_max_vertices``).
-- *An earlier first answer* (``first_path_after``): a local A* that fills a pocket before an obstacle
-  pauses while a greedy search finds a first collision-free path, the paper's "best path generated so
-  far" for a stop before the final one (``None``: the local A*'s path is the first).
+- *An earlier first answer* (``first_answer``): before the local A*, generation 1's route is refined
+  component by component into a unit path (HPA*'s path refinement), a first collision-free path in time
+  about its length: the paper's "best path generated so far" for a stop before the final one (False:
+  the local A*'s path is the first).
 - *The labelled component map is kept per grid* (``keep_map``, bounded by
   ``cells.components.CACHE_BYTES``): it depends on the map only. ``prepare(grid, params)`` builds it
   (and the per-grid search arrays) before the queries, as HPA* preprocesses its map.
@@ -181,11 +182,11 @@ class HMNHSParams:
     #: answered by the unit-resolution search alone (A*, MNHS with alpha = 1): over such distances the
     #: coarse generation costs more than it saves
     flat_below: float = 50.0
-    #: components engine: the anytime first answer. A local A* still running after this many times the
-    #: generation-1 route's cost in expansions pauses while a greedy search over the reduced graph set
-    #: finds a first collision-free path; a stop after it returns that path (complete, exact), the local
-    #: A*'s path replaces it when shorter. None: never (the first path is the local A*'s)
-    first_path_after: float | None = 8.0
+    #: components engine: the anytime first answer. Before the local A*, the generation-1 route is
+    #: refined component by component into unit cells (an A* inside each component to the next crossing)
+    #: and pulled taut; a stop after it returns that path (complete, exact), the local A*'s path replaces
+    #: it when shorter. False: the first path is the local A*'s
+    first_answer: bool = True
     #: components engine: a bounded second look at the final path of an octile-guided local A*
     #: (``corridor._second_look``): an unweighted A* whose lower bound either proves the path within
     #: this factor of the 8-connected optimum or, failing that, finds the optimum, whose any-angle path
@@ -248,7 +249,7 @@ class HMNHSParams:
                                 ("route_weight", "rw"), ("keep_map", "keep"),
                                 ("direct_check", "direct"), ("route_guide", "guide"),
                                 ("tighten_max_vertices", "tighten"), ("tighten_passes", "tpass"), ("flat_below", "flat"),
-                                ("winding_above", "winding"), ("goal_neuron", "goal"), ("first_path_after", "first"),
+                                ("winding_above", "winding"), ("goal_neuron", "goal"), ("first_answer", "first"),
                                 ("route_fitness", "rf"), ("length_bound", "bound")):
                 if getattr(self, name) != getattr(d, name):
                     t += f",{short}={getattr(self, name)}"
@@ -268,8 +269,8 @@ class HMNHSParams:
 
 #: the smallest value of each whole-number setting (``_OPTIONAL`` ones may also be None)
 _MINIMA = {"alpha": 1, "beta": 0, "chunk": 1, "refine_depth": 1, "max_generations": 1, "tighten_passes": 1,
-           "tighten_max_vertices": 0, "corridor_ring": 0, "first_path_after": 0}
-_OPTIONAL = {"refine_depth", "first_path_after"}
+           "tighten_max_vertices": 0, "corridor_ring": 0}
+_OPTIONAL = {"refine_depth"}
 #: the values each choice setting accepts
 _CHOICES = {"waypoints": ("portals", "centres"), "endpoints": ("exact", "centres"),
             "beta_spacing": ("rank", "cost"), "local_search": ("reduced", "entire"),
@@ -550,18 +551,6 @@ def _warm_grid() -> CSpaceGrid:
     return CSpaceGrid(b)
 
 
-#: a query on ``_warm_block`` whose route runs nearly straight: the local A* is octile-guided
-WARM_FIRST = ((1.5, 1.5), (62.5, 62.5))
-
-
-def _warm_block() -> CSpaceGrid:
-    """64 x 64 cells with a block across the diagonal: ``WARM_FIRST`` goes round it (no straight
-    segment, not winding), so the components engine's first answer runs when it is due at once."""
-    b = np.zeros((64, 64), bool)
-    b[20:44, 20:44] = True
-    return CSpaceGrid(b)
-
-
 def warm_up(params: HMNHSParams | None = None) -> None:
     """Load (or, on a cold cache, compile) the numba kernels HMNHS runs with ``params``, once per process.
 
@@ -589,8 +578,6 @@ def warm_up(params: HMNHSParams | None = None) -> None:
             from mnhs_ompl.hierarchy.corridor import warm_up_steps
 
             warm_up_steps()  # a long cell path's any-angle steps, which the small map does not reach
-            if q.first_path_after is not None:  # the first answer's greedy search, due at once
-                hmnhs(_warm_block(), *WARM_FIRST, replace(q, first_path_after=0.0), stop=lambda: False)
         _warmed.add(key)
 
 

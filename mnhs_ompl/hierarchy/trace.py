@@ -65,5 +65,5 @@ class PlanResult:
     #: unit cells joined by edges or by corners whose edge neighbours are free), checked or not
     valid_short: bool = False
     #: length of the first collision-free path when it was an earlier answer than the final one (the
-    #: components engine's greedy first answer, ``HMNHSParams.first_path_after``), else None
+    #: components engine's refined route, ``HMNHSParams.first_answer``), else None
     first_free_length: float | None = None

@@ -148,6 +148,14 @@ class _Exhausted(MnhsError):
     """No start/goal pair has a path on the current grid (or a broken path could not be repaired)."""
 
 
+class _StoppedExact(SearchStopped):
+    """Out of time with a complete, verified path (the search's anytime first answer): ``poses``."""
+
+    def __init__(self, poses: list):
+        super().__init__("stopped with a complete path")
+        self.poses = poses
+
+
 def drop_collinear(points: list[tuple[float, float]]) -> list[tuple[float, float]]:
     """The same polyline without repeated points and without interior points of straight runs."""
     out: list[tuple[float, float]] = []
@@ -389,6 +397,8 @@ class GridPlanner(ob.Planner):
                     continue
                 self._best = poses
                 return self._add(poses, False, 0.0)
+        except _StoppedExact as e:  # exact, but not final: not kept as ``_best``
+            return self._add(e.poses, False, 0.0)
         except SearchStopped:
             pass
         finally:
@@ -480,12 +490,19 @@ class GridPlanner(ob.Planner):
             res = self.run_search(grid, s_uv, g_uv, stop)
             self.last_result = res
             self.last_info["rounds"] += 1
-            if getattr(res, "stopped", False) and not getattr(res, "certain", True):
-                # out of time inside the search: its path is unverified or stops short of the goal. Its
-                # valid beginning (the first STOPPED_CHECK segments, checked past the stop so that there
-                # is something to offer) is the approximate answer; never an exact one (issue 15)
-                poses = self._poses(grid, res, s, g, s_snap, g_snap, to_goal=False)
-                self._offer(V.valid_prefix(poses[:STOPPED_CHECK + 1]).poses, goal)
+            if getattr(res, "stopped", False):
+                # out of time inside the search: its path is unverified or stops short of the goal, or it
+                # is the anytime first answer (complete and exact on the grid). Its valid beginning (the
+                # first STOPPED_CHECK segments, checked past the stop so that there is something to offer)
+                # is the approximate answer, never an exact one (issue 15); a first answer that passes
+                # whole within those segments is exact (a later solve may still improve on it)
+                complete = bool(getattr(res, "certain", False))
+                poses = self._poses(grid, res, s, g, s_snap, g_snap, to_goal=complete)
+                pre = V.valid_prefix(poses[:STOPPED_CHECK + 1])
+                if complete and pre.broken_segment is None and len(poses) <= STOPPED_CHECK + 1:
+                    cut = V.cut_at_goal(poses, goal)
+                    raise _StoppedExact(cut if cut is not None else poses)
+                self._offer(pre.poses, goal)
                 raise SearchStopped("stopped inside the search")
             if lazy:
                 _, new_blocked = grid.ensure_corridor(path_uv_of(res), margin=0, trace_radius=self.trace_radius)

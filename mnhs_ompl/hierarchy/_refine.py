@@ -1,0 +1,178 @@
+"""numba kernel of the components engine's first answer: generation 1's route refined component by
+component into unit cells (HPA*'s path refinement, Botea, Mueller, Schaeffer 2004, section 3).
+
+Generation 1's route is a chain of components joined by crossings, and every crossing holds real
+portals (free 4-adjacent cell pairs) while every component is 4-connected: a unit path exists from any
+cell of a route component to the cells of the next crossing without leaving the component. A small A*
+per component, bounded by the component's size (at most a chunk), finds it; the segments joined by
+the straight steps across the crossings are a complete path that is valid by construction (8-connected,
+no corner cutting), found in time about its length (paper section 3: the best path so far when stopped).
+
+Kernels take arrays and scalars only; ``hierarchy.corridor`` validates and owns the arrays.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from mnhs_ompl.hierarchy._corridor import _hole_down, _sift_up
+
+SQRT2 = math.sqrt(2.0)
+#: ``refine_route`` is not done yet (its budget ran out): call it again
+MORE = -1
+_DX = (-1, 0, 1, 1, 1, 0, -1, -1)
+_DY = (-1, -1, -1, 0, 1, 1, 1, 0)
+
+
+@njit(cache=True)
+def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, s, t, weight, seen, stamp0, closed, g, parent,
+                 pos, hkey, hcell, out, ctr, budget):
+    """The unit path from flat cell ``s`` to ``t`` through the components ``route[0 .. k - 1]``: into ``out``,
+    returns its cell count (0 if a component's search fails, which a valid route never does), or ``MORE``.
+
+    ``entered[i]`` (i >= 1) is the crossing (a row of ``ComponentMap.crossings``, midpoints ``xmx, xmy``)
+    from ``route[i - 1]`` into ``route[i]``. Component i's search is an A* over the cells labelled
+    ``route[i]``, from the cell entered to the first cell with a 4-neighbour across the crossing in
+    ``route[i + 1]`` (the last component: to ``t``); the step across starts the next. Its estimate is
+    ``weight`` x the octile distance to the point after the crossing (the midpoint of the next crossing
+    but one, or the goal), so with weight 1 it ends at the crossing cell that is best for the way on,
+    not the nearest one (which pulled the path into a staircase along the chunk borders). Searches use stamps ``stamp0 + i`` of ``seen``
+    (a component may come twice), loops between two visits of one cell are cut with ``stamp0 + k``.
+    ``out``: room for the path (a grid's cells suffice unless the route comes back many times; 0 when
+    full). Resumable (a time limit holds here too): after the component in which the expansions pass
+    ``budget`` it returns ``MORE``; call again with the same arrays. ``ctr`` = [expansions, components
+    done, the cell entered next, cells in ``out``]: zeros for a new path.
+    """
+    ny, nx = blocked.shape
+    i0 = ctr[1]
+    cur = s if i0 == 0 else ctr[2]
+    m = ctr[3]
+    expanded = 0
+    for i in range(i0, k):
+        if expanded >= budget:
+            ctr[0] += expanded
+            ctr[1] = i
+            ctr[2] = cur
+            ctr[3] = m
+            return MORE
+        c = route[i]
+        stamp = stamp0 + i
+        if i == k - 1:
+            tx0 = t % nx
+            ty0 = t // nx
+            tx1 = tx0
+            ty1 = ty0
+            across = 0
+            d = -2  # the goal segment ends at t
+            wx = tx0 + 0.5
+            wy = ty0 + 0.5
+        else:
+            x = entered[i + 1]
+            d = route[i + 1]
+            low = crossings[x, 0] == c  # c's cells are on the side of the smaller coordinate
+            if crossings[x, 2] == crossings[x, 4]:  # a vertical border at x = crossings[x, 2]
+                tx0 = crossings[x, 2] - 1 if low else crossings[x, 2]
+                tx1 = tx0
+                ty0 = crossings[x, 3]
+                ty1 = crossings[x, 5] - 1
+                across = 1 if low else -1
+            else:
+                ty0 = crossings[x, 3] - 1 if low else crossings[x, 3]
+                ty1 = ty0
+                tx0 = crossings[x, 2]
+                tx1 = crossings[x, 4] - 1
+                across = nx if low else -nx
+            if i + 2 < k:
+                wx = xmx[entered[i + 2]]
+                wy = xmy[entered[i + 2]]
+            else:
+                wx = t % nx + 0.5
+                wy = t // nx + 0.5        # -- A* over the cells of c from cur to the crossing's cells -----------------------------------
+        seen[cur] = stamp
+        closed[cur] = 0
+        g[cur] = 0.0
+        parent[cur] = -1
+        ddx = abs(cur % nx + 0.5 - wx)
+        ddy = abs(cur // nx + 0.5 - wy)
+        hkey[0] = weight * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy))
+        hcell[0] = cur
+        pos[cur] = 0
+        size = 1
+        found = -1
+        while size > 0:
+            n = hcell[0]
+            size -= 1
+            j = _hole_down(hkey, hcell, pos, size)
+            _sift_up(hkey, hcell, pos, j, hkey[size], hcell[size])
+            closed[n] = 1
+            expanded += 1
+            y = n // nx
+            x = n - y * nx
+            if tx0 <= x <= tx1 and ty0 <= y <= ty1 and (d == -2 or label[n + across] == d):
+                found = n
+                break
+            gn = g[n]
+            for kk in range(8):  # the 8 neighbours; a corner step needs both edge neighbours free
+                dx = _DX[kk]
+                dy = _DY[kk]
+                mx = x + dx
+                my = y + dy
+                if mx < 0 or mx >= nx or my < 0 or my >= ny:
+                    continue
+                q = my * nx + mx
+                if label[q] != c:
+                    continue
+                if dx != 0 and dy != 0 and (blocked[y, mx] or blocked[my, x]):
+                    continue
+                gq = gn + (1.0 if dx == 0 or dy == 0 else SQRT2)
+                if seen[q] != stamp:
+                    seen[q] = stamp
+                    closed[q] = 0
+                    j = size
+                    size += 1
+                elif closed[q] or gq >= g[q] - 1e-12:
+                    continue
+                else:
+                    j = pos[q]
+                ddx = abs(mx + 0.5 - wx)
+                ddy = abs(my + 0.5 - wy)
+                fq = gq + weight * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy)) - 1e-9 * gq
+                g[q] = gq
+                parent[q] = n
+                _sift_up(hkey, hcell, pos, j, fq, q)
+        if found < 0:
+            ctr[0] += expanded
+            return 0
+        # the segment cur .. found, written from its end
+        ln = 0
+        n = found
+        while n != -1:
+            ln += 1
+            n = parent[n]
+        if m + ln > out.shape[0]:  # only a route through components many times over fills a grid's worth
+            ctr[0] += expanded
+            return 0
+        m += ln
+        j = m
+        n = found
+        while n != -1:
+            j -= 1
+            out[j] = n
+            n = parent[n]
+        cur = found + across
+    ctr[0] += expanded
+    ctr[1] = k
+    # a cell reached twice (a component on the route twice): the loop between the two visits is cut
+    mark = stamp0 + k
+    n = 0
+    for j in range(m):
+        q = out[j]
+        if seen[q] == mark and pos[q] < n and out[pos[q]] == q:
+            n = pos[q] + 1
+            continue
+        seen[q] = mark
+        pos[q] = n
+        out[n] = q
+        n += 1
+    return n
