@@ -292,8 +292,9 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         flat2, ulen2, exp3 = better
     finally:
         _give(cm, rs, cs, ncells)
-    res2 = _final(grid, flat2, ulen2, start, goal, traces[:1], None, exp1, exp2 + exp3, exp_first, t0, g1.t_first, tg,
-                  p, fmax, stop, None)
+    # with the first answer, so that its time stays the time to the first free path
+    res2 = _final(grid, flat2, ulen2, start, goal, traces[:1], first, exp1, exp2 + exp3, exp_first, t0, g1.t_first,
+                  tg, p, fmax, stop, None)
     if not res2.certain or res2.length >= res.length:
         return res
     if on_generation is not None:
