@@ -20,7 +20,7 @@ from numba import njit
 
 
 @njit(cache=True)
-def label_bands(blocked, c, label, rx0, rx1, rpar, rid, rstart, b0, b1, ncomp, size, sx, sy, chunk_of, area):
+def label_bands(blocked, sat, c, label, rx0, rx1, rpar, rid, rstart, b0, b1, ncomp, size, sx, sy, chunk_of, area):
     """Label the free 4-connected components of the chunks of bands ``b0 .. b1 - 1`` (a band is a row
     of chunks: grid rows ``b * c .. b * c + c - 1``).
 
@@ -28,8 +28,9 @@ def label_bands(blocked, c, label, rx0, rx1, rpar, rid, rstart, b0, b1, ncomp, s
     and divided per cell: 15-45 ns a cell, against a few here): each row of a chunk is cut into runs
     of free cells, a run is joined (union-find, the root the run first in row-major order) to the runs
     of the row above in the same chunk it overlaps (4-connectivity), then each chunk's runs are
-    numbered and written into ``label``. Resumable band by band, ``stop()`` asked between slices of
-    bands (issue 15).
+    numbered and written into ``label``. A chunk the summed-area table ``sat`` shows fully free has one
+    run a row, a fully blocked one none, without a scan. Resumable band by band, ``stop()`` asked
+    between slices of bands (issue 15).
 
     Components are numbered chunk by chunk (row-major chunk index) from ``ncomp``, inside a chunk in
     the row-major order of their first cell, so the components of one chunk have consecutive ids.
@@ -43,11 +44,17 @@ def label_bands(blocked, c, label, rx0, rx1, rpar, rid, rstart, b0, b1, ncomp, s
     mx = (nx + c - 1) // c
     cap = size.shape[0]
     bound = band_runs(nx, c)
+    whole = np.empty(mx, np.int8)  # per chunk of the band: 1 fully free, 2 fully blocked, 0 mixed
     for bi in range(b0, b1):
         if ncomp + bound > cap:
             return bi, ncomp
         y0 = bi * c
         h = min(y0 + c, ny) - y0
+        for kx in range(mx):
+            x0 = kx * c
+            x1 = min(x0 + c, nx)
+            nb = sat[y0 + h, x1] - sat[y0, x1] - sat[y0 + h, x0] + sat[y0, x0]
+            whole[kx] = 1 if nb == 0 else (2 if nb == (x1 - x0) * h else 0)
         nr = 0
         for r in range(h):
             row = blocked[y0 + r]
@@ -55,6 +62,14 @@ def label_bands(blocked, c, label, rx0, rx1, rpar, rid, rstart, b0, b1, ncomp, s
                 rstart[r * mx + kx] = nr
                 x = kx * c
                 xe = min(x + c, nx)
+                if whole[kx] == 2:
+                    continue
+                if whole[kx] == 1:  # one run, under the one of the row above
+                    rx0[nr] = x
+                    rx1[nr] = xe
+                    rpar[nr] = rstart[(r - 1) * mx + kx] if r > 0 else nr
+                    nr += 1
+                    continue
                 # the runs of this row of the chunk, branch-free (clutter's runs are short: a branch per
                 # cell mispredicts at random); rx0/rx1 have a spare entry for the write past the last
                 r0 = nr

@@ -80,9 +80,9 @@ class _Build:
             if stop is not None and stop():
                 raise SearchStopped(f"stopped while labelling the component map ({self.progress:.0%} built)")
             b1 = self.nbands if stop is None else min(self.nbands, self.next_band + per)
-            self.next_band, self.ncomp = K.label_bands(self.grid.blocked, c, self.label, self.rx0, self.rx1,
-                                                       self.rpar, self.rid, self.rstart, self.next_band, b1,
-                                                       self.ncomp, self.size, self.sx, self.sy, self.chunk_of,
+            self.next_band, self.ncomp = K.label_bands(self.grid.blocked, self.grid.sat, c, self.label, self.rx0,
+                                                       self.rx1, self.rpar, self.rid, self.rstart, self.next_band,
+                                                       b1, self.ncomp, self.size, self.sx, self.sy, self.chunk_of,
                                                        self.area)
             if self.next_band < b1:  # the per-component arrays are full: grow them and go on
                 for name in ("size", "sx", "sy", "chunk_of", "area"):
