@@ -12,7 +12,8 @@ from the queries and printed in ms and as a multiple of one median A* query; ``-
 untimed HMNHS query instead, as before preparation existed): our grid A* (``grid_astar``: 8-connected,
 no corner cutting, octile; search and traceback) and HMNHS (``hmnhs`` with default ``HMNHSParams`` or
 ``--params k=v,...``; the whole call, under a per-query time limit ``--time-limit``). Wall time by
-``time.perf_counter``; ``--repeats`` takes the per-query median over repeats (planners alternating).
+``time.perf_counter`` (``--clock cpu``: this process's CPU time, for a loaded machine); ``--repeats``
+takes the per-query median over repeats (planners alternating).
 
 Honesty: a query counts as *exact* only if HMNHS says so (``certain``) **and** its polyline passes the
 exact reference check (``tests/reference.polyline_free_exact``: plain Python with exact fractions,
@@ -63,6 +64,9 @@ TARGETS = {
     "world": {"median": 0.2, "p95": None, "max_s": None},
 }
 LEN_MEDIAN, LEN_WORST, FIRST_FREE_S = 1.00, 1.05, 0.005
+#: the clock of every time (``--clock``): wall time, or this process's CPU time, which other jobs on a
+#: shared machine disturb less (one query's wall time at load 7 on 2 cores may hold 10+ ms of waiting)
+CLOCK = time.perf_counter
 
 
 @dataclass
@@ -231,16 +235,18 @@ def run_query(blocked, grid, q, params, time_limit: float, repeats: int) -> Quer
     for rep in range(repeats):
         for who in C.rotations(["astar", "hmnhs"], rep):
             if who == "astar":
-                t, a = C.timed(grid_astar, blocked, tuple(int(v) for v in s_cell), tuple(int(v) for v in g_cell))
-                ta.append(t)
+                c0 = CLOCK()
+                a = grid_astar(blocked, tuple(int(v) for v in s_cell), tuple(int(v) for v in g_cell))
+                ta.append(CLOCK() - c0)
                 opt = a.length
             else:
-                end = time.perf_counter() + time_limit
+                end = time.perf_counter() + time_limit  # the limit is wall time, whatever the clock
+                c0 = CLOCK()
                 try:
-                    t, res = C.timed(hmnhs, grid, s_uv, g_uv, params, stop=lambda: time.perf_counter() >= end)
+                    res = hmnhs(grid, s_uv, g_uv, params, stop=lambda: time.perf_counter() >= end)
                 except MnhsError as e:  # SearchStopped before a first path, NoPathError, ...
-                    t, res, err = time.perf_counter() - (end - time_limit), None, type(e).__name__
-                th.append(t)
+                    res, err = None, type(e).__name__
+                th.append(CLOCK() - c0)
     astar_s, hmnhs_s = statistics.median(ta), statistics.median(th)
     if res is None:
         return QueryResult(astar_s, hmnhs_s, opt, None, False, False, None, f"error: {err}")
@@ -266,7 +272,6 @@ def run_query(blocked, grid, q, params, time_limit: float, repeats: int) -> Quer
 def run_case(case: Case, params, time_limit: float, repeats: int, progress, task, prepare: bool = True) -> MapResult:
     from mnhs_ompl.cspace import CSpaceGrid
     from mnhs_ompl.hierarchy import hmnhs
-    from mnhs_ompl.hierarchy import prepare as prepare_grid
     from mnhs_ompl.search import grid_astar
 
     grid = CSpaceGrid(case.blocked)
@@ -277,8 +282,12 @@ def run_case(case: Case, params, time_limit: float, repeats: int, progress, task
     except Exception:  # noqa: BLE001 - the timed run reports it
         pass
     if prepare:  # HMNHS's per-map work (component map, search arrays), timed apart from the queries
+        from mnhs_ompl.hierarchy import prepare as prepare_grid
+
         end = time.perf_counter() + time_limit
-        mr.prepare_s, _ = C.timed(prepare_grid, grid, params, stop=lambda: time.perf_counter() >= end)
+        c0 = CLOCK()
+        prepare_grid(grid, params, stop=lambda: time.perf_counter() >= end)
+        mr.prepare_s = CLOCK() - c0
     else:  # as before preparation existed: one untimed query (it builds the map only if it is long)
         try:
             end = time.perf_counter() + time_limit
@@ -309,7 +318,8 @@ def print_tables(summaries: list[dict]) -> None:
                      C.fmt_ms(d["first_free_median_s"]) if d["first_free_median_s"] is not None else "n/a",
                      C.fmt(d["length_median"], ".4f"), C.fmt(d["length_worst"], ".4f"),
                      ", ".join(f"{k} {v}" for k, v in d["statuses"].items() if k != "exact") or "-"])
-    C.print_table("HMNHS vs our grid A* (ratio = HMNHS / A* wall time per query)",
+    C.print_table(f"HMNHS vs our grid A* (ratio = HMNHS / A* {'CPU' if CLOCK is time.process_time else 'wall'} "
+                  "time per query)",
                   ["map", "kind", "side", "exact (verified)", "ratio med", "p95", "max", "A* med ms",
                    "HMNHS med ms", "HMNHS max ms", "prepare ms", "prepare / A* med", "first free ms", "len/opt med",
                    "worst", "not exact"], rows,
@@ -369,6 +379,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--params", default=None, help="HMNHS settings k=v,k=v ('literal,...' for paper_literal)")
     ap.add_argument("--time-limit", type=float, default=10.0, help="HMNHS seconds per query (default 10)")
     ap.add_argument("--repeats", type=int, default=1, help="repeats per query, median taken (default 1)")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="time by wall clock (default) or by this process's CPU time (a loaded machine)")
     ap.add_argument("--no-prepare", action="store_true",
                     help="no per-map preparation: the map's first long query builds its component map in its time")
     ap.add_argument("-o", "--output", type=Path, default=None, help="PNG (default out/issue11.png)")
@@ -378,6 +390,8 @@ def main(argv: list[str] | None = None) -> int:
     from mnhs_ompl.planning import warm_up
 
     params = parse_params(args.params)
+    global CLOCK
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
     groups = {g.strip() for g in args.groups.split(",")}
     n_gen = args.queries or (8 if args.quick else 24)
     per_map = args.per_map if args.per_map is not None else (10 if args.quick else None)
@@ -408,14 +422,16 @@ def main(argv: list[str] | None = None) -> int:
                                     prepare=not args.no_prepare))
     summaries = [m.summary() for m in results]
     print_tables(summaries)
-    print(f"HMNHS parameters: {params.tag()}; set {M.set_folder(args.set, args.seed)}; benchmark time {time.perf_counter() - t0:.0f} s")
+    print(f"HMNHS parameters: {params.tag()}; set {M.set_folder(args.set, args.seed)}; clock {args.clock}; "
+          f"benchmark time {time.perf_counter() - t0:.0f} s")
     prep = [d["prepare_s"] for d in summaries if d["prepare_s"] is not None]
     if prep:
         print(f"maps prepared before their queries (not in the query times): {len(prep)} in {sum(prep) * 1e3:.0f} ms, "
               f"the longest {max(prep) * 1e3:.1f} ms")
     out_png = C.figure_path("issue11.png", args.output)
     out_json = out_png.with_suffix(".json")
-    out_json.write_text(json.dumps({"note": C.load_note(), "params": params.tag(), "set": M.set_folder(args.set, args.seed),
+    out_json.write_text(json.dumps({"note": C.load_note(), "params": params.tag(), "clock": args.clock,
+                                    "set": M.set_folder(args.set, args.seed),
                                     "quick": args.quick, "maps": summaries,
                                     "queries": {m.case.name: [dataclasses.asdict(r) for r in m.results]
                                                 for m in results}}, indent=1))
