@@ -11,6 +11,13 @@ then, side by side in one run:
    (exclusive of the kernels they call) and how long loading them from the cache took.
 
     python benchmarks/cold_start.py [--world small] [--command plan] [--top 25]
+    python benchmarks/cold_start.py --wheel [--repeats 3]
+
+``--wheel`` measures what a user's ``pip install .`` gives instead: it builds the wheel of this checkout
+(setup.py compiles the kernels into it: timed, that cost moved into the install), installs it into a new
+folder and times the first and second ``mnhs plan WORLD`` of that installed copy with numba's own cache
+location (``__pycache__`` beside the installed modules), beside the same commands on an empty
+``NUMBA_CACHE_DIR`` (what a wheel built elsewhere, on another CPU or numba, gives), alternating.
 
 Nothing of the measurement is a test: cold-start time depends on the machine and its load.
 """
@@ -20,6 +27,7 @@ import argparse
 import json
 import os
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -71,20 +79,27 @@ with open(sys.argv[1], "w") as f:
 """
 
 
-def _env(cache: Path) -> dict[str, str]:
+def _env(cache: Path | None, site: Path | None = None) -> dict[str, str]:
+    """The environment of a run: numba's cache under ``cache`` (None: numba's default, the in-tree
+    ``__pycache__``), this checkout's code or, with ``site``, an installed copy."""
     env = dict(os.environ)
-    env["NUMBA_CACHE_DIR"] = str(cache)
+    env.pop("NUMBA_CACHE_DIR", None)
+    if cache is not None:
+        env["NUMBA_CACHE_DIR"] = str(cache)
+    if site is not None:
+        env["PYTHONPATH"] = str(site)
     env.setdefault("MPLBACKEND", "Agg")
     return env
 
 
-def _cli(args: list[str], cache: Path) -> tuple[float, float, subprocess.CompletedProcess]:
+def _cli(args: list[str], cache: Path | None, site: Path | None = None
+         ) -> tuple[float, float, subprocess.CompletedProcess]:
     """(wall s, CPU s of the child, result) of one ``mnhs`` run."""
     mnhs = Path(sys.executable).with_name("mnhs")
     cmd = [str(mnhs)] if mnhs.exists() else [sys.executable, "-m", "mnhs_ompl"]
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    r = subprocess.run(cmd + args, env=_env(cache), capture_output=True, text=True)
+    r = subprocess.run(cmd + args, env=_env(cache, site), capture_output=True, text=True)
     wall = time.perf_counter() - t0
     r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), r
@@ -119,6 +134,63 @@ def _per_kernel(records: list[dict]) -> list[dict]:
     return sorted(by.values(), key=lambda k: -(k["compile_s"] + k["load_s"]))
 
 
+def _timed(cmd: list[str], **kw) -> tuple[float, float, subprocess.CompletedProcess]:
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if r.returncode != 0:
+        sys.exit(f"{' '.join(cmd[:4])} ... failed ({r.returncode}): {r.stderr.strip()[-2000:]}")
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), r
+
+
+def _wheel(args: list[str], repeats: int) -> int:
+    """Build and install the wheel, then time its first/second command beside an empty cache's."""
+    tree = Path(__file__).resolve().parents[1]
+    rows: dict[str, list[tuple[float, float]]] = {}
+    build: list[tuple[float, float]] = []
+    notes = set()
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory(prefix="mnhs-wheel-") as d:
+            tmp = Path(d)
+            src = tmp / "src"  # a copy without caches: a build in the checkout would leave build/ there
+            skip = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc")
+            for name in ("pyproject.toml", "setup.py", "README.md", "mnhs_ompl", "sim", "worlds"):
+                if (tree / name).is_dir():
+                    shutil.copytree(tree / name, src / name, ignore=skip)
+                else:
+                    src.mkdir(exist_ok=True)
+                    shutil.copy(tree / name, src / name)
+            w, c, _ = _timed([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp / "whl"),
+                              str(src)])
+            build.append((w, c))
+            (whl,) = (tmp / "whl").glob("*.whl")
+            site = tmp / "site"
+            _timed([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(whl)])
+            empty = tmp / "empty-cache"
+            for name, cache in (("shipped cache", None), ("empty NUMBA_CACHE_DIR", empty)):
+                for k, label in enumerate(("first", "second")):
+                    w, c, r = _cli(args, cache, site)
+                    if r.returncode not in (0, 1):
+                        sys.exit(f"mnhs {' '.join(args)} failed ({r.returncode}): {r.stderr.strip()[-2000:]}")
+                    rows.setdefault(f"{name}: {label} run", []).append((w, c))
+                    if k == 0:
+                        notes.add(f"{name}: stderr {r.stderr.strip().splitlines()[:1] or '(empty)'}")
+    med = lambda xs: sorted(xs)[len(xs) // 2]  # noqa: E731
+    print(f"mnhs {' '.join(args)} from an installed wheel, {repeats} repeat(s), medians   ({load_note()})")
+    print(f"{'':40}{'wall s':>9}{'CPU s':>9}")
+    print(f"{'build the wheel (pip wheel, compiles)':40}{med([b[0] for b in build]):9.2f}"
+          f"{med([b[1] for b in build]):9.2f}")
+    for name, xs in rows.items():
+        print(f"{name:40}{med([x[0] for x in xs]):9.2f}{med([x[1] for x in xs]):9.2f}")
+    for n in sorted(notes):
+        print(n)
+    print("(CPU s: the command's process and every process it started; the build's CPU includes "
+          "pip installing its build environment)")
+    return 0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--world", default="small")
@@ -126,8 +198,13 @@ def main() -> int:
     ap.add_argument("--extra", default="", help="further arguments, one string (e.g. '--planner astar')")
     ap.add_argument("--top", type=int, default=25, help="kernels shown in the table")
     ap.add_argument("--sigs", action="store_true", help="print every specialisation's signature")
+    ap.add_argument("--wheel", action="store_true", help="build and install the wheel, time its first "
+                    "command (the kernel cache setup.py ships) beside an empty NUMBA_CACHE_DIR")
+    ap.add_argument("--repeats", type=int, default=1, help="with --wheel: builds and runs, medians shown")
     a = ap.parse_args()
     args = [a.command, a.world, *a.extra.split()]
+    if a.wheel:
+        return _wheel(args, a.repeats)
     with tempfile.TemporaryDirectory(prefix="mnhs-cold-") as d:
         tmp = Path(d)
         c1, c2 = tmp / "cache-cli", tmp / "cache-probe"

@@ -6,14 +6,18 @@ the map and the search core import without OMPL.
 """
 from __future__ import annotations
 
-from mnhs_ompl.cells import CellMap
-from mnhs_ompl.cspace import CSpaceGrid
-from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, WorldError
-from mnhs_ompl.hierarchy import HMNHSParams, PlanResult, Preparation, hmnhs
-from mnhs_ompl.outcome import PlanOutcome
-from mnhs_ompl.planning import plan_world, prepare
-from mnhs_ompl.search import grid_astar, mnhs
-from mnhs_ompl.worlds import Obstacle, Pose, Robot, World, bundled_worlds, load_world
+from mnhs_ompl import kernel_cache
+
+kernel_cache.check()  # before any kernel loads: a cache shipped beside another NumPy is dropped
+
+from mnhs_ompl.cells import CellMap  # noqa: E402
+from mnhs_ompl.cspace import CSpaceGrid  # noqa: E402
+from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, WorldError  # noqa: E402
+from mnhs_ompl.hierarchy import HMNHSParams, PlanResult, Preparation, hmnhs  # noqa: E402
+from mnhs_ompl.outcome import PlanOutcome  # noqa: E402
+from mnhs_ompl.planning import plan_world, prepare  # noqa: E402
+from mnhs_ompl.search import grid_astar, mnhs  # noqa: E402
+from mnhs_ompl.worlds import Obstacle, Pose, Robot, World, bundled_worlds, load_world  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -4,11 +4,13 @@ A fresh install has an empty numba cache: the first command compiles the kernels
 on a small machine; ``benchmarks/cold_start.py`` measures it per kernel) and would otherwise look hung.
 ``compile_notice()`` listens to numba's ``numba:compile`` event, which fires only on a cache miss, and on
 the first one writes one complete line (so that later output, a warning or the result, is not glued to
-it). With a warm cache nothing is printed.
+it). On a terminal the line then counts the kernels compiled and the seconds spent, rewritten in place
+at most twice a second and ended when the block ends. With a warm cache nothing is printed.
 """
 from __future__ import annotations
 
 import sys
+import time
 from contextlib import contextmanager
 from typing import IO, Iterator
 
@@ -20,14 +22,29 @@ def compile_notice(stream: IO[str] | None = None) -> Iterator[None]:
     """Say so (one line on ``stream``, default stderr) if numba compiles anything inside the block."""
     from numba.core import event
 
-    said = {"done": False}
+    out = stream if stream is not None else sys.stderr
+    try:
+        tty = out.isatty()
+    except (AttributeError, ValueError):
+        tty = False
+    said = {"n": 0, "t0": 0.0, "shown": 0.0}
+
+    def line(end: str) -> None:
+        dt = time.perf_counter() - said["t0"]
+        out.write(f"\r{MESSAGE} {said['n']} kernels, {dt:.0f} s{end}")
+        out.flush()
 
     class _First(event.Listener):
         def on_start(self, ev) -> None:
-            if not said["done"]:
-                said["done"] = True
-                out = stream if stream is not None else sys.stderr
-                print(MESSAGE, file=out, flush=True)
+            said["n"] += 1
+            now = time.perf_counter()
+            if said["n"] == 1:
+                said["t0"] = said["shown"] = now
+                out.write(MESSAGE if tty else MESSAGE + "\n")
+                out.flush()
+            elif tty and now - said["shown"] >= 0.5:
+                said["shown"] = now
+                line("")
 
         def on_end(self, ev) -> None:
             pass
@@ -38,3 +55,5 @@ def compile_notice(stream: IO[str] | None = None) -> Iterator[None]:
         yield
     finally:
         event.unregister("numba:compile", listener)
+        if tty and said["n"]:
+            line("\n")

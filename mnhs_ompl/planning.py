@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -25,7 +25,9 @@ from mnhs_ompl.pathgeom import first_blocked, polyline_free, polyline_length, sh
 from mnhs_ompl.registry import GRID_PLANNERS, planner_key
 from mnhs_ompl.search.astar import grid_astar
 from mnhs_ompl.search.mnhs import mnhs_grid
-from mnhs_ompl.worlds.model import World
+
+if TYPE_CHECKING:  # annotations only: warm_up runs where shapely is not installed (setup.py's build)
+    from mnhs_ompl.worlds.model import World
 
 
 def _deadline(time_limit: float | None):

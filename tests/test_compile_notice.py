@@ -30,6 +30,30 @@ def test_one_line_on_the_first_compilation_and_none_without():
     assert out.getvalue() == ""
 
 
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_on_a_terminal_the_line_counts_the_kernels_and_ends_when_the_block_ends():
+    @njit
+    def thrice(x):
+        return 3 * x
+
+    out = _Terminal()
+    with compile_notice(out):
+        assert thrice(2) == 6
+        assert thrice(1.5) == 4.5
+    text = out.getvalue()
+    assert text.startswith(MESSAGE) and text.endswith("\n") and text.count("\n") == 1, text
+    last = text.rsplit("\r", 1)[-1]
+    assert last.startswith(MESSAGE + " 2 kernels, "), text  # both specialisations counted
+    out = _Terminal()
+    with compile_notice(out):
+        assert thrice(4) == 12
+    assert out.getvalue() == ""
+
+
 def _mnhs(args, cache: Path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
     exe = Path(sys.executable).with_name("mnhs")

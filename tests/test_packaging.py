@@ -5,9 +5,13 @@ pyproject finds the packages with one rule (``mnhs_ompl*``, ``sim*``, ``worlds*`
 by type; nothing lists packages or files by hand. This test builds the wheel from a copy of the source
 and compares it with the source folders, so a file the rules would leave out (a new data type, a
 folder without ``__init__.py``) fails here, not on a user's machine.
+
+The wheel also carries numba's cache of the kernels, compiled by setup.py while it is built (issue 15, the
+cold first command): the installed copy plans without compiling anything.
 """
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -18,6 +22,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 FOLDERS = ("mnhs_ompl", "sim", "worlds")
+#: what setup.py adds: numba's cache index and data files and the NumPy they were compiled beside
+CACHE_SUFFIXES = (".nbi", ".nbc", "kernels-built-with.json")
 
 
 def _source_files() -> set[str]:
@@ -32,9 +38,9 @@ def _source_files() -> set[str]:
 
 
 @pytest.fixture(scope="module")
-def wheel_names(tmp_path_factory) -> set[str]:
+def wheel(tmp_path_factory) -> Path:
     src = tmp_path_factory.mktemp("src")
-    for name in ("pyproject.toml", "README.md"):
+    for name in ("pyproject.toml", "setup.py", "README.md"):
         shutil.copy(ROOT / name, src / name)
     for folder in FOLDERS:
         shutil.copytree(ROOT / folder, src / folder, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
@@ -43,8 +49,13 @@ def wheel_names(tmp_path_factory) -> set[str]:
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-2000:]
     (whl,) = out.glob("*.whl")
-    with zipfile.ZipFile(whl) as z:
-        return set(z.namelist())
+    return whl
+
+
+@pytest.fixture(scope="module")
+def wheel_names(wheel) -> set[str]:
+    with zipfile.ZipFile(wheel) as z:
+        return {n for n in z.namelist() if not n.endswith(CACHE_SUFFIXES)}
 
 
 def test_every_source_file_is_in_the_wheel(wheel_names):
@@ -72,3 +83,30 @@ def test_bundled_worlds_are_found_through_the_package():
     names = bundled_worlds()
     assert {"small", "maze", "free", "single", "scatter", "scalability"} <= set(names)
     assert bundled_world_path("small").parent.name == "worlds"
+
+
+def test_the_wheel_carries_the_kernel_cache_and_its_install_compiles_nothing(wheel, tmp_path):
+    with zipfile.ZipFile(wheel) as z:
+        cached = [n for n in z.namelist() if n.endswith(CACHE_SUFFIXES)]
+    assert all("/__pycache__/" in n for n in cached), cached
+    assert any(n.startswith("mnhs_ompl/hierarchy/__pycache__/_corridor.") for n in cached), cached
+    site = tmp_path / "site"
+    r = subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site),
+                        str(wheel)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    probe = ("import mnhs_ompl, numba.core.event as ev\n"
+             "n = []\n"
+             "class L(ev.Listener):\n"
+             "    def on_start(self, e): n.append(e.data['dispatcher'].py_func.__qualname__)\n"
+             "    def on_end(self, e): pass\n"
+             "ev.register('numba:compile', L())\n"
+             "from mnhs_ompl.planning import warm_up\n"
+             "warm_up()\n"
+             "print(mnhs_ompl.__file__, len(n), sorted(set(n)))\n")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["PYTHONPATH"] = str(site)
+    r = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    where, count, names = r.stdout.split(" ", 2)
+    assert Path(where).is_relative_to(site), where  # the installed copy, not this checkout
+    assert count == "0", f"compiled after install: {names}"
