@@ -142,6 +142,8 @@ def prepare(map_: CSpaceGrid | World, planner: str = "hmnhs", *, time_limit: flo
                         f"and GridAStar prepare their world in setup())")
     if time_limit is not None and not time_limit > 0:
         raise MnhsError(f"time limit must be positive, got {time_limit}")
+    from mnhs_ompl.worlds.model import World  # not at the top: setup.py imports warm_up without shapely
+
     grid = map_.cspace if isinstance(map_, World) else map_
     p = grid_params(params, **settings)
     if key != "hmnhs":
