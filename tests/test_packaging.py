@@ -11,6 +11,7 @@ cold first command): the installed copy plans without compiling anything.
 """
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -18,6 +19,7 @@ import sys
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -94,6 +96,8 @@ def test_the_wheel_carries_the_kernel_cache_and_its_install_compiles_nothing(whe
     r = subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site),
                         str(wheel)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-2000:]
+    stamp = site / "mnhs_ompl" / "__pycache__" / "kernels-built-with.json"
+    built = json.loads(stamp.read_text())["numpy"]
     probe = ("import mnhs_ompl, numba.core.event as ev\n"
              "n = []\n"
              "class L(ev.Listener):\n"
@@ -105,8 +109,13 @@ def test_the_wheel_carries_the_kernel_cache_and_its_install_compiles_nothing(whe
              "print(mnhs_ompl.__file__, len(n), sorted(set(n)))\n")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["PYTHONPATH"] = str(site)
+    indexes = len(list(site.rglob("*.nbi")))
     r = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     where, count, names = r.stdout.split(" ", 2)
     assert Path(where).is_relative_to(site), where  # the installed copy, not this checkout
-    assert count == "0", f"compiled after install: {names}"
+    if built == ".".join(np.__version__.split(".")[:2]):  # CI: the build's NumPy is the one installed
+        assert count == "0", f"compiled after install: {names}"
+    else:  # the build environment's NumPy is not this one's: the shipped cache is dropped, then compiled anew
+        assert not stamp.exists() and int(count) > 0, (built, np.__version__, count)
+    assert indexes > 0
