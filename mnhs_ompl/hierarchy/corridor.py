@@ -326,7 +326,9 @@ def _second_look(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
     optimum itself: (flat cells, cost, expansions)). Where the path is within the bound of the octile
     distance it is proven before the first expansion. It closes every cell whose key lies between the
     octile distance and ``target``: a thin shell around the straight line while ``target`` is at most
-    ``SECOND_SPAN`` x the octile distance; beyond, nearly what A* closes, so it is not tried (None).
+    ``SECOND_SPAN`` x the octile distance; beyond, nearly what A* closes, so it is tried only when the
+    ellipse that holds every such cell (foci the start and the goal, axis ``target``) has at most
+    ``cap`` cells (a short query with a detour: fresh seed 777123's city1664, 1.076 x).
     None too after ``cap`` expansions (unproven) or when stop() says stop (asked every
     ``SECOND_SLICE`` expansions).
     """
@@ -334,7 +336,12 @@ def _second_look(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
     sx, sy, gx, gy = s_cell % nx, s_cell // nx, t_cell % nx, t_cell // nx
     ax, ay = abs(sx - gx), abs(sy - gy)
     octile = max(ax, ay) + (math.sqrt(2.0) - 1.0) * min(ax, ay)
-    if octile >= target or target > SECOND_SPAN * octile:
+    if octile >= target:
+        return None
+    # every cell it closes has g + h < target, so it lies in the ellipse |s n| + |n t| < target
+    a = 0.5 * target
+    b = math.sqrt(max(a * a - 0.25 * (ax * ax + ay * ay), 0.0))
+    if target > SECOND_SPAN * octile and math.pi * (a + 1.0) * (b + 1.0) > cap:
         return None
     stamp = cs.next_stamp()
     cs.ctr[:] = 0
