@@ -115,6 +115,7 @@ def test_engine_is_resolution_complete_and_never_shorter_than_possible(kind):
                                                                   corridor_weight=1.0, flat_below=0),
                   HMNHSParams(chunk=5, flat_below=0, corridor_heuristic="route"),
                   HMNHSParams(chunk=5, flat_below=0, corridor_heuristic="portals"),
+                  HMNHSParams(chunk=5, flat_below=0, corridor_heuristic="fields"),
                   HMNHSParams(chunk=5, flat_below=0, goal_neuron="any", route_fitness=None),
                   HMNHSParams(chunk=5, flat_below=0, corridor_ring=1), HMNHSParams()):
             if ref is None:

@@ -8,6 +8,10 @@
    cells whose component is marked: the local A* over the reduced graph set (paper 3.4 and 4) at unit
    resolution. Per-cell arrays are reused between queries with a stamp (no per-query clearing), so a
    query costs what it touches.
+3. ``component_field`` / ``resolve_field``: the estimate of the local A* on a winding route
+   (``corridor_heuristic="fields"``): exact distances inside a component to its exit towards the next
+   component of the route heuristic's tree (HPA*'s intra-cluster distances, per exit), plus the cost on
+   from that exit; kept per component map, so later queries on the map reuse them.
 
 Kernels take arrays and scalars only; ``hierarchy.corridor`` validates and owns the arrays.
 """
@@ -74,6 +78,16 @@ def _hole_down(hkey, hnode, pos, size):
         i = ch
         ch = 2 * i + 1
     return i
+
+
+@njit(cache=True, inline="always")
+def _heap_pop(hkey, hnode, pos, size):
+    """Remove the root (read it first); returns the new size (the kernels' hot loops spell the two calls
+    out: a nested call there cost ~18 %, see ``_hole_down``)."""
+    size -= 1
+    i = _hole_down(hkey, hnode, pos, size)
+    _sift_up(hkey, hnode, pos, i, hkey[size], hnode[size])
+    return size
 
 
 @njit(cache=True, inline="always")
@@ -239,6 +253,215 @@ def route_heuristic(indptr, nbr, pid, portals, pmx, pmy, cx, cy, cmark, cstamp, 
         exit_box[c, 3] = y1
 
 
+# -- exact distances inside a component (corridor_heuristic="fields") ---------------------------------------
+# ``fl``, the tuple of the field arrays (built and kept per component map by ``hierarchy.corridor``):
+#   0 arena (float32): fields, each the distances of one component's cells (``lidx`` order) to its exit
+#   1 eslot (int64, per CSR edge): arena offset of the field of (component, neighbour of the edge), -1 none
+#   2 lidx (int32, per cell): index of a cell among its component's cells (scan order of its chunk)
+#   3 foff (int64, per component): this query's field offset of the component (-1: none, octile estimate)
+#   4 rest (float64, per component): this query's cost from the component's exit on to the goal
+#   5 fst (int32, per component): fst == cstamp: foff and rest are this query's
+#   6 succ (int32), 7 hc (float64): ``route_heuristic``'s next component and cost-to-goal
+#   8 chain (int32, per component): scratch
+#   9 fd (float64), 10 fkey (float64), 11 fnode (int32), 12 fpos (int32): chunk x chunk scratch
+#   13 meta (int64): [next free arena offset, mx, chunk, goal cell, field token]
+#   14 comp_chunk (int32), 15 nbr (int32): the component map's
+#   16 want (uint8, per component): gets a field (its chunk is mostly blocked); 17 exit_box, 18 hrest:
+#   ``route_heuristic``'s; 19 numbered (uint8, per component): its cells have ``lidx``; 20 fmark (int64,
+#   chunk x chunk): scratch
+
+
+@njit(cache=True, inline="always")
+def _side(k, i, x0, y0, x1, y1, nx, ny):
+    """Cell i of side k of the box [x0, x1) x [y0, y1) (0 top, 1 bottom, 2 left, 3 right) and its
+    4-neighbour outside the box: (x, y, outer x, outer y, the outer cell is on the grid)."""
+    if k == 0:
+        return x0 + i, y0, x0 + i, y0 - 1, y0 > 0
+    if k == 1:
+        return x0 + i, y1 - 1, x0 + i, y1, y1 < ny
+    if k == 2:
+        return x0, y0 + i, x0 - 1, y0 + i, x0 > 0
+    return x1 - 1, y0 + i, x1, y0 + i, x1 < nx
+
+
+@njit(cache=True)
+def component_field(blocked, label, c, s, tcell, comp_chunk, mx, chunk, lidx, numbered, arena, off, fd, fmark,
+                    token, fkey, fnode, fpos):
+    """Exact distances (8-connected, sqrt 2 diagonals, no corner cutting) inside component ``c`` from each
+    of its cells to its exit towards component ``s`` (its cells with a 4-neighbour in ``s``), or to cell
+    ``tcell`` when ``s < 0``; stored as ``arena[off + lidx[v]]``. HPA*'s intra-cluster distances (Botea,
+    Mueller, Schaeffer 2004), per exit rather than per entrance pair. The first field of c numbers its
+    cells (``lidx``, in the order this search closes them; ``numbered[c]`` set); ``fd`` is valid where
+    ``fmark == token`` (the chunk's box, row-major), so no pass over the box. Returns c's cell count."""
+    ny, nx = blocked.shape
+    ch = comp_chunk[c]
+    x0 = (ch % mx) * chunk
+    y0 = (ch // mx) * chunk
+    x1 = min(x0 + chunk, nx)
+    y1 = min(y0 + chunk, ny)
+    number = numbered[c] == 0
+    size = 0
+    if s < 0:
+        b = (tcell // nx - y0) * chunk + (tcell % nx - x0)
+        fmark[b] = token
+        fd[b] = 0.0
+        size = _heap_put(fkey, fnode, fpos, size, False, 0.0, b)
+    else:
+        for k in range(4):
+            for i in range(x1 - x0 if k < 2 else y1 - y0):
+                x, y, ox, oy, ok = _side(k, i, x0, y0, x1, y1, nx, ny)
+                if ok and label[oy * nx + ox] == s and label[y * nx + x] == c:
+                    b = (y - y0) * chunk + (x - x0)
+                    if fmark[b] != token:
+                        fmark[b] = token
+                        fd[b] = 0.0
+                        size = _heap_put(fkey, fnode, fpos, size, False, 0.0, b)
+    k = 0
+    while size > 0:
+        b = fnode[0]
+        d = fkey[0]
+        size = _heap_pop(fkey, fnode, fpos, size)
+        fpos[b] = -2  # closed
+        ly = b // chunk
+        lx = b - ly * chunk
+        v = (y0 + ly) * nx + x0 + lx
+        if number:
+            lidx[v] = k
+        arena[off + lidx[v]] = d
+        k += 1
+        for dy in range(-1, 2):
+            yy = ly + dy
+            if yy < 0 or y0 + yy >= y1:
+                continue
+            for dx in range(-1, 2):
+                xx = lx + dx
+                if (dx == 0 and dy == 0) or xx < 0 or x0 + xx >= x1:
+                    continue
+                bb = yy * chunk + xx
+                seen = fmark[bb] == token
+                if seen and fpos[bb] == -2:
+                    continue
+                if not seen and label[(y0 + yy) * nx + x0 + xx] != c:
+                    continue
+                if dx != 0 and dy != 0:
+                    # both side cells free: inside the chunk they are c's (4-adjacent to a cell of c)
+                    if blocked[y0 + ly, x0 + xx] or blocked[y0 + yy, x0 + lx]:
+                        continue
+                    nd = d + SQRT2
+                else:
+                    nd = d + 1.0
+                if not seen:
+                    fmark[bb] = token
+                    fd[bb] = nd
+                    size = _heap_put(fkey, fnode, fpos, size, False, nd, bb)
+                elif nd < fd[bb]:
+                    fd[bb] = nd
+                    size = _heap_put(fkey, fnode, fpos, size, True, nd, bb)
+    numbered[c] = 1
+    return k
+
+
+@njit(cache=True)
+def _exit_rest(label, u, s, comp_chunk, mx, chunk, nx, ny, lidx, arena, soff, srest, exit_box):
+    """The least 1 + (distance in ``s`` from a cell of s 4-adjacent to one of ``u``) + ``srest``: the cost
+    on to the goal from u's exit towards s (the distance: s's field at ``soff``, or with ``soff < 0`` the
+    octile distance to s's exit box)."""
+    ch = comp_chunk[u]
+    x0 = (ch % mx) * chunk
+    y0 = (ch // mx) * chunk
+    x1 = min(x0 + chunk, nx)
+    y1 = min(y0 + chunk, ny)
+    best = np.inf
+    for k in range(4):
+        for i in range(x1 - x0 if k < 2 else y1 - y0):
+            x, y, ox, oy, ok = _side(k, i, x0, y0, x1, y1, nx, ny)
+            if not ok or label[oy * nx + ox] != s or label[y * nx + x] != u:
+                continue
+            if soff >= 0:
+                d = arena[soff + lidx[oy * nx + ox]]
+            else:
+                ddx = max(exit_box[s, 0] - (ox + 0.5), 0.0, (ox + 0.5) - exit_box[s, 2])
+                ddy = max(exit_box[s, 1] - (oy + 0.5), 0.0, (oy + 0.5) - exit_box[s, 3])
+                d = max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy)
+            if d < best:
+                best = d
+    return 1.0 + best + srest
+
+
+@njit(cache=True)
+def make_field(blocked, label, indptr, t, u, fl):
+    """Give component ``u`` its field for this query (``foff[u]``): the goal's component its distances to
+    the goal cell (in the arena's tail), another its distances to its exit towards ``succ[u]``, taken
+    from the arena when an earlier query computed it. Nothing when the arena is full."""
+    arena, eslot, lidx, foff, succ = fl[0], fl[1], fl[2], fl[3], fl[6]
+    fd, fkey, fnode, fpos, meta, comp_chunk, nbr = fl[9], fl[10], fl[11], fl[12], fl[13], fl[14], fl[15]
+    numbered, fmark = fl[19], fl[20]
+    chunk = meta[2]
+    cap = arena.shape[0] - chunk * chunk  # the tail holds the goal's field
+    meta[4] += 1
+    if u == t:
+        component_field(blocked, label, u, -1, meta[3], comp_chunk, meta[1], chunk, lidx, numbered, arena, cap, fd,
+                        fmark, meta[4], fkey, fnode, fpos)
+        foff[u] = cap
+        return
+    s = succ[u]
+    e0 = -1
+    for e in range(indptr[u], indptr[u + 1]):
+        if nbr[e] == s:
+            e0 = e
+            break
+    off = eslot[e0]
+    if off < 0:
+        if meta[0] + chunk * chunk > cap:
+            return  # arena full (emptied between queries by the caller)
+        off = meta[0]
+        meta[0] += component_field(blocked, label, u, s, -1, comp_chunk, meta[1], chunk, lidx, numbered, arena, off,
+                                   fd, fmark, meta[4], fkey, fnode, fpos)
+        eslot[e0] = off
+    foff[u] = off
+
+
+@njit(cache=True)
+def resolve_field(blocked, label, cmark, cstamp, indptr, t, c, fl):
+    """Set ``foff[c]`` and ``rest[c]`` for this query (``fl``: see above), resolving c's chain of
+    ``succ`` components to the goal's first: a component's estimate is its field (``make_field``) plus
+    the cost on from its exit (``_exit_rest``), so a path that follows the route is costed exactly up to
+    about half a cell per crossing. A component of a mostly free chunk (``want`` 0; the octile distance
+    to its exit is near exact there), one whose field does not fit the arena, or one off the marked
+    set's tree keeps the estimate of ``route`` (foff = -1)."""
+    arena, lidx, foff, rest, fst, succ, hc, chain = fl[0], fl[2], fl[3], fl[4], fl[5], fl[6], fl[7], fl[8]
+    meta, comp_chunk = fl[13], fl[14]
+    want, exit_box, hrest = fl[16], fl[17], fl[18]
+    ny, nx = blocked.shape
+    mx = meta[1]
+    chunk = meta[2]
+    n = 0
+    v = c
+    while fst[v] != cstamp:
+        chain[n] = v
+        n += 1
+        if v == t or cmark[v] != cstamp or hc[v] == np.inf:
+            break
+        v = succ[v]
+    for i in range(n - 1, -1, -1):
+        u = chain[i]
+        fst[u] = cstamp
+        foff[u] = -1
+        rest[u] = 0.0
+        if u == t:
+            if want[u]:
+                make_field(blocked, label, indptr, t, u, fl)
+            continue
+        if cmark[u] != cstamp or hc[u] == np.inf:
+            continue
+        if not want[u]:
+            rest[u] = hrest[u]  # a mostly free chunk's component: the estimate of ``route`` (octile to its exit)
+            continue
+        s = succ[u]
+        make_field(blocked, label, indptr, t, u, fl)
+        rest[u] = _exit_rest(label, u, s, comp_chunk, mx, chunk, nx, ny, lidx, arena, foff[s], rest[s], exit_box)
+
+
 @njit(cache=True)
 def portal_heuristic(indptr, nbr, pid, portals, cmark, cstamp, t, gx, gy, hp, toward, hkey, hnode, hpos):
     """Cost-to-goal of every portal between two marked components (Dijkstra from the goal's component).
@@ -313,8 +536,22 @@ def _portal_estimate(x, y, lm, t, gx, gy, indptr, pid, portals, hp, toward):
 
 
 @njit(cache=True)
+def _field_estimate(blocked, label, cmark, cstamp, indptr, tcomp, m, x, y, lm, fl, exit_box, hrest):
+    """``guided == 3``: the cell's exact distance to its component's exit plus the cost on from there
+    (``resolve_field``); where the component has no field, the route estimate of ``guided == 1``."""
+    if fl[5][lm] != cstamp:
+        resolve_field(blocked, label, cmark, cstamp, indptr, tcomp, lm, fl)
+    fo = fl[3][lm]
+    if fo >= 0:
+        return fl[0][fo + fl[2][m]] + fl[4][lm]
+    ddx = max(exit_box[lm, 0] - x, 0.0, x - exit_box[lm, 2])
+    ddy = max(exit_box[lm, 1] - y, 0.0, y - exit_box[lm, 3])
+    return max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + (fl[4][lm] if fl[5][lm] == cstamp else hrest[lm])
+
+
+@njit(cache=True)
 def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, exit_box, hrest, tcomp, gxf, gyf,
-                   indptr, pid, portals, hp, toward, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr, budget):
+                   indptr, pid, portals, hp, toward, fl, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr, budget):
     """A* from flat cell s to t over the free cells whose component has ``cmark == cstamp``.
 
     8-connected, straight steps 1, diagonal sqrt 2, no corner cutting (judged on the grid itself, so a
@@ -323,8 +560,10 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
     With ``guided`` the estimate is the larger of that and ``guide`` x (octile(cell, exit portal of its
     component) + ``hrest`` of the component, see ``route_heuristic``): where the route of generation 1
     winds (mazes, rooms, a big obstacle) it guides the search, where it runs straight (clutter) the
-    octile term does. Neither estimate is admissible with weights above 1, so closed cells are never
-    re-opened and the path is near, not at, the corridor optimum.
+    octile term does. ``guided == 3`` takes ``guide`` x (the cell's exact distance to its component's
+    exit + the cost on from there, ``resolve_field``; ``fl`` its arrays) instead of the route term, made
+    for a component the first time the search reaches it. Neither estimate is admissible with weights
+    above 1, so closed cells are never re-opened and the path is near, not at, the corridor optimum.
     The open list is the module's indexed heap (``hkey``, ``hcell``, ``pos``: each open cell once, a
     smaller g sets its key in place); among equal keys the deeper cell (larger g) comes first.
     ``seen[i] == sstamp`` says the other per-cell arrays hold this query's values.
@@ -340,8 +579,8 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
     syc = s // nx
     if ctr[3] != 0:
         return _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit_box, hrest, tcomp, gxf,
-                              gyf, indptr, pid, portals, hp, toward, seen, sstamp, closed, g, parent, pos, hkey,
-                              hcell, ctr, budget)
+                              gyf, indptr, pid, portals, hp, toward, fl, seen, sstamp, closed, g, parent, pos,
+                              hkey, hcell, ctr, budget)
     ax = abs(sxc - gxc)
     ay = abs(syc - gyc)
     seen[s] = sstamp
@@ -358,19 +597,22 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
         ddx = max(exit_box[ls, 0] - (sxc + 0.5), 0.0, (sxc + 0.5) - exit_box[ls, 2])
         ddy = max(exit_box[ls, 1] - (syc + 0.5), 0.0, (syc + 0.5) - exit_box[ls, 3])
         hkey[0] = max(hkey[0], guide * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + hrest[ls]))
+    elif guided == 3:
+        hkey[0] = max(hkey[0], guide * _field_estimate(blocked, label, cmark, cstamp, indptr, tcomp, s, sxc + 0.5,
+                                                        syc + 0.5, label[s], fl, exit_box, hrest))
     hcell[0] = s
     pos[s] = 0
     ctr[1] = 1
     ctr[2] = s
     ctr[3] = 1
     return _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit_box, hrest, tcomp, gxf, gyf,
-                          indptr, pid, portals, hp, toward, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr,
-                          budget)
+                          indptr, pid, portals, hp, toward, fl, seen, sstamp, closed, g, parent, pos, hkey, hcell,
+                          ctr, budget)
 
 
 @njit(cache=True)
 def _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit_box, hrest, tcomp, gxf, gyf,
-                   indptr, pid, portals, hp, toward, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr, budget):
+                   indptr, pid, portals, hp, toward, fl, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr, budget):
     ny, nx = blocked.shape
     gxc = t % nx
     gyc = t // nx
@@ -380,6 +622,7 @@ def _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit
     ax = abs(best - by * nx - gxc)
     ay = abs(by - gyc)
     hbest = max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay)
+    farena, flidx, ffoff, frest, ffst = fl[0], fl[2], fl[3], fl[4], fl[5]
     expanded = 0
     code = EXHAUSTED
     while size > 0:
@@ -455,6 +698,17 @@ def _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit
                 ddx = max(exit_box[lm, 0] - (mx + 0.5), 0.0, (mx + 0.5) - exit_box[lm, 2])
                 ddy = max(exit_box[lm, 1] - (my + 0.5), 0.0, (my + 0.5) - exit_box[lm, 3])
                 hm = max(hm, guide * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + hrest[lm]))
+            elif guided == 3:  # (unpacked above: a tuple passed to a helper per cell costs its refcounts)
+                if ffst[lm] != cstamp:
+                    resolve_field(blocked, label, cmark, cstamp, indptr, tcomp, lm, fl)
+                fo = ffoff[lm]
+                if fo >= 0:
+                    hg = farena[fo + flidx[m]] + frest[lm]
+                else:
+                    ddx = max(exit_box[lm, 0] - (mx + 0.5), 0.0, (mx + 0.5) - exit_box[lm, 2])
+                    ddy = max(exit_box[lm, 1] - (my + 0.5), 0.0, (my + 0.5) - exit_box[lm, 3])
+                    hg = max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + frest[lm]
+                hm = max(hm, guide * hg)
             fm = gm + hm - 1e-9 * gm
             g[m] = gm
             parent[m] = n

@@ -19,7 +19,9 @@ the coarse graph honest:
 - *Generation 2* decomposes all of those components to unit cells at once and runs the paper's local A*
   over the reduced graph set at unit resolution; the section-4 remark that "the entire path is generated
   by this A* algorithm in negligible time" is literal here. Backup paths are the beta paths: the local A*
-  takes one of them where it is shorter.
+  takes one of them where it is shorter. Where the route winds (mazes, rooms) its estimate is the route's
+  cost with exact distances inside each narrow component (``corridor_heuristic="fields"``, HPA*'s
+  intra-cluster distances), kept per map: on a maze it expands about its path's cells.
 - The cell path is pulled taut through its cells (funnel), shortened by line of sight and checked with
   the exact segment test; any-angle paths come out shorter than the 8-connected optimum.
 - *Anytime* (section 3: stopped at any time, the robot moves along "the best path generated so far"):
@@ -97,6 +99,7 @@ class _RouteSpace(VertexArrays):
         self.ppos = np.empty(cm.npor, np.int32)  # and of the portals (portal_heuristic)
         self.picks = np.empty(16, np.int32)
         self.unmarked = np.zeros(n, np.int32)  # every component at stamp 0: the whole grid (``_flat``)
+        self.fl: tuple | None = None  # the field arrays of ``corridor_heuristic="fields"`` (``_fields``)
 
 
 class _CellSpace:
@@ -349,8 +352,8 @@ def _second_look(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
         if stop is not None and stop():
             return None
         code = K.corridor_astar(grid.blocked, cm.label, rs.unmarked, 0, s_cell, t_cell, 1.0, 0, 1.0, _NO_BOX, _NO_F, -1,
-                                0.0, 0.0, _NO_I64, _NO_I32, _NO_PORTALS, _NO_F, _NO_I32, cs.seen, stamp, cs.closed,
-                                cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, SECOND_SLICE)
+                                0.0, 0.0, _NO_I64, _NO_I32, _NO_PORTALS, _NO_F, _NO_I32, _NO_FIELDS, cs.seen, stamp,
+                                cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, SECOND_SLICE)
         if code == K.FOUND:
             kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
             return cs.out[:kc].copy(), float(cs.g[t_cell]), int(cs.ctr[0])
@@ -462,7 +465,7 @@ def _guidance(cm: ComponentMap, rs: _RouteSpace, tc: int, start, goal, cost: flo
     guided = _guided(start, goal, cost, p)
     if guided == 2:
         _portal_estimate(cm, rs, tc, goal)
-    elif guided == 1:
+    elif guided in (1, 3):
         K.route_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, cm.pmx, cm.pmy, cm.cx, cm.cy, rs.cmark,
                           rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.succ, _dheap(rs, cm),
                           rs.dnode, rs.cpos)
@@ -470,13 +473,45 @@ def _guidance(cm: ComponentMap, rs: _RouteSpace, tc: int, start, goal, cost: flo
 
 
 def _guided(start, goal, cost: float, p: Any) -> int:
-    """Which estimate the local A* takes (0 octile, 1 route, 2 portals) for a route of ``cost``."""
+    """Which estimate the local A* takes (0 octile, 1 route, 2 portals, 3 fields) for a route of ``cost``."""
     if p.corridor_heuristic == "auto":
         # the route winds (a maze, rooms, a large obstacle): let it guide the unit search; it runs
         # nearly straight (clutter): the octile distance does better, route guidance only bends it
         straight = math.hypot(goal[0] - start[0], goal[1] - start[1])
-        return 1 if cost > p.winding_above * max(straight, 1e-9) else 0
-    return {"octile": 0, "route": 1, "portals": 2}[p.corridor_heuristic]
+        return 3 if cost > p.winding_above * max(straight, 1e-9) else 0
+    return {"octile": 0, "route": 1, "portals": 2, "fields": 3}[p.corridor_heuristic]
+
+
+#: bytes of the arena of exact in-component distances kept per component map (``_fields``)
+FIELD_BYTES = 64 * 2**20
+#: components of grayness (their share of their chunk) below this get a field; in a mostly free chunk
+#: the octile distance to the exit is near exact and a field would cost more than it saves
+FIELD_GRAY = 0.5
+
+
+def _fields(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, t_cell: int) -> tuple:
+    """The field arrays of ``corridor_heuristic="fields"`` (``_corridor.resolve_field``), kept with the
+    route space: the fields already computed are knowledge about the map (bounded by ``FIELD_BYTES``,
+    emptied when three quarters full); the per-query entries are stamped with ``rs.cstamp``."""
+    c2 = cm.chunk * cm.chunk
+    if rs.fl is None:
+        cells = min(4 * int(cm.size.sum()) + c2, FIELD_BYTES // 8)
+        n = cm.n
+        rs.fl = (np.empty(max(cells, 2 * c2), np.float64), np.full(2 * cm.npor, -1, np.int64),
+                 np.empty(grid.nx * grid.ny, np.int32), np.empty(n, np.int64), np.empty(n), np.zeros(n, np.int32),
+                 rs.succ, rs.hc, np.empty(n, np.int32), np.empty(c2), np.empty(c2), np.empty(c2, np.int32),
+                 np.empty(c2, np.int32), np.array([0, cm.mx, cm.chunk, 0, 0], np.int64), cm.comp_chunk, cm.nbr,
+                 (cm.gray < FIELD_GRAY).astype(np.uint8), rs.exit_box, rs.hrest, np.zeros(n, np.uint8),
+                 np.zeros(c2, np.int64))
+    fl = rs.fl
+    meta = fl[13]
+    if meta[0] > 0.75 * (fl[0].shape[0] - c2):
+        fl[1][:] = -1
+        meta[0] = 0
+    if rs.cstamp == 1:  # the stamps started again
+        fl[5][:] = 0
+    meta[3] = t_cell
+    return fl
 
 
 def _portal_estimate(cm: ComponentMap, rs: _RouteSpace, tc: int, goal) -> None:
@@ -494,14 +529,16 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
     """Generation 2: the local A* over the reduced graph set in budgets under ``stop``. Returns the
     kernel's code; counters in cs.ctr."""
     guided = _guidance(cm, rs, tc, start, goal, cost, p)
+    fl = _fields(grid, cm, rs, t_cell) if guided == 3 else _NO_FIELDS
     stamp = cs.next_stamp()
     cs.ctr[:] = 0
     cbudget = 1 << 62 if stop is None else CELL_BUDGET
     while True:
         code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
-                                p.corridor_weight, guided, p.route_guide, rs.exit_box, rs.hrest, tc, goal[0],
-                                goal[1], cm.indptr, cm.pid, cm.portals, rs.hp, rs.toward, cs.seen, stamp,
-                                cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, cbudget)
+                                p.corridor_weight, guided, p.field_guide if guided == 3 else p.route_guide,
+                                rs.exit_box, rs.hrest, tc, goal[0], goal[1], cm.indptr, cm.pid, cm.portals, rs.hp,
+                                rs.toward, fl, cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell,
+                                cs.ctr, cbudget)
         if code != K.BUDGET or (stop is not None and stop()):
             break
     return code
@@ -679,8 +716,9 @@ def _flat_search(grid: CSpaceGrid, cm: ComponentMap | None, s_cell: int, t_cell:
             if stop is not None and stop():
                 raise SearchStopped(f"stopped after {int(cs.ctr[0])} expansions")
             code = K.corridor_astar(grid.blocked, label, mark, 0, s_cell, t_cell, 1.0, 0, 1.0, _NO_BOX, _NO_F, -1,
-                                    goal[0], goal[1], _NO_I64, _NO_I32, _NO_PORTALS, _NO_F, _NO_I32, cs.seen, stamp,
-                                    cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, budget)
+                                    goal[0], goal[1], _NO_I64, _NO_I32, _NO_PORTALS, _NO_F, _NO_I32, _NO_FIELDS,
+                                    cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr,
+                                    budget)
             if code != K.BUDGET:
                 break
         if code == K.EXHAUSTED:
@@ -697,6 +735,9 @@ _NO_F = np.empty(0)
 _NO_I32 = np.empty(0, np.int32)
 _NO_I64 = np.empty(0, np.int64)
 _NO_PORTALS = np.empty((0, 6), np.int32)
+_NO_FIELDS = (np.empty(0), _NO_I64, _NO_I32, _NO_I64, _NO_F, _NO_I32, _NO_I32, _NO_F, _NO_I32, _NO_F, _NO_F,
+              _NO_I32, _NO_I32, np.zeros(5, np.int64), _NO_I32, _NO_I32, np.empty(0, np.uint8), _NO_BOX,
+              _NO_F, np.empty(0, np.uint8), _NO_I64)
 
 
 def _taut(grid: CSpaceGrid, flat: np.ndarray, start, goal) -> np.ndarray:

@@ -52,8 +52,11 @@ Deviations of the components engine (each a setting; ``engine="leaves"`` turns t
 - *Only neuron 1 ends generation 1* (``goal_neuron="best"``): the paper's step 6 stops when any neuron
   holds the goal, so a worse band's detour could become the route (tune rooms1024: 2.05 x the optimum).
 - *Weighted heuristics*: generation 1's MNHS uses ``route_weight`` x h, the unit-resolution local A*
-  ``corridor_weight`` x octile (``corridor_heuristic="route"``/``"portals"``: guided by the generation-1
-  route) and does not re-open closed cells; any-angle shortening follows.
+  ``corridor_weight`` x octile (``corridor_heuristic="route"``/``"portals"``/``"fields"``: guided by the
+  generation-1 route) and does not re-open closed cells; any-angle shortening follows.
+- *Exact distances inside components guide the local A* on a winding route* (``corridor_heuristic``
+  "auto" -> "fields", ``field_guide``): HPA*'s intra-cluster distances (Botea, Mueller, Schaeffer 2004)
+  as the estimate of the paper's local A*, kept per map (``hierarchy.corridor.FIELD_BYTES``).
 - *The straight segment is tried first* (``direct_check``), queries over short distances skip the
   coarse generation (``flat_below``), short final paths are tightened (``tighten_max_vertices``).
 - *An earlier first answer* (``first_answer``): before the local A*, generation 1's route is refined
@@ -136,8 +139,10 @@ class HMNHSParams:
     #: components engine: estimate of the cost-to-goal in the unit-resolution local A*: "octile"
     #: (corridor_weight x the octile distance to the goal), "route" (the larger of that and route_guide
     #: x the cost along the generation-1 route from the exit of the cell's component: it steers the
-    #: search where the route winds), "portals" (the same over every portal of the reduced set) or
-    #: "auto" (route where the route winds, see ``winding_above``; octile elsewhere)
+    #: search where the route winds), "portals" (the same over every portal of the reduced set),
+    #: "fields" (as "route", but inside a component of a mostly blocked chunk the exact distance to its
+    #: exit, and the cost on from there through those distances: ``field_guide`` x that) or "auto"
+    #: (fields where the route winds, see ``winding_above``; octile elsewhere)
     corridor_heuristic: str = "auto"
     #: components engine, ``corridor_heuristic="auto"``: "route" when the generation-1 route is longer
     #: than this times the straight start-goal distance, else "octile". Routes through centroids run
@@ -147,6 +152,12 @@ class HMNHSParams:
     winding_above: float = 1.8
     #: components engine: factor on the route estimate of ``corridor_heuristic="route"``
     route_guide: float = 1.0
+    #: components engine: factor on the estimate of ``corridor_heuristic="fields"`` (exact distances
+    #: inside each component to its exit on the route plus the cost on from there: a lower bound that
+    #: leaves about half a cell per crossing of slack, enough on a maze for the local A* to fill every
+    #: dead end shorter than the slack; 1.05 takes it up: maze512-2-5, 12 queries from an empty arena,
+    #: 12.5 x the path's cells with "route", 1.8 x with fields, the same lengths)
+    field_guide: float = 1.05
     #: components engine: which MNHS neuron may end generation 1 by holding the goal: "any" (the paper's
     #: step 6) or "best" (only neuron 1, the best key: a goal reached in a worse band waits while the
     #: other neurons go on expanding their bands, so the coarse route is not a detour the corridor cannot
@@ -206,6 +217,8 @@ class HMNHSParams:
                 raise ValueError(f"{name} must be one of {shown}, got {getattr(self, name)!r}")
         if self.fitness_scale is not None and not self.fitness_scale > 0:
             raise ValueError(f"fitness_scale must be positive, got {self.fitness_scale}")
+        if not self.field_guide >= 1.0:
+            raise ValueError(f"field_guide must be >= 1, got {self.field_guide}")
         if not (self.corridor_weight >= 1.0 and self.route_weight >= 1.0):
             raise ValueError(f"corridor_weight and route_weight must be >= 1, got {self.corridor_weight}, "
                              f"{self.route_weight}")
@@ -247,7 +260,7 @@ class HMNHSParams:
             d = HMNHSParams()
             for name, short in (("corridor_ring", "ring"), ("corridor_weight", "cw"), ("corridor_heuristic", "ch"),
                                 ("route_weight", "rw"), ("keep_map", "keep"),
-                                ("direct_check", "direct"), ("route_guide", "guide"),
+                                ("direct_check", "direct"), ("route_guide", "guide"), ("field_guide", "fguide"),
                                 ("tighten_max_vertices", "tighten"), ("tighten_passes", "tpass"), ("flat_below", "flat"),
                                 ("winding_above", "winding"), ("goal_neuron", "goal"), ("first_answer", "first"),
                                 ("route_fitness", "rf"), ("length_bound", "bound")):
@@ -277,7 +290,7 @@ _CHOICES = {"waypoints": ("portals", "centres"), "endpoints": ("exact", "centres
             "literal_fmax": ("free_cells", "octile"), "fitness": ("log", "literal", "distance"),
             "engine": ("components", "leaves"), "goal_neuron": ("any", "best"),
             "route_fitness": (None, "log", "literal", "distance"),
-            "corridor_heuristic": ("auto", "octile", "route", "portals")}
+            "corridor_heuristic": ("auto", "octile", "route", "portals", "fields")}
 
 #: the paper's reading of every setting where our default deviates (README, "Where we deviate")
 PAPER = {"engine": "leaves", "fitness": "literal", "refine_free": True, "refine_depth": 1, "shorten": False, "waypoints": "centres",
