@@ -735,6 +735,20 @@ def trace_cells(parent, s, t, out):
 
 
 @njit(cache=True)
+def trace_part(parent, s, out, k, kmax):
+    """``trace_cells`` in slices: ``out[:k]`` is the chain so far from t back (``out[0] = t``); at most
+    ``kmax`` more steps along ``parent``. Returns the new count; the chain reaches s when
+    ``out[count - 1] == s`` (goal first: the caller reverses it)."""
+    n = out[k - 1]
+    end = k + kmax
+    while n != s and k < end:
+        n = parent[n]
+        out[k] = n
+        k += 1
+    return k
+
+
+@njit(cache=True)
 def reduced_set(fwd, parent, vcomp, route, nroute, goal, beta, indptr, nbr, ring, cmark, stamp, touched, order,
                 picks):
     """The transfer (paper 3.4) in one pass: pick ``beta`` open vertices evenly spaced by rank from the
@@ -825,12 +839,14 @@ def route_points(route, k, entered, pmx, pmy, gray, comp_chunk, mx, chunk, nx, n
 
 
 @njit(cache=True)
-def cell_points(flat, nx, sx, sy, gx, gy, cells, raw, rects):
+def cell_points(flat, nx, sx, sy, gx, gy, cells, raw, rects, i0, i1, length):
     """Generation 2's path: ``cells`` (m, 2) the unit cells (ix, iy) of ``flat``, ``raw`` their centres
     with the first and last replaced by the start and goal, ``rects`` (m, 4) the unit cells as
-    rectangles. Returns the polyline length of ``raw``."""
+    rectangles; rows ``i0 <= i < i1`` of them (slices in order: a long path between two stop() asks).
+    Returns ``length`` plus the polyline length of ``raw`` up to row ``i1 - 1``: over all slices, the
+    same sum in the same order as one call (0, m, 0.0)."""
     m = flat.shape[0]
-    for i in range(m):
+    for i in range(i0, i1):
         y = flat[i] // nx
         x = flat[i] - y * nx
         cells[i, 0] = x
@@ -841,11 +857,12 @@ def cell_points(flat, nx, sx, sy, gx, gy, cells, raw, rects):
         rects[i, 1] = y
         rects[i, 2] = 1
         rects[i, 3] = 1
-    raw[0, 0] = sx
-    raw[0, 1] = sy
-    raw[m - 1, 0] = gx
-    raw[m - 1, 1] = gy
-    length = 0.0
-    for i in range(m - 1):
+    if i0 == 0:
+        raw[0, 0] = sx
+        raw[0, 1] = sy
+    if i1 == m:
+        raw[m - 1, 0] = gx
+        raw[m - 1, 1] = gy
+    for i in range(max(i0 - 1, 0), i1 - 1):
         length += math.hypot(raw[i + 1, 0] - raw[i, 0], raw[i + 1, 1] - raw[i, 1])
     return length

@@ -66,6 +66,10 @@ FAULT_SLICE = 1 << 18
 #: a cell path up to this long gets its any-angle steps in one kernel call (``_anyangle.final_path``,
 #: well under a millisecond); a longer one step by step with stop() asked between the steps
 FUSED_CELLS = 2048
+#: cells of a long final path traced (``_trace``) or turned into points (``_final``) between two calls
+#: of stop(): ~10-15 ms under load (the trace reads the parent array at random; a 4000 x 4000 maze's
+#: path has ~2 x 10^5 cells, 90-100 ms to trace and 30-80 ms to turn into points in one call each)
+PATH_SLICE = 1 << 15
 
 
 class _RouteSpace(VertexArrays):
@@ -281,11 +285,16 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             pts = drop_straight(pts)  # valid by construction (see _any_angle): no O(length) check
             return _stopped(traces, pts, g1.route, exp1 + exp2 + exp_first, t0, g1.t_first, tg, tr1, p, fmax,
                             on_generation)
-        kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
+        kc = _trace(cs, s_cell, t_cell, stop)
+        if kc < 0:  # out of time tracing a long path: the first answer, else the coarse route
+            if first is not None:
+                return _first_result(traces, first, exp1, exp2, t0, g1.t_first, tg, tr1, p, fmax, on_generation,
+                                     True, nx)
+            return _coarse(g1, traces, t0, False)
         flat = cs.out[:kc].copy()
         ulen = float(cs.g[t_cell])
         res = _final(grid, flat, ulen, start, goal, traces, first, exp1, exp2, exp_first, t0, g1.t_first, tg, p,
-                     fmax, stop, on_generation)
+                     fmax, stop, on_generation, g1)
         if p.length_bound is None or not res.certain or res.stopped or _guided(start, goal, g1.cost, p):
             return res
         better = _second_look(grid, cm, rs, cs, s_cell, t_cell, res.length / p.length_bound,
@@ -297,7 +306,7 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
         _give(cm, rs, cs, ncells)
     # with the first answer, so that its time stays the time to the first free path
     res2 = _final(grid, flat2, ulen2, start, goal, traces[:1], first, exp1, exp2 + exp3, exp_first, t0, g1.t_first,
-                  tg, p, fmax, stop, None)
+                  tg, p, fmax, stop, None, g1)
     if not res2.certain or res2.length >= res.length:
         return res
     if on_generation is not None:
@@ -360,6 +369,22 @@ def _second_look(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
         # key = f - 1e-9 g <= f: the least key bounds every path still open from below
         if code != K.BUDGET or cs.hkey[0] >= target or cs.ctr[0] >= cap:
             return None
+
+
+def _trace(cs: _CellSpace, s_cell: int, t_cell: int, stop: Callable[[], bool] | None) -> int:
+    """``K.trace_cells`` into ``cs.out`` (the same cells), ``PATH_SLICE`` steps at a time with stop()
+    asked between them; -1 when it said stop."""
+    if stop is None:
+        return K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
+    out = cs.out
+    out[0] = t_cell
+    k = 1
+    while out[k - 1] != s_cell:
+        if k > 1 and stop():
+            return -1
+        k = K.trace_part(cs.parent, s_cell, out, k, PATH_SLICE)
+    K.reverse(out, k)
+    return k
 
 
 def _straight(start, goal, p: Any, fmax: float, on_generation, t0: float) -> PlanResult:
@@ -545,16 +570,25 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
 
 
 def _final(grid: CSpaceGrid, flat: np.ndarray, ulen: float, start, goal, traces: list, first, exp1: int, exp2: int,
-           exp_first: int, t0: float, t_first: float, tg: float, p: Any, fmax: float, stop, on_generation
-           ) -> PlanResult:
-    """The local A*'s cell path made any-angle: the final answer (or the first one, when shorter)."""
+           exp_first: int, t0: float, t_first: float, tg: float, p: Any, fmax: float, stop, on_generation,
+           g1: _Generation1) -> PlanResult:
+    """The local A*'s cell path made any-angle: the final answer (or the first one, when shorter). Out of
+    time while a long path's points are made: the first answer, else generation 1's route."""
     nx = grid.nx
     kc = flat.shape[0]
     tr1 = traces[0]
     cells_xy = np.empty((kc, 2), np.int64)
     raw = np.empty((kc, 2))
     rects2 = np.empty((kc, 4), np.int64)
-    raw_len = K.cell_points(flat, nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects2)
+    raw_len = 0.0
+    for i0 in range(0, kc, PATH_SLICE):
+        if i0 and stop is not None and stop():
+            if first is not None:
+                return _first_result(traces, first, exp1, exp2, t0, t_first, tg, tr1, p, fmax, on_generation, True,
+                                     nx)
+            return _coarse(g1, traces, t0, False)
+        raw_len = K.cell_points(flat, nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects2, i0,
+                                min(i0 + PATH_SLICE, kc), raw_len)
     # the first collision-free path: the cell path is complete and valid by construction (the local A*
     # checked every cell it enters and both edge neighbours of every corner it turns: no squeezing);
     # a stop in the any-angle step returns it, whose paths are shorter (taut through the same cells)
@@ -625,7 +659,7 @@ def _first_path(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSp
             return flat, path, polyline_length(path), expanded, time.perf_counter(), cost
     raw = np.empty((n, 2))
     K.cell_points(flat, grid.nx, start[0], start[1], goal[0], goal[1], np.empty((n, 2), np.int64), raw,
-                  np.empty((n, 4), np.int64))
+                  np.empty((n, 4), np.int64), 0, n, 0.0)
     path = drop_straight(raw)  # valid by construction
     return flat, path, polyline_length(path), expanded, time.perf_counter(), cost
 
@@ -678,7 +712,7 @@ def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, stop, on_genera
     cells_xy = np.empty((kc, 2), np.int64)
     raw = np.empty((kc, 2))
     rects = np.empty((kc, 4), np.int64)
-    raw_len = K.cell_points(flat, grid.nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects)
+    raw_len = K.cell_points(flat, grid.nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects, 0, kc, 0.0)
     path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten and not (stop is not None and stop()),
                                p.tighten_max_vertices, p.tighten_passes, stop)
     now = time.perf_counter()
@@ -827,14 +861,17 @@ def _any_angle_steps(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.nd
 
 def warm_up_steps() -> None:
     """Load the kernels of ``_any_angle_steps`` (cell paths longer than ``FUSED_CELLS``, which the
-    warm-up queries on a small map do not reach) on a short path: loaded inside a time limit they cost
-    tens of milliseconds (issue 15)."""
+    warm-up queries on a small map do not reach) on a short path, and those of ``_trace``'s slices:
+    loaded inside a time limit they cost tens of milliseconds (issue 15)."""
     b = np.zeros((4, 8), bool)
     b[1:3, 3] = True
     flat = np.array([9, 10, 3, 4, 5, 14], np.int32)  # (1,1) (2,1) (3,0) (4,0) (5,0) (6,1): over the block
     start, goal = (1.5, 1.5), (6.5, 1.5)
     raw = np.stack([flat % 8, flat // 8], 1) + 0.5
     _any_angle_steps(CSpaceGrid(b), flat, start, goal, raw, True, 32, 2, lambda: False)
+    cs = _CellSpace(4)  # and _trace's slices (paths over PATH_SLICE cells)
+    cs.parent[:3] = (0, 0, 1)
+    _trace(cs, 0, 2, lambda: False)
 
 
 def _fitness(cost: float, grey: float, p: Any, fmax: float) -> float:
