@@ -126,6 +126,8 @@ def warm_up(planners: tuple[str, ...] = GRID_PLANNERS) -> None:
             b[2:14, 7] = True
             _unit_outcome(CSpaceGrid(b), (1.5, 1.5), (14.5, 14.5), key, 2, None, key, time.perf_counter())
         _warm.add(key)
+    # a stopped plan's unverified answer is cut to its valid prefix inside the time limit
+    valid_prefix(np.zeros((4, 4), bool), np.array([[0.5, 0.5], [3.5, 3.5]]))
 
 
 def prepare(map_: CSpaceGrid | World, planner: str = "hmnhs", *, time_limit: float | None = None,

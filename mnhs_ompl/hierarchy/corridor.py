@@ -872,6 +872,7 @@ def warm_up_steps() -> None:
     cs = _CellSpace(4)  # and _trace's slices (paths over PATH_SLICE cells)
     cs.parent[:3] = (0, 0, 1)
     _trace(cs, 0, 2, lambda: False)
+    K.trace_cells(cs.parent, 0, 2, cs.out)  # a local A* stopped on its budget traces its best cell with it
 
 
 def _fitness(cost: float, grey: float, p: Any, fmax: float) -> float:
