@@ -170,8 +170,50 @@ def test_stopped_inside_the_local_astar_is_approximate_never_exact(monkeypatch):
 def test_stopped_after_the_first_answer_gives_it_as_an_exact_solution(monkeypatch):
     """The anytime first answer (complete, exact on the grid, before the local A*) is checked with
     checkMotion past the stop like a stopped search's beginning; passing whole, it is an exact solution
-    (single at chunk 50: a path of a few dozen vertices, within the segments checked past a stop)."""
+    (single at chunk 50: a path of a few dozen vertices, within the segments checked past a stop; the
+    grace for that check is widened here, so that the test does not depend on this machine's speed)."""
+    import mnhs_ompl.ompl_bridge.grid_planners as G
+
+    monkeypatch.setattr(G, "STOPPED_GRACE_S", 60.0)
     st, states, planner, ss = _stopped_in_the_local_astar(monkeypatch, "single", True, 50)
     assert st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION, st.asString()
     assert planner.last_result.stopped and planner.last_result.certain
     assert ss.getProblemDefinition().getGoal().isSatisfied(states[-1])
+
+
+def test_a_stopped_first_answer_not_checked_within_the_grace_is_not_exact(monkeypatch):
+    """The check past a stop ends after STOPPED_GRACE_S (the time limit + 50 ms holds whatever the
+    checker's speed): a first answer not checked whole in it is never an exact solution; whatever is
+    offered is valid."""
+    import linecache
+    import sys
+
+    import mnhs_ompl.hierarchy.corridor as corridor
+    import mnhs_ompl.ompl_bridge.grid_planners as G
+    from mnhs_ompl.hierarchy import HMNHSParams
+
+    monkeypatch.setattr(G, "STOPPED_GRACE_S", 0.0)
+    monkeypatch.setattr(corridor, "CELL_BUDGET", 16)
+    world = load_world("single")
+    ss = make_problem(world)
+    si = ss.getSpaceInformation()
+    planner = HMNHS(si, world=world, params=HMNHSParams(chunk=50))
+    ss.setPlanner(planner)
+    asked = {"local": 0}
+
+    def ptc() -> bool:  # fires the second time the local A* asks, after the first answer
+        f = sys._getframe(2)
+        if "code != K.BUDGET" in linecache.getline(f.f_code.co_filename, f.f_lineno):
+            asked["local"] += 1
+        return asked["local"] >= 2
+
+    ss.setup()
+    st = planner.solve(ptc)
+    assert asked["local"] == 2
+    assert planner.last_result.stopped and planner.last_result.certain  # the first answer was there
+    assert st.getStatus() != ob.PlannerStatus.EXACT_SOLUTION, st.asString()
+    pdef = ss.getProblemDefinition()
+    if pdef.hasSolution():
+        path = pdef.getSolutionPath()
+        states = [path.getState(k) for k in range(path.getStateCount())]
+        assert all(si.checkMotion(a, b) for a, b in zip(states, states[1:]))

@@ -69,7 +69,7 @@ from mnhs_ompl.ompl_bridge.spaces import (
     planner_start_states,
     validity_step,
 )
-from mnhs_ompl.ompl_bridge.verify import PathVerifier
+from mnhs_ompl.ompl_bridge.verify import PathVerifier, Prefix
 from mnhs_ompl.pathgeom import polyline_length
 from mnhs_ompl.search.astar import grid_astar
 from mnhs_ompl.search.mnhs import mnhs_grid
@@ -124,8 +124,11 @@ def _warm_up_lazy() -> None:
     _warm["lazy"] = True
 
 
-#: segments of a stopped search's path checked with si.checkMotion for an approximate answer
-STOPPED_CHECK = 64
+#: segments of a stopped search's path checked with si.checkMotion for an approximate answer, past the
+#: stop (each of at most ``verify.MOTION_STATES`` states) ...
+STOPPED_CHECK = 256
+#: ... for at most this long (s): the checker's speed is the user's, the time limit + 50 ms is ours
+STOPPED_GRACE_S = 0.02
 
 
 class _Stop:
@@ -497,9 +500,9 @@ class GridPlanner(ob.Planner):
                 # is the approximate answer, never an exact one (issue 15); a first answer that passes
                 # whole within those segments is exact (a later solve may still improve on it)
                 complete = bool(getattr(res, "certain", False))
-                poses = self._poses(grid, res, s, g, s_snap, g_snap, to_goal=complete)
-                pre = V.valid_prefix(poses[:STOPPED_CHECK + 1])
-                if complete and pre.broken_segment is None and len(poses) <= STOPPED_CHECK + 1:
+                poses = V.subdivide(self._poses(grid, res, s, g, s_snap, g_snap, to_goal=complete))
+                pre, whole = self._checked_past_stop(poses)
+                if complete and pre.broken_segment is None and whole:
                     cut = V.cut_at_goal(poses, goal)
                     raise _StoppedExact(cut if cut is not None else poses)
                 self._offer(pre.poses, goal)
@@ -512,6 +515,7 @@ class GridPlanner(ob.Planner):
             poses = self._poses(grid, res, s, g, s_snap, g_snap)
             if lazy and self._learn_invalid_corners(grid, poses, stop):
                 continue
+            poses = V.subdivide(poses)  # stop() between motions of bounded length
             pre = V.valid_prefix(poses, stop)
             self._offer(pre.poses, goal)
             if pre.broken_segment is None:
@@ -528,6 +532,20 @@ class GridPlanner(ob.Planner):
                 learned = self._learn_rejection(grid, poses[i], bad_i) or learned
             if not learned:
                 raise _Exhausted("a motion the grid allows is rejected by si.checkMotion at a blocked cell")
+
+    def _checked_past_stop(self, poses: list[Pose3]) -> tuple[Prefix, bool]:
+        """The valid beginning of a stopped search's path, checked past the stop within
+        ``STOPPED_CHECK`` segments and ``STOPPED_GRACE_S``; True when that covered the whole path."""
+        V = self._verifier
+        head = poses[:STOPPED_CHECK + 1]
+        end = time.perf_counter() + STOPPED_GRACE_S
+        try:
+            return V.valid_prefix(head, lambda: time.perf_counter() > end), len(head) == len(poses)
+        except SearchStopped:  # out of grace: the motions accepted so far
+            k = 0
+            while k + 1 < len(head) and (head[k], head[k + 1]) in V.accepted:
+                k += 1
+            return Prefix(list(head[:k + 1])), False
 
     #: probes of a path's bends before its motions are checked: distances from each end of a segment,
     #: in cells (a segment that clips a corner does so within about two cells of the bend)

@@ -25,6 +25,11 @@ from mnhs_ompl.ompl_bridge.spaces import new_state, pose_getter, validity_step
 
 Pose3 = tuple[float, float, float]
 
+#: most states ``si.checkMotion`` checks in one segment of a path the planners verify: longer motions
+#: (long any-angle segments, turns in place) are split, so that stop() is asked every few milliseconds
+#: even with a slow Python checker (issue 12: one 800-state motion held the stop for 70 ms)
+MOTION_STATES = 64
+
 
 @dataclass
 class Prefix:
@@ -61,6 +66,22 @@ class PathVerifier:
         if ok:
             self.accepted.add((p, q))
         return ok
+
+    def subdivide(self, poses: list[Pose3], most: int = MOTION_STATES) -> list[Pose3]:
+        """``poses`` with every motion that ``si.checkMotion`` would check in more than ``most`` states
+        split evenly (OMPL's interpolation, so the path is the same motion): each segment of the result
+        is checked in a bounded time, and stop() can be asked between them."""
+        if len(poses) < 2:
+            return list(poses)
+        out = [poses[0]]
+        for p, q in zip(poses, poses[1:]):
+            a, b = self.state(p), self.state(q)
+            k = -(-int(self.space.validSegmentCount(a, b)) // most)
+            for i in range(1, k):
+                self.space.interpolate(a, b, i / k, self._tmp)
+                out.append(self.get(self._tmp))
+            out.append(q)
+        return out
 
     def along(self, p: Pose3, q: Pose3) -> list[Pose3]:
         """Poses along the motion p -> q (OMPL's interpolation) every validity step, q included."""
