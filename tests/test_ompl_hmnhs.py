@@ -150,9 +150,12 @@ def _stopped_in_the_local_astar(monkeypatch, world_name: str, first_answer: bool
     ss.setup()
     st = planner.solve(ptc)
     assert asked["local"] == 2
-    path = ss.getProblemDefinition().getSolutionPath()
-    states = [path.getState(i) for i in range(path.getStateCount())]
-    assert len(states) >= 2 and all(si.checkMotion(a, b) for a, b in zip(states, states[1:]))
+    pdef = ss.getProblemDefinition()
+    states = []
+    if pdef.hasSolution():
+        path = pdef.getSolutionPath()
+        states = [path.getState(i) for i in range(path.getStateCount())]
+    assert all(si.checkMotion(a, b) for a, b in zip(states, states[1:]))  # whatever is offered is valid
     return st, states, planner, ss
 
 
@@ -164,7 +167,7 @@ def test_stopped_inside_the_local_astar_is_approximate_never_exact(monkeypatch):
     st, states, planner, ss = _stopped_in_the_local_astar(monkeypatch, "maze", False, 10)
     assert st.getStatus() == ob.PlannerStatus.APPROXIMATE_SOLUTION, st.asString()
     assert planner.last_result.stopped and not planner.last_result.certain
-    assert not ss.getProblemDefinition().getGoal().isSatisfied(states[-1])
+    assert len(states) >= 2 and not ss.getProblemDefinition().getGoal().isSatisfied(states[-1])
 
 
 def test_stopped_after_the_first_answer_gives_it_as_an_exact_solution(monkeypatch):
@@ -177,6 +180,7 @@ def test_stopped_after_the_first_answer_gives_it_as_an_exact_solution(monkeypatc
     monkeypatch.setattr(G, "STOPPED_GRACE_S", 60.0)
     st, states, planner, ss = _stopped_in_the_local_astar(monkeypatch, "single", True, 50)
     assert st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION, st.asString()
+    assert len(states) >= 2
     assert planner.last_result.stopped and planner.last_result.certain
     assert ss.getProblemDefinition().getGoal().isSatisfied(states[-1])
 
@@ -185,35 +189,9 @@ def test_a_stopped_first_answer_not_checked_within_the_grace_is_not_exact(monkey
     """The check past a stop ends after STOPPED_GRACE_S (the time limit + 50 ms holds whatever the
     checker's speed): a first answer not checked whole in it is never an exact solution; whatever is
     offered is valid."""
-    import linecache
-    import sys
-
-    import mnhs_ompl.hierarchy.corridor as corridor
     import mnhs_ompl.ompl_bridge.grid_planners as G
-    from mnhs_ompl.hierarchy import HMNHSParams
 
     monkeypatch.setattr(G, "STOPPED_GRACE_S", 0.0)
-    monkeypatch.setattr(corridor, "CELL_BUDGET", 16)
-    world = load_world("single")
-    ss = make_problem(world)
-    si = ss.getSpaceInformation()
-    planner = HMNHS(si, world=world, params=HMNHSParams(chunk=50))
-    ss.setPlanner(planner)
-    asked = {"local": 0}
-
-    def ptc() -> bool:  # fires the second time the local A* asks, after the first answer
-        f = sys._getframe(2)
-        if "code != K.BUDGET" in linecache.getline(f.f_code.co_filename, f.f_lineno):
-            asked["local"] += 1
-        return asked["local"] >= 2
-
-    ss.setup()
-    st = planner.solve(ptc)
-    assert asked["local"] == 2
+    st, states, planner, ss = _stopped_in_the_local_astar(monkeypatch, "single", True, 50)
     assert planner.last_result.stopped and planner.last_result.certain  # the first answer was there
     assert st.getStatus() != ob.PlannerStatus.EXACT_SOLUTION, st.asString()
-    pdef = ss.getProblemDefinition()
-    if pdef.hasSolution():
-        path = pdef.getSolutionPath()
-        states = [path.getState(k) for k in range(path.getStateCount())]
-        assert all(si.checkMotion(a, b) for a, b in zip(states, states[1:]))
