@@ -12,7 +12,8 @@ user problems of ``tests/ompl_helpers.py`` (20-40 m rooms, plain-Python box chec
   unit cells evaluated / cells of the grid the solve ended on.
 - RRT* and BIT*: time to the first exact solution, measured: one solve of at most B whose termination
   condition polls the planner's ``bestCost()`` and stops as soon as it is finite (the first solution),
-  and the checker calls until then. PRM has no such accessor in the bindings (nor a first-solution
+  and the checker calls until then; its CPU time (the process's, as HMNHS's) too: on the shared machine
+  wall times are inflated by other jobs, CPU times much less. PRM has no such accessor in the bindings (nor a first-solution
   callback: ``setIntermediateSolutionCallback`` takes a vector of states Python cannot pass), so its time is
   bracketed on a ladder of time limits 0.05, 0.1, 0.2, 0.5, 1, 2, ... <= B (each rung a fresh solve; the
   first rung that gives an exact path is the time reported, "<= t"; "> B" if none does): an upper bound,
@@ -199,9 +200,10 @@ def run_sampler(make, name: str, budget: float) -> dict:
         c0 = chk.calls
         st = ss.solve(limit)
         if st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION:
-            return {"ok": True, "time": limit, "calls": chk.calls - c0,
+            return {"ok": True, "time": limit, "cpu": float("nan"), "calls": chk.calls - c0,
                     "length": ss.getSolutionPath().length()}
-    return {"ok": False, "time": float("inf"), "calls": float("nan"), "length": float("nan")}
+    return {"ok": False, "time": float("inf"), "cpu": float("nan"), "calls": float("nan"),
+            "length": float("nan")}
 
 
 def _first_by_cost(make, name: str, budget: float) -> dict:
@@ -220,12 +222,15 @@ def _first_by_cost(make, name: str, budget: float) -> dict:
         return planner.bestCost().value() < inf or time.perf_counter() - t0[0] > budget
 
     c0 = chk.calls
+    cpu0 = time.process_time()
     t0[0] = time.perf_counter()
     st = ss.solve(ob.PlannerTerminationCondition(stop))
     dt = time.perf_counter() - t0[0]
+    dc = time.process_time() - cpu0
     if st.getStatus() == ob.PlannerStatus.EXACT_SOLUTION:
-        return {"ok": True, "time": dt, "calls": chk.calls - c0, "length": ss.getSolutionPath().length()}
-    return {"ok": False, "time": inf, "calls": float("nan"), "length": float("nan")}
+        return {"ok": True, "time": dt, "cpu": dc, "calls": chk.calls - c0,
+                "length": ss.getSolutionPath().length()}
+    return {"ok": False, "time": inf, "cpu": inf, "calls": float("nan"), "length": float("nan")}
 
 
 def fmt_t(x: float, budget: float, ladder: bool = False) -> str:
@@ -249,8 +254,9 @@ def main() -> None:
     print(f"# HMNHS vs {', '.join(planners)} through a Python checker; budget {budget:g} s, {a.runs} run(s); "
           f"{C.load_note()}")
     print("| problem | HMNHS time | HMNHS CPU | HMNHS calls | map calls (% of old grid) | cells evaluated | "
-          + " | ".join(f"{p} first | {p} calls | time ratio | calls ratio" for p in planners) + " |")
-    print("|---|---|---|---|---|---|" + "---|---|---|---|" * len(planners))
+          + " | ".join(f"{p} first | {p} CPU | {p} calls | time ratio | CPU ratio | calls ratio" for p in planners)
+          + " |")
+    print("|---|---|---|---|---|---|" + "---|---|---|---|---|---|" * len(planners))
     for name, make in probs.items():
         hm = [run_hmnhs(make, budget) for _ in range(a.runs)]
         h_t = C.median(r["time"] for r in hm)
@@ -265,10 +271,13 @@ def main() -> None:
             rs = [run_sampler(make, p, budget) for _ in range(a.runs)]
             t = C.median(r["time"] for r in rs)
             c = C.median(r["calls"] for r in rs)
+            cpu = C.median(r["cpu"] for r in rs)
             ratio_t = h_t / t if t not in (0, float("inf")) and h_t != float("inf") else float("nan")
+            ratio_cpu = (h_cpu / cpu if cpu == cpu and cpu not in (0, float("inf")) and h_cpu != float("inf")
+                         else float("nan"))
             ratio_c = h_c / c if c == c and c > 0 else float("nan")
-            row += [fmt_t(t, budget, p not in FIRST_BY_COST), "-" if c != c else f"{c:.0f}",
-                    f"{ratio_t:.2f}", f"{ratio_c:.2f}"]
+            row += [fmt_t(t, budget, p not in FIRST_BY_COST), "-" if cpu != cpu else fmt_t(cpu, budget),
+                    "-" if c != c else f"{c:.0f}", f"{ratio_t:.2f}", f"{ratio_cpu:.2f}", f"{ratio_c:.2f}"]
         print("| " + " | ".join(row) + " |", flush=True)
     print("time ratio = HMNHS solve time / the planner's first-solution time (PRM: a ladder upper bound, see "
           "the docstring); < 1: HMNHS is faster (wall clock, as OMPL's limits are). HMNHS setup (map samples, "

@@ -276,6 +276,28 @@ def test_invalid_corners_of_a_lazy_grid_path_are_learned_before_its_motions_are_
                                               lambda: False)
 
 
+def test_a_lazy_grid_path_turns_while_it_drives_not_in_place():
+    """OMPL's default SE2 settings check a rotation finely (pi times the validity fraction per state):
+    a path read from the user's checker spreads the turn from the start yaw to the goal yaw over its
+    length, where checkMotion checks it with the drive, instead of turning in place at every bend."""
+    chk = PyBoxChecker(SLALOM_BOXES, 0.25, SLALOM)
+    ss, state = user_setup(SLALOM, chk, (1, 2.5, 0.5), (39, 2.5, -2.0))
+    planner = HMNHS(ss.getSpaceInformation())
+    ss.setPlanner(planner)
+    assert ss.solve(10.0).getStatus() == S.EXACT_SOLUTION
+    assert path_is_valid(ss)
+    path = ss.getSolutionPath()
+    poses = [(s.getX(), s.getY(), s.getYaw()) for s in (path.getState(i) for i in range(path.getStateCount()))]
+    assert len(poses) >= 4  # the slalom bends
+    assert poses[0][2] == pytest.approx(0.5) and poses[-1][2] == pytest.approx(-2.0)
+    total = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(poses, poses[1:]))
+    turn = math.remainder(-2.0 - 0.5, 2 * math.pi)
+    for a, b in zip(poses, poses[1:]):
+        d = math.hypot(b[0] - a[0], b[1] - a[1])
+        assert d > 1e-9  # no turn in place
+        assert math.remainder(b[2] - a[2], 2 * math.pi) == pytest.approx(turn * d / total, abs=1e-9)
+
+
 def test_the_maze_on_a_coarse_grid_is_solved_without_refining():
     """The maze's any-angle paths hug its walls; on a 125 x 125 grid checkMotion rejects some of them
     along the edge of cells already blocked. Those are repaired on the grid (above), not by refining."""

@@ -36,6 +36,10 @@ What a solve does (the OMPL contract of issue 12):
   every centre the checker answered is a centre of the finer grid, so no answer is asked twice) and
   the search goes on; a world grid whose path cannot be repaired is replaced by a lazy grid at half
   its resolution.
+- *Headings* (SE2): on a ``world=`` or ``grid=`` grid the path turns in place to each segment's heading
+  and drives along it (``turn_and_drive``); on a grid read from the user's checker (one yaw, nothing
+  known about headings) the yaw turns evenly along the path from the start yaw to the goal yaw
+  (``glide``), so that ``checkMotion`` checks the rotation with the drive, not finely in place.
 - *Anytime.* Knowledge of the map and the best paths survive between ``solve`` calls; ``clear()`` drops
   both (so every Benchmark run does the same work).
 
@@ -191,6 +195,34 @@ def turn_and_drive(points: list[tuple[float, float]], start_yaw: float, goal_yaw
     gx, gy = points[-1]
     if abs(math.remainder(goal_yaw - out[-1][2], 2 * math.pi)) > 1e-12 or len(out) == 1:
         out.append((gx, gy, goal_yaw))
+    return out
+
+
+def glide(points: list[tuple[float, float]], start_yaw: float, goal_yaw: float) -> list[Pose3]:
+    """SE2 poses of a polyline whose yaw turns evenly with the distance travelled, from the start yaw
+    to the goal yaw (the shorter way round), with no turn in place (but for a path that does not move).
+
+    ``si.checkMotion`` checks a motion in as many states as its most demanding component needs (OMPL's
+    compound ``validSegmentCount`` is the maximum over the components), so a rotation spread over the
+    path costs nothing while it is slower than the drive (with OMPL's default SE2 settings, 0.044 rad
+    per metre), where a turn in place at every bend costs |turn| / (pi * the validity fraction) states:
+    400-600 states for a right angle with a 5 cm validity step."""
+    x, y = points[0]
+    total = sum(math.hypot(bx - ax, by - ay) for (ax, ay), (bx, by) in zip(points, points[1:]))
+    turn = math.remainder(goal_yaw - start_yaw, 2 * math.pi)
+    out: list[Pose3] = [(x, y, start_yaw)]
+    if total <= 1e-12:
+        if abs(turn) > 1e-12:
+            out.append((x, y, goal_yaw))
+        return out
+    run = 0.0
+    for (ax, ay), (bx, by) in zip(points, points[1:]):
+        d = math.hypot(bx - ax, by - ay)
+        if d <= 1e-12:
+            continue
+        run += d
+        out.append((bx, by, start_yaw + turn * min(run / total, 1.0)))
+    out[-1] = (out[-1][0], out[-1][1], goal_yaw)
     return out
 
 
@@ -655,6 +687,10 @@ class GridPlanner(ob.Planner):
             pts[-1] = (g_snap or g)[:2]
             if g_snap is not None:
                 pts.append(g[:2])
+        if isinstance(grid, LazyValidityGrid):
+            # a grid read from the user's checker at one yaw says nothing about headings: the yaw is
+            # spread along the path, where checkMotion checks it at no extra cost (``glide``)
+            return glide(drop_collinear(pts), s[2], g[2])
         return turn_and_drive(drop_collinear(pts), s[2], g[2])
 
     def planner_data(self) -> ob.PlannerData:
