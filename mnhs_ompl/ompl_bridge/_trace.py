@@ -1,8 +1,12 @@
-"""numba kernels of ``LazyValidityGrid.trace_obstacles``: one wave of the outline walk per call.
+"""numba kernels of ``LazyValidityGrid``: the outline walk of ``trace_obstacles``, one wave per call, and
+the bookkeeping of an evaluation (``record``).
 
-The walk alternates between these kernels and the user's checker (which numba cannot call): ``expand``
-lists the unknown cells a wave needs, the grid evaluates them, ``advance`` picks the next wave. Arrays
-are the grid's own ``blocked`` / ``known`` (ny x nx bool); ``done`` and ``mark`` are per-walk scratch.
+The walk alternates between ``wave`` and the user's checker (which numba cannot call): ``wave`` picks the
+next front from the neighbours the last wave listed (``advance``, after the grid evaluated the unknown
+ones) and lists the front's neighbours, unknown ones first (``expand``). One kernel call per wave: the
+walk is thousands of short waves on a large grid, where every extra numpy call per wave cost more than
+the checker's calls (door: 1154 checker calls in 167 waves). Arrays are the grid's own ``blocked`` /
+``known`` (ny x nx bool); ``done`` and ``mark`` are per-walk scratch.
 """
 from __future__ import annotations
 
@@ -95,3 +99,37 @@ def advance(cx, cy, n, blocked, known, done, fx, fy):
         elif not unknown:
             done[y, x] = True
     return m
+
+
+@njit(cache=True)
+def wave(cx, cy, n, blocked, known, done, hits, radius, mark, stamp):
+    """``advance`` from the neighbours (cx, cy)[:n] (all known now), then ``expand`` the front it picks.
+    Returns (neighbours x, y (new arrays), their number, how many of them are unknown: they come first);
+    0 neighbours: the walk is over."""
+    fx = np.empty(max(n, 1), np.int64)
+    fy = np.empty(max(n, 1), np.int64)
+    m = advance(cx, cy, n, blocked, known, done, fx, fy)
+    ox = np.empty(8 * m, np.int64)
+    oy = np.empty(8 * m, np.int64)
+    if m == 0:
+        return ox, oy, 0, 0
+    k, u = expand(fx[:m], fy[:m], known, done, hits, radius, mark, stamp, ox, oy)
+    return ox, oy, k, u
+
+
+@njit(cache=True)
+def record(blocked, known, ix, iy, b):
+    """Write evaluated cells (ix[k], iy[k]) -> blocked b[k], known. Returns (lowest row written, lowest
+    row of a blocked cell written; the grid's row count when none), for the summed-area tables."""
+    ny = known.shape[0]
+    row = ny
+    brow = ny
+    for k in range(b.size):
+        y = iy[k]
+        known[y, ix[k]] = True
+        blocked[y, ix[k]] = b[k]
+        if y < row:
+            row = y
+        if b[k] and y < brow:
+            brow = y
+    return row, brow

@@ -164,21 +164,25 @@ class LazyValidityGrid(CSpaceGrid):
         return float(self._known.mean())
 
     # -- evaluation -----------------------------------------------------------------------------------
-    def _evaluate(self, ix: np.ndarray, iy: np.ndarray) -> None:
-        """Evaluate the unit cells (ix[k], iy[k]) that are not known yet, polling ``stop``."""
-        ix = np.asarray(ix, dtype=np.int64).ravel()
-        iy = np.asarray(iy, dtype=np.int64).ravel()
-        todo = ~self._known[iy, ix]
-        ix, iy = ix[todo], iy[todo]
+    def _evaluate(self, ix: np.ndarray, iy: np.ndarray, fresh: bool = False) -> None:
+        """Evaluate the unit cells (ix[k], iy[k]) that are not known yet, polling ``stop``.
+
+        ``fresh``: the caller knows the cells are unknown and distinct (the outline walk's waves), so the
+        filtering is skipped (a few numpy calls, more than the checker's calls on a short wave)."""
+        if not fresh:
+            ix = np.asarray(ix, dtype=np.int64).ravel()
+            iy = np.asarray(iy, dtype=np.int64).ravel()
+            todo = ~self._known[iy, ix]
+            ix, iy = ix[todo], iy[todo]
+            if ix.size > 1:  # each cell once (clipped or overlapping requests repeat cells)
+                flat = np.unique(iy * self._nx + ix)
+                iy, ix = np.divmod(flat, self._nx)
         if ix.size == 0:
             return
-        if ix.size > 1:  # each cell once (clipped or overlapping requests repeat cells)
-            flat = np.unique(iy * self._nx + ix)
-            iy, ix = np.divmod(flat, self._nx)
         ox, oy = self.origin
         res = self.resolution
-        xs = (ox + (ix + 0.5) * res).tolist()
-        ys = (oy + (iy + 0.5) * res).tolist()
+        xs = [ox + (i + 0.5) * res for i in ix.tolist()]
+        ys = [oy + (j + 0.5) * res for j in iy.tolist()]
         valid = self._valid
         yaws = self.yaws
         stop = self.stop
@@ -201,13 +205,9 @@ class LazyValidityGrid(CSpaceGrid):
             n = len(out)
             self.checks += calls
             if n:
-                bx, by = ix[:n], iy[:n]
-                b = np.array(out, dtype=bool)
-                self._blocked[by, bx] = b
-                self._known[by, bx] = True
-                self._kdirty = min(self._kdirty, int(by.min()))
-                if b.any():
-                    self._dirty = min(self._dirty, int(by[b].min()))
+                row, brow = _trace.record(self._blocked, self._known, ix[:n], iy[:n], np.array(out, dtype=np.bool_))
+                self._kdirty = min(self._kdirty, int(row))
+                self._dirty = min(self._dirty, int(brow))
 
     def ensure(self, x0: int, y0: int, w: int, h: int) -> int:
         """Evaluate every unit cell of the block [x0, x0+w) x [y0, y0+h); returns the cells evaluated."""
@@ -417,19 +417,17 @@ class LazyValidityGrid(CSpaceGrid):
         hits = _trace.hit_table(ix, iy, ny, nx)
         done = np.zeros((ny, nx), dtype=np.bool_)
         mark = np.zeros((ny, nx), dtype=np.int32)
+        cx = np.empty(8 * ix.size, np.int64)
+        cy = np.empty(8 * ix.size, np.int64)
+        n, u = _trace.expand(ix, iy, self._known, done, hits, int(radius), mark, 1, cx, cy)
         evaluated = 0
-        fx, fy = ix, iy
-        wave = 0
-        while fx.size:
-            wave += 1
-            cx = np.empty(8 * fx.size, np.int64)
-            cy = np.empty(8 * fx.size, np.int64)
-            n, u = _trace.expand(fx, fy, self._known, done, hits, int(radius), mark, wave, cx, cy)
+        wave = 1
+        while n:
             if u:
-                self._evaluate(cx[:u], cy[:u])
+                self._evaluate(cx[:u], cy[:u], fresh=True)
                 evaluated += int(u)
-            m = _trace.advance(cx, cy, n, self._blocked, self._known, done, cx, cy)
-            fx, fy = cx[:m].copy(), cy[:m].copy()
+            wave += 1
+            cx, cy, n, u = _trace.wave(cx, cy, n, self._blocked, self._known, done, hits, int(radius), mark, wave)
         return evaluated
 
     def is_free_point(self, x: float, y: float) -> bool:
