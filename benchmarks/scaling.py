@@ -15,10 +15,16 @@ What the generators keep constant (``mnhs_ompl/worlds/generate.py``; the first t
   ``--families maze-fixed`` adds a maze with N / 100 rooms a side (5 m rooms at every size, so a
   fixed corridor width and a path growing like N^2 / 100).
 
-Times: wall time (``time.perf_counter``), median over repeats, in one warm process, HMNHS and A*
-alternating. HMNHS "final" is the whole call (every generation, shortening, exact check), "first"
-its ``time_to_first_s``. The C-space grid (rasterisation) and its summed-area table are per-map work,
-reported separately.
+Times: this process's CPU time (``--clock cpu``, the default: the machine is often shared) or wall
+time (``--clock wall``), median over repeats, in one warm process, HMNHS and A* alternating. Each HMNHS
+repeat plans on a fresh copy of the grid (``CSpaceGrid(blocked)``: nothing of an earlier repeat, such
+as the in-component distances of ``corridor_heuristic="fields"``, is reused), first
+``hierarchy.prepare`` (the per-map work the issue lets us time apart: component map, route arrays),
+then the query. HMNHS "query" is the whole call on the prepared map (every generation, shortening,
+exact check), "first" its ``time_to_first_s``, "prepare" the preparation (the local A*'s per-cell
+arrays are kept per grid size, so their first touch falls on the untimed warm-up), "prepare + query"
+their sum: the first query on a new map. The C-space grid (rasterisation) and its summed-area table
+are per-map work of every planner, reported separately.
 
 Memory, for a fair peak, is measured in a fresh subprocess per size and planner, which loads the
 saved C-space grid, warms the kernels up on a small world, and then plans once:
@@ -28,10 +34,12 @@ saved C-space grid, warms the kernels up on a small world, and then plans once:
   set-up (the reason for the reset);
 - tracemalloc peak: Python and numpy allocations during the query (numba's own allocations inside
   kernels are invisible to it).
-Growth exponents are least-squares slopes of log(value) on log(N).
+Growth exponents are least-squares slopes of log(value) on log(N); "path length" is the growth of
+A*'s 8-connected optimum, the issue's allowance where a family's paths grow faster than the side
+(issue 11: HMNHS time exponent <= max(1.2, path length's), checked for query and prepare + query).
 
-Run: ``python benchmarks/scaling.py [--quick]`` (quick: 250-2000 cells, 2 repeats; full: 250-4000,
-3 repeats, a few minutes). Writes ``out/scaling.png``.
+Run: ``python benchmarks/scaling.py [--quick] [--clock cpu|wall]`` (quick: 250-2000 cells, 2 repeats;
+full: 250-4000, 3 repeats, a few minutes). Writes ``out/scaling.png``.
 """
 from __future__ import annotations
 
@@ -52,6 +60,17 @@ import _common as C
 
 SIZES = (250, 500, 1000, 2000, 4000)
 FAMILIES = ("scatter", "maze")
+#: the clock of the planners' times (``--clock``): this process's CPU time or wall time
+CLOCK = time.process_time
+#: issue 11: HMNHS's time exponent at most this, or the path length's where that is larger
+TARGET_K = 1.2
+
+
+def timed(fn, *args, **kw):
+    """(seconds by ``CLOCK``, result) of one call."""
+    t0 = CLOCK()
+    out = fn(*args, **kw)
+    return CLOCK() - t0, out
 
 
 def make_family(family: str, n: int):
@@ -78,6 +97,7 @@ class Point:
     corridor_cells: float | None
     first: list[float] = field(default_factory=list)
     final: list[float] = field(default_factory=list)
+    prepare: list[float] = field(default_factory=list)
     astar: list[float] = field(default_factory=list)
     gens: int = 0
     h_len: float = 0.0
@@ -193,9 +213,9 @@ def memory(point: Point, grid, q: dict, tmp: Path) -> None:
 
 
 def measure(family: str, n: int, repeats: int, tmp: Path, with_memory: bool) -> Point:
-    from mnhs_ompl.cspace import summed_area_table
+    from mnhs_ompl.cspace import CSpaceGrid, summed_area_table
     from mnhs_ompl.errors import MnhsError
-    from mnhs_ompl.hierarchy import hmnhs
+    from mnhs_ompl.hierarchy import hmnhs, prepare
     from mnhs_ompl.search import grid_astar
 
     t_gen, world = C.timed(make_family, family, n)
@@ -216,12 +236,16 @@ def measure(family: str, n: int, repeats: int, tmp: Path, with_memory: bool) -> 
     for k in range(repeats):
         for planner in C.rotations(["hmnhs", "astar"], k):
             if planner == "hmnhs":
-                t, r = C.timed(hmnhs, grid, q["start_uv"], q["goal_uv"])
+                fresh = CSpaceGrid(grid.blocked)  # a new map: its preparation and fields are this repeat's
+                tp, _ = timed(prepare, fresh)
+                t, r = timed(hmnhs, fresh, q["start_uv"], q["goal_uv"])
+                p.prepare.append(tp)
                 p.final.append(t)
                 p.first.append(r.time_to_first_s)
                 p.gens, p.h_len = len(r.generations), r.length
+                del fresh
             else:
-                t, r = C.timed(grid_astar, grid.blocked, q["start_cell"], q["goal_cell"])
+                t, r = timed(grid_astar, grid.blocked, q["start_cell"], q["goal_cell"])
                 p.astar.append(t)
                 p.a_len, p.expanded_astar = r.length, r.expanded
     if with_memory:
@@ -257,17 +281,20 @@ def print_tables(points: list[Point]) -> None:
     for p in points:
         mh, ma = p.mem.get("hmnhs", {}), p.mem.get("astar", {})
         rows.append([p.family, p.n, C.fmt_ms(p.cspace_s, 0), C.fmt_ms(p.sat_s), C.fmt_ms(C.median(p.first)),
-                     C.fmt_ms(C.median(p.final)), C.fmt_ms(C.median(p.astar)),
-                     C.fmt(C.median(p.final) / C.median(p.astar)), p.gens, p.expanded_astar,
+                     C.fmt_ms(C.median(p.final)), C.fmt_ms(C.median(p.prepare)), C.fmt_ms(_cold(p)),
+                     C.fmt_ms(C.median(p.astar)), C.fmt(C.median(p.final) / C.median(p.astar)),
+                     C.fmt(_cold(p) / C.median(p.astar)), p.gens, p.expanded_astar,
                      _mb(mh.get("rss_peak_delta")), _mb(ma.get("rss_peak_delta")), _mb(mh.get("ru_maxrss_delta")),
                      _mb(ma.get("ru_maxrss_delta")), _mb(mh.get("tracemalloc_peak")), _mb(ma.get("tracemalloc_peak"))])
     C.print_table(
-        "time (median ms) and peak memory (MB) against side length N",
-        ["family", "N", "C-space ms", "SAT ms", "HMNHS first", "HMNHS final", "A*", "final / A*", "gens",
-         "A* expanded", "HMNHS peak RSS", "A* peak RSS", "HMNHS maxrss delta", "A* maxrss delta",
-         "HMNHS tracemalloc", "A* tracemalloc"], rows, left=1,
-        caption="peak RSS: VmHWM after a reset, minus VmRSS before the query, fresh subprocess; maxrss delta: "
-                "getrusage without the reset; tracemalloc: Python/numpy allocations only")
+        f"time (median ms, {_clock_name()}) and peak memory (MB) against side length N",
+        ["family", "N", "C-space ms", "SAT ms", "HMNHS first (wall)", "HMNHS query", "HMNHS prepare",
+         "prepare + query", "A*", "query / A*", "(prepare + query) / A*", "gens", "A* expanded", "HMNHS peak RSS",
+         "A* peak RSS", "HMNHS maxrss delta", "A* maxrss delta", "HMNHS tracemalloc", "A* tracemalloc"], rows, left=1,
+        caption="query: on the prepared map (hierarchy.prepare: component map, route arrays); first: its "
+                "time_to_first_s; peak RSS: VmHWM after a reset, minus VmRSS before the query, fresh subprocess "
+                "(no preparation: the query builds the map); maxrss delta: getrusage without the reset; "
+                "tracemalloc: Python/numpy allocations only")
     rows = []
     for fam in dict.fromkeys(p.family for p in points):
         ps = [p for p in points if p.family == fam]
@@ -277,11 +304,12 @@ def print_tables(points: list[Point]) -> None:
             return [p.mem.get(planner, {}).get(key) or np.nan for p in ps]
 
         k_final = slope(ns, [C.median(p.final) for p in ps])
+        k_cold = slope(ns, [_cold(p) for p in ps])
         k_path = slope(ns, [p.a_len for p in ps])
-        bound = max(1.2, k_path)  # issue 11: <= 1.2, or no more than the growth of the path's own length
-        target = "-" if not np.isfinite(k_final) else ("met" if k_final <= bound else "NOT met")
-        rows.append([fam, f"{min(ns)}-{max(ns)}", C.fmt(k_final, ".2f"), C.fmt(k_path, ".2f"),
-                     f"{target} (<= {bound:.2f})",
+        bound = max(TARGET_K, k_path)  # issue 11: <= 1.2, or no more than the growth of the path's own length
+        rows.append([fam, f"{min(ns)}-{max(ns)}", C.fmt(k_final, ".2f"), C.fmt(k_cold, ".2f"), C.fmt(k_path, ".2f"),
+                     f"{_met(k_final, bound)} / {_met(k_cold, bound)} (<= {bound:.2f})",
+                     C.fmt(slope(ns, [C.median(p.prepare) for p in ps]), ".2f"),
                      C.fmt(slope(ns, [C.median(p.first) for p in ps]), ".2f"),
                      C.fmt(slope(ns, [C.median(p.astar) for p in ps]), ".2f"),
                      C.fmt(slope(ns, [p.cspace_s for p in ps]), ".2f"), C.fmt(slope(ns, [p.sat_s for p in ps]), ".2f"),
@@ -290,10 +318,24 @@ def print_tables(points: list[Point]) -> None:
                      C.fmt(slope(ns, mem("hmnhs", "tracemalloc_peak")), ".2f"),
                      C.fmt(slope(ns, mem("astar", "tracemalloc_peak")), ".2f")])
     C.print_table("fitted growth exponents: value ~ N^k (log-log least squares over the sizes)",
-                  ["family", "N", "HMNHS final", "path length", "issue 11 target", "HMNHS first", "A*", "C-space",
+                  ["family", "N", "HMNHS query", "HMNHS prepare + query", "path length",
+                   "issue 11 target (query / prepare + query)", "HMNHS prepare", "HMNHS first", "A*", "C-space",
                    "SAT", "HMNHS peak RSS", "A* peak RSS", "HMNHS tracemalloc", "A* tracemalloc"], rows,
                   caption="k = 1: linear in the side (the path), k = 2: linear in the area (the map); path length: "
-                          "A*'s 8-connected optimum; issue 11 target: HMNHS final <= max(1.2, path length's k)")
+                          f"A*'s 8-connected optimum; issue 11 target: HMNHS time <= max({TARGET_K}, path length's k)")
+
+
+def _cold(p: Point) -> float:
+    """The first query on a new map: its preparation plus the query (medians)."""
+    return C.median(p.prepare) + C.median(p.final)
+
+
+def _met(k: float, bound: float) -> str:
+    return "-" if not np.isfinite(k) else ("met" if k <= bound else "NOT met")
+
+
+def _clock_name() -> str:
+    return "CPU" if CLOCK is time.process_time else "wall"
 
 
 def plot(points: list[Point], path: Path) -> None:
@@ -305,8 +347,9 @@ def plot(points: list[Point], path: Path) -> None:
         ps = [p for p in points if p.family == fam]
         ns = np.array([p.n for p in ps])
         ls = styles.get(fam, "-")
-        for label, ys, color in (("HMNHS final", [C.median(p.final) for p in ps], "tab:blue"),
-                                 ("HMNHS first", [C.median(p.first) for p in ps], "tab:cyan"),
+        for label, ys, color in (("HMNHS query", [C.median(p.final) for p in ps], "tab:blue"),
+                                 ("HMNHS prepare + query", [_cold(p) for p in ps], "tab:purple"),
+                                 ("HMNHS first (wall)", [C.median(p.first) for p in ps], "tab:cyan"),
                                  ("A*", [C.median(p.astar) for p in ps], "tab:orange"),
                                  ("C-space build", [p.cspace_s for p in ps], "tab:gray")):
             axes[0].plot(ns, np.array(ys) * 1e3, ls, marker="o", color=color,
@@ -318,7 +361,7 @@ def plot(points: list[Point], path: Path) -> None:
             ys = np.array([p.mem.get(planner, {}).get(key) or np.nan for p in ps], float)
             if np.isfinite(ys).any():
                 axes[1].plot(ns, ys / 2**20, ls, marker="o", color=color, label=f"{fam}: {label} (k={slope(ns, ys):.2f})")
-    for ax, ylabel in ((axes[0], "time [ms], median"), (axes[1], "peak memory of one query [MB]")):
+    for ax, ylabel in ((axes[0], f"time [ms], median ({_clock_name()})"), (axes[1], "peak memory of one query [MB]")):
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("cells per side N")
@@ -339,11 +382,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--families", nargs="*", default=list(FAMILIES), choices=["scatter", "maze", "maze-fixed"])
     ap.add_argument("--repeats", type=int, default=None)
     ap.add_argument("--no-memory", action="store_true", help="skip the memory subprocesses")
+    ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
+                    help="time the planners by this process's CPU time (default: a shared machine) or wall time")
     ap.add_argument("-o", "--output", type=Path, default=None)
     ap.add_argument("--child", nargs=3, metavar=("NPZ", "PLANNER", "MODE"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         return child(*args.child)
+    global CLOCK
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
     from rich.progress import Progress
 
     sizes = args.sizes or (SIZES[:4] if args.quick else SIZES)
@@ -360,7 +407,7 @@ def main(argv: list[str] | None = None) -> int:
                 points.append(measure(fam, n, repeats, Path(tmp), not args.no_memory))
                 progress.advance(task)
     print_tables(points)
-    print(f"repeats {repeats}; total time {time.perf_counter() - t0:.0f} s; /proc/self/clear_refs reset "
+    print(f"clock {args.clock}; repeats {repeats}; total time {time.perf_counter() - t0:.0f} s; /proc/self/clear_refs reset "
           f"{'used' if any(p.mem.get('astar', {}).get('hwm_reset') for p in points) else 'unavailable'}")
     out = C.figure_path("scaling.png", args.output)
     plot(points, out)
