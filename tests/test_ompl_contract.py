@@ -216,26 +216,6 @@ def test_a_motion_rejected_along_the_edge_of_blocked_cells_blocks_the_free_cells
     assert not GridPlanner._block_before(grid, (5.0, 2.0, 0.0), (5.0, 4.0, 0.0))
 
 
-def test_every_rejected_motion_of_a_path_is_found_with_an_invalid_state_on_it():
-    """The planner learns all the motions of a proposed path that checkMotion rejects in one round."""
-    from mnhs_ompl.ompl_bridge.verify import PathVerifier
-
-    ss, _ = user_setup(ROOM, PyBoxChecker(ROOM_BOXES, 0.25, ROOM), (1, 1), (19, 19))
-    ss.setup()
-    V = PathVerifier(ss.getSpaceInformation())
-    # segment 0 crosses the first box, segment 1 is free, segment 2 crosses the second box
-    poses = [(2, 10, 0), (8, 10, 0), (8, 18, 0), (16, 18, 0)]
-    found = list(V.rejections(poses))
-    assert [i for i, _ in found] == [0, 2]
-    for i, bad in found:
-        assert not V.valid(bad)
-        xs = sorted((poses[i][0], poses[i + 1][0]))
-        assert xs[0] <= bad[0] <= xs[1] and bad[1] == poses[i][1]
-    assert [i for i, _ in V.rejections(poses, first=1)] == [2]
-    with pytest.raises(Exception, match="stopped"):
-        list(V.rejections(poses, stop=lambda: True))
-
-
 def test_a_pose_heading_exactly_west_is_within_the_space_bounds():
     """atan2(0, -1) = +pi, which OMPL's SO2 bounds [-pi, pi) reject: the planner's states wrap it to -pi,
     so a path segment driving west is not taken for an invalid state (it was, and blocked free cells)."""

@@ -30,7 +30,7 @@ What a solve does (the OMPL contract of issue 12):
   certainly-blocked cells separate start and goal) -- never from a grid read from a sampled checker.
 - *Adaptive resolution.* A motion that ``checkMotion`` rejects on a path of known-free cells blocks the
   cell of the invalid state (a thin obstacle, or a corner clipped between cell centres; the path's bends
-  are probed first, and every rejected motion of a path is learned in one round) and the search runs
+  are probed first, and the first rejected motion of a path is learned) and the search runs
   again; when the search exhausts a lazy grid, or ``LEVEL_ROUNDS`` searches on it found no valid path
   (its cells are too coarse for the obstacles met), it is refined by 3 (``LazyValidityGrid.refined``:
   every centre the checker answered is a centre of the finer grid, so no answer is asked twice) and
@@ -557,11 +557,10 @@ class GridPlanner(ob.Planner):
                 raise _Exhausted(f"si.checkMotion rejects segment {pre.broken_segment} of the grid path")
             a, b = poses[pre.broken_segment], poses[pre.broken_segment + 1]
             bad = pre.invalid_pose or (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), a[2])
+            # only the first rejected motion is learned: checking the rest of a path that the next search
+            # replaces cost more calls than the searches it saved (held-out gen-boxes40: 5567 -> 3848
+            # calls, one round more; bundled maze 8112 -> 7601, three rounds more)
             learned = self._learn_rejection(grid, a, bad)
-            # the other rejected motions of this path are learned in the same round: one search for all
-            # (a path that hugs walls breaks in several places; its accepted motions are cached)
-            for i, bad_i in V.rejections(poses, pre.broken_segment + 1, stop):
-                learned = self._learn_rejection(grid, poses[i], bad_i) or learned
             if not learned:
                 raise _Exhausted("a motion the grid allows is rejected by si.checkMotion at a blocked cell")
 

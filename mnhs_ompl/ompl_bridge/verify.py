@@ -14,7 +14,7 @@ Poses are ``(x, y, yaw)``; in R^2 the yaw is ignored. Segments are sampled at OM
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -138,20 +138,6 @@ class PathVerifier:
         if last >= 0:
             keep.append(pts[last])
         return Prefix(keep, i, invalid)
-
-    def rejections(self, poses: list[Pose3], first: int = 0,
-                   stop: Callable[[], bool] | None = None) -> Iterator[tuple[int, Pose3]]:
-        """(segment index, an invalid state on it) for every segment from ``first`` on that
-        ``si.checkMotion`` rejects; the state is the first invalid one at the validity step, or the
-        segment's midpoint when none of those is invalid. ``stop`` is polled between segments."""
-        for i in range(first, len(poses) - 1):
-            if stop is not None and stop():
-                raise SearchStopped("stopped while checking the motions of a path")
-            p, q = poses[i], poses[i + 1]
-            if self.motion(p, q):
-                continue
-            bad = next((x for x in self.along(p, q) if not self.valid(x)), None)
-            yield i, bad or (0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), p[2])
 
     def cut_at_goal(self, poses: list[Pose3], goal: Any) -> list[Pose3] | None:
         """``poses`` up to the first state that satisfies ``goal`` (None when none does).
