@@ -168,6 +168,7 @@ def _wheel(args: list[str], repeats: int) -> int:
             (whl,) = (tmp / "whl").glob("*.whl")
             site = tmp / "site"
             _timed([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(whl)])
+            notes.add(_stamp_note(site))
             empty = tmp / "empty-cache"
             for name, cache in (("shipped cache", None), ("empty NUMBA_CACHE_DIR", empty)):
                 for k, label in enumerate(("first", "second")):
@@ -189,6 +190,25 @@ def _wheel(args: list[str], repeats: int) -> int:
     print("(CPU s: the command's process and every process it started; the build's CPU includes "
           "pip installing its build environment)")
     return 0
+
+
+def _stamp_note(site: Path) -> str:
+    """Say whether the shipped cache can be used here: pip builds the wheel in an isolated environment
+    with the newest NumPy, and ``kernel_cache.check()`` drops the cache under another NumPy, so in an
+    environment pinned to an older NumPy the "shipped cache" rows are really cold starts."""
+    import numpy as np
+
+    stamp = site / "mnhs_ompl" / "__pycache__" / "kernels-built-with.json"
+    here = ".".join(np.__version__.split(".")[:2])
+    try:
+        built = json.loads(stamp.read_text()).get("numpy")
+    except (OSError, ValueError, AttributeError):
+        return "the wheel ships no kernel cache (MNHS_PRECOMPILE=0, or its compile failed)"
+    if built == here:
+        return f"the wheel's cache was compiled with NumPy {built}, the NumPy running here: it is used"
+    return (f"WARNING: the wheel's cache was compiled with NumPy {built} but NumPy {here} runs here, so the "
+            f"shipped cache is dropped and its rows are cold starts (what a user pinned to NumPy {here} "
+            f"gets); time the README's fresh-venv command for the usual case")
 
 
 def main() -> int:
