@@ -313,6 +313,45 @@ def first_blocked(blocked, pts):
 
 
 @njit(cache=True)
+def first_blocked_from(blocked, pts, i, budget):
+    """``first_blocked`` from segment ``i`` on, until the segments tested span about ``budget`` cells
+    (each its length in cells plus 2): (index of the first failing segment or -1, the segment to go on
+    from; ``pts.shape[0] - 1`` when every segment was tested). A long path is checked in slices this
+    way with a stop condition asked between them."""
+    spent = 0
+    while i < pts.shape[0] - 1 and spent < budget:
+        if not segment_free(blocked, pts[i, 0], pts[i, 1], pts[i + 1, 0], pts[i + 1, 1]):
+            return i, i
+        spent += 2 + int(abs(pts[i + 1, 0] - pts[i, 0]) + abs(pts[i + 1, 1] - pts[i, 1]))
+        i += 1
+    return -1, i
+
+
+@njit(cache=True)
+def turning_points(pts, out):
+    """The first and last point of ``pts`` and every point where the polyline turns
+    (``pathgeom.drop_straight``), in order, into ``out``; returns their count. One pass: numpy's version
+    made ~10 temporaries of the path's length (tens of milliseconds on a 10^5-cell path, after a stop)."""
+    n = pts.shape[0]
+    out[0, 0] = pts[0, 0]
+    out[0, 1] = pts[0, 1]
+    k = 1
+    for i in range(1, n - 1):
+        ax = pts[i, 0] - pts[i - 1, 0]
+        ay = pts[i, 1] - pts[i - 1, 1]
+        bx = pts[i + 1, 0] - pts[i, 0]
+        by = pts[i + 1, 1] - pts[i, 1]
+        cross = ax * by - ay * bx  # |cross| > 1e-12 |a| |b|, squared (no hypot)
+        if cross * cross > 1e-24 * (ax * ax + ay * ay) * (bx * bx + by * by) or ax * bx + ay * by <= 0.0:
+            out[k, 0] = pts[i, 0]
+            out[k, 1] = pts[i, 1]
+            k += 1
+    out[k, 0] = pts[n - 1, 0]
+    out[k, 1] = pts[n - 1, 1]
+    return k + 1
+
+
+@njit(cache=True)
 def _visible(blocked, pts, i, j):
     return segment_free(blocked, pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1])
 

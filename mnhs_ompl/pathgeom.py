@@ -77,6 +77,24 @@ def polyline_free(blocked: np.ndarray, pts) -> bool:
     return bool(K.polyline_free(b, p))
 
 
+def polyline_free_in_slices(blocked: np.ndarray, pts, stop: Callable[[], bool], slice_cells: int) -> bool | None:
+    """``polyline_free`` of a long polyline in slices of segments spanning about ``slice_cells`` cells,
+    ``stop()`` asked between them (issue 15: a time limit + 50 ms); None when it said stop."""
+    p = np.ascontiguousarray(pts, dtype=np.float64)
+    if p.ndim != 2 or p.shape[0] < 2:
+        return polyline_free(blocked, p)
+    b = np.ascontiguousarray(blocked, dtype=np.bool_)
+    i = 0
+    while True:
+        bad, i = K.first_blocked_from(b, p, i, slice_cells)
+        if bad >= 0:
+            return False
+        if i >= p.shape[0] - 1:
+            return True
+        if stop():
+            return None
+
+
 def first_blocked(blocked: np.ndarray, pts) -> int:
     """Index of the first segment of the polyline ``pts`` (k x 2, grid units) that fails
     ``segment_free``; -1 when every segment passes."""
@@ -92,12 +110,10 @@ def drop_straight(pts: np.ndarray) -> np.ndarray:
     pts = np.asarray(pts, dtype=float)
     if pts.shape[0] <= 2:
         return pts
-    d = np.diff(pts, axis=0)
-    a, b = d[:-1], d[1:]
-    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    dot = (a * b).sum(1)
-    turn = (np.abs(cross) > 1e-12 * np.hypot(*a.T) * np.hypot(*b.T)) | (dot <= 0.0)
-    return pts[np.concatenate([[True], turn, [True]])]
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"expected a (k, 2) array of points, got shape {pts.shape}")
+    out = np.empty_like(pts)
+    return out[:K.turning_points(np.ascontiguousarray(pts), out)]
 
 
 def portals(cmap: CellMap, cells) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -243,5 +259,5 @@ def yaw_along(pts) -> np.ndarray:
     return np.append(yaw, yaw[-1])
 
 
-__all__ = ["segment_lengths", "polyline_length", "segment_free", "polyline_free",
+__all__ = ["segment_lengths", "polyline_length", "segment_free", "polyline_free", "polyline_free_in_slices",
            "portals", "raw_path", "funnel", "shorten", "geometric_path", "tighten", "yaw_along"]

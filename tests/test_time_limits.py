@@ -425,3 +425,71 @@ def test_hmnhs_components_out_of_time_in_the_geometry_returns_the_cell_path_unch
     assert res.certain and not res.stopped and polyline_free(b, res.path_uv)
     assert res.length == pytest.approx(res.raw_length, rel=1e-12)  # the cell path, not shortened
     assert len(res.path_uv) < len(res.raw_uv) / 2  # straight runs merged
+
+
+#: the steps of a long path's geometry that ask stop() between slices (issue 15: each O(path length),
+#: 60-576 ms in one call on a 4000 x 4000 maze)
+GEOMETRY_STEPS = ("_cell_cost", "_points", "_taut", "_shortcut_steps", "polyline_free_in_slices")
+
+
+class StopInStep:
+    """Counts the calls of each caller; says "stop" at the ``fire_at``-th call from ``where`` (never
+    when None)."""
+
+    def __init__(self, where: str | None = None, fire_at: int = 0):
+        self.where, self.fire_at, self.fired = where, fire_at, False
+        self.calls: dict[str, int] = {}
+
+    def __call__(self) -> bool:
+        name = sys._getframe(1).f_code.co_name
+        self.calls[name] = self.calls.get(name, 0) + 1
+        if name == self.where and self.calls[name] >= self.fire_at:
+            self.fired = True
+        return self.fired
+
+
+def _small_slices(monkeypatch) -> None:
+    """The slices of a 4000 x 4000 map's path, scaled to the test maze's (~900 cells)."""
+    import mnhs_ompl.hierarchy.corridor as corridor
+
+    for name, value in (("FUSED_CELLS", 16), ("FIRST_TAUT_CELLS", 16), ("PATH_SLICE", 64), ("FUNNEL_SLICE", 64),
+                        ("TEST_SLICE", 256)):
+        monkeypatch.setattr(corridor, name, value)
+
+
+def test_a_long_paths_geometry_asks_stop_in_every_step_and_slicing_changes_nothing(monkeypatch):
+    from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+
+    b = _maze()
+    p = HMNHSParams(engine="components")
+    ref = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), p)
+    _small_slices(monkeypatch)
+    stop = StopInStep()
+    cut = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), p, stop=stop)
+    assert len(cut.cells) > 10 * 64
+    for step in GEOMETRY_STEPS:
+        assert stop.calls.get(step, 0) >= 2, (step, stop.calls)
+    assert cut.certain and np.array_equal(cut.path_uv, ref.path_uv) and np.array_equal(cut.cells, ref.cells)
+
+
+@pytest.mark.parametrize("fire_at", [2, 5])
+@pytest.mark.parametrize("step", GEOMETRY_STEPS)
+def test_a_stop_inside_a_long_paths_geometry_returns_a_valid_honest_answer(monkeypatch, step, fire_at):
+    """Stopped between two slices of any step: "exact" only for a whole path to the goal that passes the
+    exact test, "approximate" for a valid path that stops short, "timeout" with nothing."""
+    import mnhs_ompl.planning as planning
+
+    b = _maze()
+    grid = CSpaceGrid(b)
+    _small_slices(monkeypatch)
+    stop = StopInStep(step, fire_at)
+    monkeypatch.setattr(planning, "_deadline", lambda limit: stop)
+    out = plan_grid(grid, (0.5, 0.5), (239.5, 239.5), "hmnhs", time_limit=5.0)
+    assert stop.fired, stop.calls
+    assert out.status in ("exact", "approximate", "timeout"), out.status
+    if out.status == "timeout":  # nothing valid beyond the start
+        assert len(out.waypoints) <= 1
+        return
+    pts = np.array([grid.to_units(x, y) for x, y, _ in out.waypoints])
+    assert len(pts) >= 2 and polyline_free(b, pts) and np.allclose(pts[0], (0.5, 0.5))
+    assert np.allclose(pts[-1], (239.5, 239.5)) == (out.status == "exact")

@@ -23,8 +23,14 @@ def chain_portals(cells, nx, blocked, left, right):
 
     ``left``/``right`` need 2 * (len(cells) - 1) rows. Returns the number of portals.
     """
-    k = 0
-    for i in range(cells.shape[0] - 1):
+    return chain_portals_part(cells, nx, blocked, left, right, 0, cells.shape[0] - 1, 0)
+
+
+@njit(cache=True)
+def chain_portals_part(cells, nx, blocked, left, right, i0, i1, k):
+    """``chain_portals`` of the steps ``i0 <= i < i1`` (cell i to i + 1), written from portal ``k`` on;
+    returns the portal count after them (slices in order give one call's portals)."""
+    for i in range(i0, i1):
         a = cells[i]
         b = cells[i + 1]
         ay = a // nx
@@ -84,30 +90,69 @@ def funnel(sx, sy, gx, gy, left, right, npor, out):
     ``out`` needs npor + 2 rows. Portal i is (left[i], right[i]); the start and goal are degenerate
     portals. The simple stupid funnel algorithm (Mononen): restart from the apex when a side crosses.
     """
+    st, fs = funnel_start(sx, sy, gx, gy, out)
+    funnel_part(left, right, npor, out, st, fs, 1 << 62)
+    return st[0]
+
+
+@njit(cache=True)
+def funnel_start(sx, sy, gx, gy, out):
+    """The state of a ``funnel`` run in slices (``funnel_part``): (st, fs); ``out`` gets the start.
+    st = (points written, portal i, steps, fi[0], fi[1]), fs = (apex x, y, fx[0], fx[1], fy[0], fy[1],
+    start x, y, goal x, y): the funnel's two sides end at (fx[side], fy[side]), portal fi[side]."""
+    out[0, 0] = sx
+    out[0, 1] = sy
+    st = np.zeros(5, np.int64)
+    st[0] = 1
+    st[1] = 1
+    fs = np.empty(10)
+    fs[0] = sx
+    fs[1] = sy
+    fs[2] = sx
+    fs[3] = sx
+    fs[4] = sy
+    fs[5] = sy
+    fs[6] = sx
+    fs[7] = sy
+    fs[8] = gx
+    fs[9] = gy
+    return st, fs
+
+
+@njit(cache=True, inline="always")
+def _side_point(left, right, n, fs, side, i, d):
+    # coordinate d of portal i's point on ``side`` (0 the right, 1 the left); 0 and n - 1 are the start
+    # and goal (read in place: a copy of the portals was 32 bytes a portal of fresh memory)
+    if i == 0:
+        return fs[6 + d]
+    if i == n - 1:
+        return fs[8 + d]
+    return right[i - 1, d] if side == 0 else left[i - 1, d]
+
+
+@njit(cache=True)
+def funnel_part(left, right, npor, out, st, fs, budget):
+    """Up to ``budget`` steps of the funnel from the state (st, fs) of ``funnel_start``, which it
+    updates; True when the path is complete (``st[0]`` points in ``out``, the goal last)."""
     n = npor + 2
-    # side 0 is the right, side 1 the left; pts[side, i] is portal i's point on that side
-    pts = np.empty((2, n, 2))
-    for side in range(2):
-        pts[side, 0, 0] = sx
-        pts[side, 0, 1] = sy
-        pts[side, n - 1, 0] = gx
-        pts[side, n - 1, 1] = gy
-    for i in range(npor):  # element by element: an array-to-array slice assignment makes numba compile
-        for d in range(2):  # its shape-mismatch error message (string formatting: seconds on a cold cache)
-            pts[0, i + 1, d] = right[i, d]
-            pts[1, i + 1, d] = left[i, d]
-    k = 0
-    out[k, 0] = sx
-    out[k, 1] = sy
-    k += 1
-    apx = sx
-    apy = sy
-    fx = np.array([sx, sx])  # the funnel's two sides end at (fx[side], fy[side]), portal fi[side]
-    fy = np.array([sy, sy])
-    fi = np.zeros(2, np.int64)
-    i = 1
-    guard = 0
+    k = st[0]
+    i = st[1]
+    guard = st[2]
+    apx = fs[0]
+    apy = fs[1]
+    fx = fs[2:4]  # views: the state is updated in place
+    fy = fs[4:6]
+    fi = st[3:5]
+    spent = 0
     while i < n:
+        if spent >= budget:
+            st[0] = k
+            st[1] = i
+            st[2] = guard
+            fs[0] = apx
+            fs[1] = apy
+            return False
+        spent += 1
         guard += 1
         if guard > 64 * n + 1000:
             break
@@ -117,8 +162,8 @@ def funnel(sx, sy, gx, gy, left, right, npor, out):
             # when it is not to its left (cross <= 0): sg turns the second test into the first
             sg = 1.0 - 2.0 * side
             other = 1 - side
-            px = pts[side, i, 0]
-            py = pts[side, i, 1]
+            px = _side_point(left, right, n, fs, side, i, 0)
+            py = _side_point(left, right, n, fs, side, i, 1)
             if sg * _cross(apx, apy, fx[side], fy[side], px, py) >= 0.0:
                 same = abs(apx - fx[side]) < 1e-12 and abs(apy - fy[side]) < 1e-12
                 if same or sg * _cross(apx, apy, fx[other], fy[other], px, py) < 0.0:
@@ -141,11 +186,18 @@ def funnel(sx, sy, gx, gy, left, right, npor, out):
                     break
         if not restarted:
             i += 1
+    gx = fs[8]
+    gy = fs[9]
     if abs(out[k - 1, 0] - gx) > 1e-12 or abs(out[k - 1, 1] - gy) > 1e-12:
         out[k, 0] = gx
         out[k, 1] = gy
         k += 1
-    return k
+    st[0] = k
+    st[1] = n
+    st[2] = guard
+    fs[0] = apx
+    fs[1] = apy
+    return True
 
 
 @njit(cache=True)
@@ -156,19 +208,43 @@ def shortcut_forward(blocked, pts, keep):
     point that is not visible, so the cost is the summed length of the segments tried, not quadratic in
     the number of points. Returns the count of kept indices written to ``keep``.
     """
+    keep[0] = 0
+    st = np.zeros(3, np.int64)
+    st[1] = 1
+    shortcut_forward_part(blocked, pts, keep, st, 1 << 62)
+    return st[1]
+
+
+@njit(cache=True)
+def shortcut_forward_part(blocked, pts, keep, st, budget):
+    """``shortcut_forward`` from the state st = (kept point i, indices kept, farthest visible j; start:
+    keep[0] = 0, st = (0, 1, 0)), which it updates, until its segment tests have walked about ``budget``
+    cells (each test costs its length in cells, plus 2); True when done, st[1] indices in ``keep``."""
     n = pts.shape[0]
-    k = 0
-    keep[k] = 0
-    k += 1
-    i = 0
+    i = st[0]
+    k = st[1]
+    j = st[2]
+    spent = 0
     while i < n - 1:
-        j = i + 1
-        while j + 1 < n and segment_free(blocked, pts[i, 0], pts[i, 1], pts[j + 1, 0], pts[j + 1, 1]):
+        if j <= i:
+            j = i + 1
+        while j + 1 < n:
+            if spent >= budget:
+                st[0] = i
+                st[1] = k
+                st[2] = j
+                return False
+            spent += 2 + int(abs(pts[j + 1, 0] - pts[i, 0]) + abs(pts[j + 1, 1] - pts[i, 1]))
+            if not segment_free(blocked, pts[i, 0], pts[i, 1], pts[j + 1, 0], pts[j + 1, 1]):
+                break
             j += 1
         keep[k] = j
         k += 1
         i = j
-    return k
+    st[0] = i
+    st[1] = k
+    st[2] = j
+    return True
 
 
 @njit(cache=True)

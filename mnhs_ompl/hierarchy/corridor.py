@@ -51,7 +51,7 @@ from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.hierarchy import _anyangle as A
 from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
 from mnhs_ompl.pathgeom import (SHORTCUT_SAMPLES, TIGHTEN_MIN_GAIN, TIGHTEN_STEPS, drop_straight, polyline_free,
-                                polyline_length, segment_free, tighten)
+                                polyline_free_in_slices, polyline_length, segment_free, tighten)
 from mnhs_ompl.hierarchy import _corridor as K
 from mnhs_ompl.hierarchy import _refine as R
 from mnhs_ompl.search.astar import STOP_EVERY, grid_astar
@@ -70,6 +70,11 @@ FUSED_CELLS = 2048
 #: of stop(): ~10-15 ms under load (the trace reads the parent array at random; a 4000 x 4000 maze's
 #: path has ~2 x 10^5 cells, 90-100 ms to trace and 30-80 ms to turn into points in one call each)
 PATH_SLICE = 1 << 15
+#: funnel steps (``_anyangle.funnel_part``) of a long path's taut path between two calls of stop()
+FUNNEL_SLICE = 1 << 16
+#: cells walked by the exact segment tests of a long path's shortcut and check (``shortcut_forward_part``,
+#: ``first_blocked_from``) between two calls of stop(): a few milliseconds
+TEST_SLICE = 1 << 18
 
 
 class _RouteSpace(VertexArrays):
@@ -575,20 +580,13 @@ def _final(grid: CSpaceGrid, flat: np.ndarray, ulen: float, start, goal, traces:
     """The local A*'s cell path made any-angle: the final answer (or the first one, when shorter). Out of
     time while a long path's points are made: the first answer, else generation 1's route."""
     nx = grid.nx
-    kc = flat.shape[0]
     tr1 = traces[0]
-    cells_xy = np.empty((kc, 2), np.int64)
-    raw = np.empty((kc, 2))
-    rects2 = np.empty((kc, 4), np.int64)
-    raw_len = 0.0
-    for i0 in range(0, kc, PATH_SLICE):
-        if i0 and stop is not None and stop():
-            if first is not None:
-                return _first_result(traces, first, exp1, exp2, t0, t_first, tg, tr1, p, fmax, on_generation, True,
-                                     nx)
-            return _coarse(g1, traces, t0, False)
-        raw_len = K.cell_points(flat, nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects2, i0,
-                                min(i0 + PATH_SLICE, kc), raw_len)
+    pts = _points(flat, nx, start, goal, stop)
+    if pts is None:
+        if first is not None:
+            return _first_result(traces, first, exp1, exp2, t0, t_first, tg, tr1, p, fmax, on_generation, True, nx)
+        return _coarse(g1, traces, t0, False)
+    cells_xy, raw, rects2, raw_len = pts
     # the first collision-free path: the cell path is complete and valid by construction (the local A*
     # checked every cell it enters and both edge neighbours of every corner it turns: no squeezing);
     # a stop in the any-angle step returns it, whose paths are shorter (taut through the same cells)
@@ -651,16 +649,17 @@ def _first_path(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSp
         raise RuntimeError(f"the route's components hold no path ({start} -> {goal})")
     flat = cs.out[:n].copy()
     expanded = int(cs.ctr[0])
-    diag = int(np.count_nonzero((np.diff(flat % grid.nx) != 0) & (np.diff(flat // grid.nx) != 0)))  # corner steps
-    cost = (n - 1 - diag) + math.sqrt(2.0) * diag
+    cost = _cell_cost(flat, grid.nx, stop)
+    if cost is None:
+        return None
     if n <= FIRST_TAUT_CELLS and not (stop is not None and stop()):
         path = _taut(grid, flat, start, goal)
         if polyline_free(grid.blocked, path):  # the funnel's corners touch cell borders: checked
             return flat, path, polyline_length(path), expanded, time.perf_counter(), cost
-    raw = np.empty((n, 2))
-    K.cell_points(flat, grid.nx, start[0], start[1], goal[0], goal[1], np.empty((n, 2), np.int64), raw,
-                  np.empty((n, 4), np.int64), 0, n, 0.0)
-    path = drop_straight(raw)  # valid by construction
+    pts = _points(flat, grid.nx, start, goal, stop)
+    if pts is None:
+        return None
+    path = drop_straight(pts[1])  # valid by construction
     return flat, path, polyline_length(path), expanded, time.perf_counter(), cost
 
 
@@ -708,11 +707,10 @@ def _flat(grid: CSpaceGrid, start, goal, s_cell, g_cell, p: Any, stop, on_genera
             raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal")
         flat = (gp.cells[:, 1] * grid.nx + gp.cells[:, 0]).astype(np.int32)
         cost, expanded = gp.length, gp.expanded
-    kc = flat.shape[0]
-    cells_xy = np.empty((kc, 2), np.int64)
-    raw = np.empty((kc, 2))
-    rects = np.empty((kc, 4), np.int64)
-    raw_len = K.cell_points(flat, grid.nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects, 0, kc, 0.0)
+    pts = _points(flat, grid.nx, start, goal, stop)
+    if pts is None:  # out of time turning a long walk's cells into points: it is not a path yet
+        raise SearchStopped(f"stopped after {expanded} expansions (the path found, not yet made points)")
+    cells_xy, raw, rects, raw_len = pts
     path, certain = _any_angle(grid, flat, start, goal, raw, p.shorten and not (stop is not None and stop()),
                                p.tighten_max_vertices, p.tighten_passes, stop)
     now = time.perf_counter()
@@ -774,17 +772,75 @@ _NO_FIELDS = (np.empty(0), _NO_I64, _NO_I32, _NO_I64, _NO_F, _NO_I32, _NO_I32, _
               _NO_F, np.empty(0, np.uint8), _NO_I64)
 
 
-def _taut(grid: CSpaceGrid, flat: np.ndarray, start, goal) -> np.ndarray:
-    """The funnel's shortest path from ``start`` to ``goal`` through the chain of unit cells ``flat``."""
+def _taut(grid: CSpaceGrid, flat: np.ndarray, start, goal, stop: Callable[[], bool] | None = None
+          ) -> np.ndarray | None:
+    """The funnel's shortest path from ``start`` to ``goal`` through the chain of unit cells ``flat``.
+    With ``stop``: in slices (``PATH_SLICE`` cells of portals, ``FUNNEL_SLICE`` funnel steps) with
+    stop() asked between them; None when it said stop."""
     m = flat.size
     if m < 2:
         return np.array([start, goal], float)
     left = np.empty((2 * (m - 1), 2))
     right = np.empty((2 * (m - 1), 2))
-    npor = A.chain_portals(flat, grid.nx, grid.blocked, left, right)
+    sx, sy, gx, gy = float(start[0]), float(start[1]), float(goal[0]), float(goal[1])
+    if stop is None:
+        npor = A.chain_portals(flat, grid.nx, grid.blocked, left, right)
+        out = np.empty((npor + 2, 2))
+        k = A.funnel(sx, sy, gx, gy, left, right, npor, out)
+        return out[:k].copy()
+    npor = 0
+    for i0 in range(0, m - 1, PATH_SLICE):
+        if i0 and stop():
+            return None
+        npor = A.chain_portals_part(flat, grid.nx, grid.blocked, left, right, i0, min(i0 + PATH_SLICE, m - 1), npor)
+    if stop():
+        return None
     out = np.empty((npor + 2, 2))
-    k = A.funnel(float(start[0]), float(start[1]), float(goal[0]), float(goal[1]), left, right, npor, out)
-    return out[:k].copy()
+    st, fs = A.funnel_start(sx, sy, gx, gy, out)
+    while not A.funnel_part(left, right, npor, out, st, fs, FUNNEL_SLICE):
+        if stop():
+            return None
+    return out[:st[0]].copy()
+
+
+def _points(flat: np.ndarray, nx: int, start, goal, stop: Callable[[], bool] | None):
+    """``K.cell_points`` of a cell path, ``PATH_SLICE`` cells at a time with stop() asked between
+    them: (cells, points, cell rectangles, length), or None when it said stop."""
+    kc = flat.shape[0]
+    cells_xy = np.empty((kc, 2), np.int64)
+    raw = np.empty((kc, 2))
+    rects = np.empty((kc, 4), np.int64)
+    raw_len = 0.0
+    for i0 in range(0, kc, PATH_SLICE):
+        if i0 and stop is not None and stop():
+            return None
+        raw_len = K.cell_points(flat, nx, start[0], start[1], goal[0], goal[1], cells_xy, raw, rects, i0,
+                                min(i0 + PATH_SLICE, kc), raw_len)
+    return cells_xy, raw, rects, raw_len
+
+
+def _cell_cost(flat: np.ndarray, nx: int, stop: Callable[[], bool] | None) -> float | None:
+    """The 8-connected length of a cell path (its corner steps cost sqrt 2), ``PATH_SLICE`` cells at a
+    time with stop() asked between them; None when it said stop."""
+    diag = 0
+    for i0 in range(0, flat.shape[0] - 1, PATH_SLICE):
+        if i0 and stop is not None and stop():
+            return None
+        part = flat[i0:i0 + PATH_SLICE + 1]
+        diag += int(np.count_nonzero((np.diff(part % nx) != 0) & (np.diff(part // nx) != 0)))
+    return (flat.shape[0] - 1 - diag) + math.sqrt(2.0) * diag
+
+
+def _shortcut_steps(blocked: np.ndarray, pts: np.ndarray, stop: Callable[[], bool]) -> np.ndarray | None:
+    """``A.shortcut_forward`` of ``pts`` in slices of ``TEST_SLICE`` cells tested, stop() asked between
+    them; None when it said stop."""
+    keep = np.empty(pts.shape[0], np.int64)
+    keep[0] = 0
+    st = np.array([0, 1, 0], np.int64)
+    while not A.shortcut_forward_part(blocked, pts, keep, st, TEST_SLICE):
+        if stop():
+            return None
+    return pts[keep[:st[1]]]
 
 
 def _stopped(traces: list, pts: np.ndarray, route: np.ndarray, expanded: int, t0: float, t_first: float, tg: float,
@@ -835,26 +891,31 @@ def _any_angle(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray,
 
 def _any_angle_steps(grid: CSpaceGrid, flat: np.ndarray, start, goal, raw: np.ndarray, do_shorten: bool,
                      tighten_max: int, tighten_passes: int, stop: Callable[[], bool] | None = None):
-    """``_any_angle`` of a long cell path: each step a kernel call, ``stop`` asked before each."""
-    def late() -> bool:
-        return stop is not None and stop()
-
+    """``_any_angle`` of a long cell path: each step in slices with ``stop`` asked between them (a
+    step of a 4000 x 4000 maze's path took 60-250 ms in one call); out of time, the cell path without
+    its straight runs' interior points, valid by construction (see ``_any_angle``)."""
+    go = stop if stop is not None else (lambda: False)
     blocked = grid.blocked
-    taut = _taut(grid, flat, start, goal)
+    taut = _taut(grid, flat, start, goal, go)
+    if taut is None:
+        return drop_straight(raw), True
     candidates = []
-    if do_shorten and not late():
-        keep = np.empty(taut.shape[0], np.int64)
-        ks = A.shortcut_forward(blocked, taut, keep)
-        short = taut[keep[:ks]]
-        if 0 < short.shape[0] - 2 <= tighten_max and not late():
+    if do_shorten and not go():
+        short = _shortcut_steps(blocked, taut, go)
+        if short is None:
+            return drop_straight(raw), True
+        if 0 < short.shape[0] - 2 <= tighten_max and not go():  # bounded: at most tighten_max vertices
             candidates.append(tighten(blocked, short, passes=tighten_passes))
         candidates.append(short)
     candidates.append(taut)
     candidates.append(raw)
     for c in candidates:
-        if late():
+        if go():
             return drop_straight(raw), True
-        if polyline_free(blocked, c):
+        free = polyline_free_in_slices(blocked, c, go, TEST_SLICE)
+        if free is None:
+            return drop_straight(raw), True
+        if free:
             return c, True
     return raw, False
 
@@ -873,6 +934,7 @@ def warm_up_steps() -> None:
     cs.parent[:3] = (0, 0, 1)
     _trace(cs, 0, 2, lambda: False)
     K.trace_cells(cs.parent, 0, 2, cs.out)  # a local A* stopped on its budget traces its best cell with it
+    drop_straight(raw)  # the answer of a stop in the any-angle steps
 
 
 def _fitness(cost: float, grey: float, p: Any, fmax: float) -> float:
