@@ -144,14 +144,11 @@ def funnel_part(left, right, npor, out, st, fs, budget):
     fy = fs[4:6]
     fi = st[3:5]
     spent = 0
+    done = True
     while i < n:
         if spent >= budget:
-            st[0] = k
-            st[1] = i
-            st[2] = guard
-            fs[0] = apx
-            fs[1] = apy
-            return False
+            done = False
+            break
         spent += 1
         guard += 1
         if guard > 64 * n + 1000:
@@ -186,18 +183,20 @@ def funnel_part(left, right, npor, out, st, fs, budget):
                     break
         if not restarted:
             i += 1
-    gx = fs[8]
-    gy = fs[9]
-    if abs(out[k - 1, 0] - gx) > 1e-12 or abs(out[k - 1, 1] - gy) > 1e-12:
-        out[k, 0] = gx
-        out[k, 1] = gy
-        k += 1
+    if done:
+        gx = fs[8]
+        gy = fs[9]
+        if abs(out[k - 1, 0] - gx) > 1e-12 or abs(out[k - 1, 1] - gy) > 1e-12:
+            out[k, 0] = gx
+            out[k, 1] = gy
+            k += 1
+        i = n
     st[0] = k
-    st[1] = n
+    st[1] = i
     st[2] = guard
     fs[0] = apx
     fs[1] = apy
-    return True
+    return done
 
 
 @njit(cache=True)
