@@ -429,6 +429,14 @@ def resolve_field(blocked, label, cmark, cstamp, indptr, t, c, fl):
     about half a cell per crossing. A component of a mostly free chunk (``want`` 0; the octile distance
     to its exit is near exact there), one whose field does not fit the arena, or one off the marked
     set's tree keeps the estimate of ``route`` (foff = -1)."""
+    resolve_field_part(blocked, label, cmark, cstamp, indptr, t, c, fl, 1 << 62)
+
+
+@njit(cache=True)
+def resolve_field_part(blocked, label, cmark, cstamp, indptr, t, c, fl, budget):
+    """``resolve_field`` of at most ``budget`` components of c's chain, those nearest the goal (each
+    needs its successor's); True when c is resolved. The caller repeats it with stop() between calls:
+    a first query on a 4000 x 4000 maze resolved ~10^4 components in one call (0.5-0.8 s)."""
     arena, lidx, foff, rest, fst, succ, hc, chain = fl[0], fl[2], fl[3], fl[4], fl[5], fl[6], fl[7], fl[8]
     meta, comp_chunk = fl[13], fl[14]
     want, exit_box, hrest = fl[16], fl[17], fl[18]
@@ -443,7 +451,7 @@ def resolve_field(blocked, label, cmark, cstamp, indptr, t, c, fl):
         if v == t or cmark[v] != cstamp or hc[v] == np.inf:
             break
         v = succ[v]
-    for i in range(n - 1, -1, -1):
+    for i in range(n - 1, max(n - 1 - budget, -1), -1):
         u = chain[i]
         fst[u] = cstamp
         foff[u] = -1
@@ -460,6 +468,7 @@ def resolve_field(blocked, label, cmark, cstamp, indptr, t, c, fl):
         s = succ[u]
         make_field(blocked, label, indptr, t, u, fl)
         rest[u] = _exit_rest(label, u, s, comp_chunk, mx, chunk, nx, ny, lidx, arena, foff[s], rest[s], exit_box)
+    return n <= budget
 
 
 @njit(cache=True)

@@ -71,10 +71,10 @@ FUSED_CELLS = 2048
 #: path has ~2 x 10^5 cells, 90-100 ms to trace and 30-80 ms to turn into points in one call each)
 PATH_SLICE = 1 << 15
 #: funnel steps (``_anyangle.funnel_part``) of a long path's taut path between two calls of stop()
-FUNNEL_SLICE = 1 << 16
+FUNNEL_SLICE = 1 << 15
 #: cells walked by the exact segment tests of a long path's shortcut and check (``shortcut_forward_part``,
 #: ``first_blocked_from``) between two calls of stop(): a few milliseconds
-TEST_SLICE = 1 << 18
+TEST_SLICE = 1 << 17
 
 
 class _RouteSpace(VertexArrays):
@@ -512,6 +512,9 @@ def _guided(start, goal, cost: float, p: Any) -> int:
     return {"octile": 0, "route": 1, "portals": 2, "fields": 3}[p.corridor_heuristic]
 
 
+#: components whose fields (``corridor_heuristic="fields"``) are made between two calls of stop() before
+#: the local A* starts (each a Dijkstra over at most a chunk's cells)
+FIELD_SLICE = 32
 #: bytes of the arena of exact in-component distances kept per component map (``_fields``)
 FIELD_BYTES = 64 * 2**20
 #: components of grayness (their share of their chunk) below this get a field; in a mostly free chunk
@@ -562,6 +565,15 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
     fl = _fields(grid, cm, rs, t_cell) if guided == 3 else _NO_FIELDS
     stamp = cs.next_stamp()
     cs.ctr[:] = 0
+    if guided == 3 and stop is not None:
+        # the route's fields (the first expansion resolves the start's chain of components to the goal),
+        # FIELD_SLICE components at a time under stop(); stopped: no expansion, the start the best cell
+        sc = int(cm.label[s_cell])
+        while not K.resolve_field_part(grid.blocked, cm.label, rs.cmark, rs.cstamp, cm.indptr, tc, sc, fl,
+                                       FIELD_SLICE):
+            if stop():
+                cs.ctr[2] = s_cell
+                return K.BUDGET
     cbudget = 1 << 62 if stop is None else CELL_BUDGET
     while True:
         code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
