@@ -366,7 +366,8 @@ def plot(points: list[Point], path: Path) -> None:
         ax.set_yscale("log")
         ax.set_xlabel("cells per side N")
         ax.set_ylabel(ylabel)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:  # the memory panel is empty with --no-memory
+            ax.legend(fontsize=7)
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_title("time against size (solid: scatter, dashed: maze)", fontsize=10)
     axes[1].set_title("memory against size (fresh subprocess per point)", fontsize=10)
