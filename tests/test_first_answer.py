@@ -129,6 +129,7 @@ def test_the_final_path_is_never_longer_than_the_first_answer(monkeypatch, kind,
     b = random_map(rng, 160, 160, kind)
     grid = CSpaceGrid(b)
     firsts = _recording(monkeypatch, grid)
+    monkeypatch.setattr(corridor, "FIRST_AFTER", 1)  # made for every query the local A* does not end at once
     free = np.argwhere(~b)
     plain = HMNHSParams(first_answer=False)
     refined = 0
@@ -156,6 +157,22 @@ def test_the_final_path_is_never_longer_than_the_first_answer(monkeypatch, kind,
     assert refined > 0
 
 
+def test_the_first_answer_is_made_only_for_a_local_astar_that_runs_past_first_after(monkeypatch):
+    """The local A* waits for the first answer after FIRST_AFTER expansions: a query it answers sooner
+    makes none (its own path is the first one), a longer one makes it exactly once; the final path is
+    the same either way."""
+    b = _pocket()
+    grid = CSpaceGrid(b)
+    firsts = _recording(monkeypatch, grid)
+    long = hmnhs(grid, START, GOAL)
+    assert len(firsts) == 1 and long.generations[-1].local_expanded > corridor.FIRST_AFTER
+    monkeypatch.setattr(corridor, "FIRST_AFTER", long.generations[-1].local_expanded + 1)
+    firsts.clear()
+    sooner = hmnhs(grid, START, GOAL)
+    assert not firsts and sooner.first_free_length is None and sooner.time_to_first_free_s is not None
+    assert sooner.length == pytest.approx(long.length, abs=1e-9) and sooner.certain
+
+
 def test_a_route_through_a_component_twice_gives_a_simple_path():
     """A route a -> b -> a -> b (a detour generation 1 could take) refines to a path without the loop."""
     b = np.zeros((12, 24), bool)
@@ -166,22 +183,27 @@ def test_a_route_through_a_component_twice_gives_a_simple_path():
     x = next(i for i in range(cm.ncross) if {int(cm.crossings[i, 0]), int(cm.crossings[i, 1])} == {left, right})
     route = np.array([left, right, left, right], np.int32)
     entered = np.array([-1, x, x, x], np.int32)
-    n = b.size
+    n = 12 * 12  # the search arrays hold a chunk
     seen = np.zeros(n, np.int32)
-    out = np.empty(n, np.int32)
+    out = np.empty(b.size, np.int32)
     ctr = np.zeros(4, np.int64)
     s_cell, t_cell = 2 * 24 + 2, 9 * 24 + 20
-    k = R.refine_route(b, cm.label, route, 4, entered, cm.crossings, cm.xmx, cm.xmy, s_cell, t_cell, 1.5, seen, 1,
-                       np.empty(n, np.uint8), np.empty(n), np.empty(n, np.int32), np.empty(n, np.int32), np.empty(n),
-                       np.empty(n, np.int32), out, ctr, 1 << 62)
+    k = R.refine_route(b, cm.label, route, 4, entered, cm.crossings, cm.xmx, cm.xmy, cm.comp_chunk, cm.mx, cm.chunk,
+                       s_cell, t_cell, 1.5, seen, 1, np.empty(n, np.uint8), np.empty(n), np.empty(n, np.int32),
+                       np.empty(n, np.int32), np.empty(n), np.empty(n, np.int32), out, ctr, 1 << 62)
     assert k > 0 and _valid_chain(b, out[:k], s_cell, t_cell)
 
 
-def test_warm_up_runs_the_first_answer():
-    """warm_up's winding query (loading kernels inside a time limit costs tens of milliseconds, issue 15)
-    reaches the refinement of the first answer."""
-    from mnhs_ompl.hierarchy import generations as G
+def test_warm_up_runs_the_first_answer(monkeypatch):
+    """warm_up reaches the refinement of the first answer (loading kernels inside a time limit costs tens
+    of milliseconds, issue 15), which its small map's local A* ends too soon to wait for."""
+    calls = []
+    real = R.refine_route
 
-    q = replace(HMNHSParams(alpha=2, beta=3), chunk=6)
-    res = hmnhs(G._warm_grid(), (1.5, 1.5), (62.5, 62.5), q, stop=lambda: False)
-    assert res.first_free_length is not None and res.certain
+    def counting(*a):
+        calls.append(real(*a))
+        return calls[-1]
+
+    monkeypatch.setattr(R, "refine_route", counting)
+    corridor.warm_up_steps()
+    assert len(calls) == 1 and calls[0] > 0

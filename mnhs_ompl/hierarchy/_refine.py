@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from mnhs_ompl.hierarchy._corridor import _hole_down, _sift_up
@@ -26,8 +27,8 @@ _DY = (-1, -1, -1, 0, 1, 1, 1, 0)
 
 
 @njit(cache=True)
-def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, s, t, weight, seen, stamp0, closed, g, parent,
-                 pos, hkey, hcell, out, ctr, budget):
+def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, comp_chunk, cmx, chunk, s, t, weight, seen,
+                 stamp0, closed, g, parent, pos, hkey, hcell, out, ctr, budget):
     """The unit path from flat cell ``s`` to ``t`` through the components ``route[0 .. k - 1]``: into ``out``,
     returns its cell count (0 if a component's search fails, which a valid route never does), or ``MORE``.
 
@@ -37,8 +38,12 @@ def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, s, t, w
     ``route[i + 1]`` (the last component: to ``t``); the step across starts the next. Its estimate is
     ``weight`` x the octile distance to the point after the crossing (the midpoint of the next crossing
     but one, or the goal), so with weight 1 it ends at the crossing cell that is best for the way on,
-    not the nearest one (which pulled the path into a staircase along the chunk borders). Searches use stamps ``stamp0 + i`` of ``seen``
-    (a component may come twice), loops between two visits of one cell are cut with ``stamp0 + k``.
+    not the nearest one (which pulled the path into a staircase along the chunk borders).
+    The search state (``seen, closed, g, parent, pos, hkey, hcell``) is indexed by a cell's place in its
+    component's chunk (``comp_chunk``, ``cmx`` chunks a row, ``chunk`` a side: chunk x chunk entries), so
+    it is not the local A*'s: the first answer can be made while that search waits (``corridor``).
+    Searches use stamps ``stamp0 + i`` of ``seen`` (a component may come twice); loops between two visits
+    of one cell are cut at the end.
     ``out``: room for the path (a grid's cells suffice unless the route comes back many times; 0 when
     full). Resumable (a time limit holds here too): after the component in which the expansions pass
     ``budget`` it returns ``MORE``; call again with the same arrays. ``ctr`` = [expansions, components
@@ -58,6 +63,9 @@ def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, s, t, w
             return MORE
         c = route[i]
         stamp = stamp0 + i
+        ch = comp_chunk[c]
+        x0 = (ch % cmx) * chunk
+        y0 = (ch // cmx) * chunk
         if i == k - 1:
             tx0 = t % nx
             ty0 = t // nx
@@ -88,31 +96,35 @@ def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, s, t, w
                 wy = xmy[entered[i + 2]]
             else:
                 wx = t % nx + 0.5
-                wy = t // nx + 0.5        # -- A* over the cells of c from cur to the crossing's cells -----------------------------------
-        seen[cur] = stamp
-        closed[cur] = 0
-        g[cur] = 0.0
-        parent[cur] = -1
+                wy = t // nx + 0.5
+        # -- A* over the cells of c from cur to the crossing's cells (b: a cell's index in c's chunk) ----
+        b = (cur // nx - y0) * chunk + cur % nx - x0
+        seen[b] = stamp
+        closed[b] = 0
+        g[b] = 0.0
+        parent[b] = -1
         ddx = abs(cur % nx + 0.5 - wx)
         ddy = abs(cur // nx + 0.5 - wy)
         hkey[0] = weight * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy))
-        hcell[0] = cur
-        pos[cur] = 0
+        hcell[0] = b
+        pos[b] = 0
         size = 1
         found = -1
         while size > 0:
-            n = hcell[0]
+            nb = hcell[0]
             size -= 1
             j = _hole_down(hkey, hcell, pos, size)
             _sift_up(hkey, hcell, pos, j, hkey[size], hcell[size])
-            closed[n] = 1
+            closed[nb] = 1
             expanded += 1
-            y = n // nx
-            x = n - y * nx
+            ly = nb // chunk
+            y = y0 + ly
+            x = x0 + nb - ly * chunk
+            n = y * nx + x
             if tx0 <= x <= tx1 and ty0 <= y <= ty1 and (d == -2 or label[n + across] == d):
-                found = n
+                found = nb
                 break
-            gn = g[n]
+            gn = g[nb]
             for kk in range(8):  # the 8 neighbours; a corner step needs both edge neighbours free
                 dx = _DX[kk]
                 dy = _DY[kk]
@@ -120,11 +132,11 @@ def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, s, t, w
                 my = y + dy
                 if mx < 0 or mx >= nx or my < 0 or my >= ny:
                     continue
-                q = my * nx + mx
-                if label[q] != c:
+                if label[my * nx + mx] != c:  # so (mx, my) is in c's chunk
                     continue
                 if dx != 0 and dy != 0 and (blocked[y, mx] or blocked[my, x]):
                     continue
+                q = nb + dy * chunk + dx
                 gq = gn + (1.0 if dx == 0 or dy == 0 else SQRT2)
                 if seen[q] != stamp:
                     seen[q] = stamp
@@ -139,40 +151,63 @@ def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, s, t, w
                 ddy = abs(my + 0.5 - wy)
                 fq = gq + weight * (max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy)) - 1e-9 * gq
                 g[q] = gq
-                parent[q] = n
+                parent[q] = nb
                 _sift_up(hkey, hcell, pos, j, fq, q)
         if found < 0:
             ctr[0] += expanded
             return 0
         # the segment cur .. found, written from its end
         ln = 0
-        n = found
-        while n != -1:
+        nb = found
+        while nb != -1:
             ln += 1
-            n = parent[n]
+            nb = parent[nb]
         if m + ln > out.shape[0]:  # only a route through components many times over fills a grid's worth
             ctr[0] += expanded
             return 0
         m += ln
         j = m
-        n = found
-        while n != -1:
+        nb = found
+        while nb != -1:
             j -= 1
-            out[j] = n
-            n = parent[n]
-        cur = found + across
+            ly = nb // chunk
+            out[j] = (y0 + ly) * nx + x0 + nb - ly * chunk
+            nb = parent[nb]
+        cur = out[m - 1] + across
     ctr[0] += expanded
     ctr[1] = k
-    # a cell reached twice (a component on the route twice): the loop between the two visits is cut
-    mark = stamp0 + k
+    return _cut_loops(route, k, out, m)
+
+
+@njit(cache=True)
+def _cut_loops(route, k, out, m):
+    """``out[:m]`` without the loops between two visits of one cell (only a component on the route twice
+    gives one: else ``m``); returns the new count. Each cell jumps to its last visit."""
+    again = False
+    rs = np.sort(route[:k])
+    for i in range(1, k):
+        if rs[i] == rs[i - 1]:
+            again = True
+            break
+    if not again:
+        return m
+    order = np.argsort(out[:m])
+    last = np.empty(m, np.int64)
+    i = 0
+    while i < m:
+        e = i
+        hi = order[i]
+        while e + 1 < m and out[order[e + 1]] == out[order[i]]:
+            e += 1
+            hi = max(hi, order[e])
+        for j in range(i, e + 1):
+            last[order[j]] = hi
+        i = e + 1
     n = 0
-    for j in range(m):
-        q = out[j]
-        if seen[q] == mark and pos[q] < n and out[pos[q]] == q:
-            n = pos[q] + 1
-            continue
-        seen[q] = mark
-        pos[q] = n
-        out[n] = q
+    j = 0
+    while j < m:
+        j = last[j]
+        out[n] = out[j]
         n += 1
+        j += 1
     return n

@@ -25,11 +25,13 @@ the coarse graph honest:
 - The cell path is pulled taut through its cells (funnel), shortened by line of sight and checked with
   the exact segment test; any-angle paths come out shorter than the 8-connected optimum.
 - *Anytime* (section 3: stopped at any time, the robot moves along "the best path generated so far"):
-  before the local A*, generation 1's route is refined into unit cells component by component (an A*
-  inside each component from the crossing it enters by to the next crossing, bounded by the
-  component's size: HPA*'s path refinement), pulled taut and checked: a first collision-free answer in
-  time about its length (``first_answer``). A stop after it returns that path, complete and exact; the
-  local A*'s path replaces it when shorter (a stop in the any-angle step leaves the local A*'s cell path).
+  a local A* not done after ``FIRST_AFTER`` expansions waits while generation 1's route is refined into
+  unit cells component by component (an A* inside each component from the crossing it enters by to the
+  next crossing, bounded by the component's size: HPA*'s path refinement, in arrays of its own), pulled
+  taut and checked: a first collision-free answer in time about its length (``first_answer``). A stop
+  after it returns that path, complete and exact; the local A*'s path replaces it when shorter (a stop
+  in the any-angle step leaves the local A*'s cell path). A query the local A* answers sooner needs no
+  earlier answer and pays for none.
 
 Resolution complete: the start's and goal's components are joined by a component path exactly when a
 unit path joins the cells, and the local A* over the path's components always reaches the goal.
@@ -109,6 +111,32 @@ class _RouteSpace(VertexArrays):
         self.picks = np.empty(16, np.int32)
         self.unmarked = np.zeros(n, np.int32)  # every component at stamp 0: the whole grid (``_flat``)
         self.fl: tuple | None = None  # the field arrays of ``corridor_heuristic="fields"`` (``_fields``)
+        self.refine = _RefineSpace(cm.chunk)
+
+
+class _RefineSpace:
+    """The first answer's search arrays (``_refine.refine_route``): a chunk's worth, indexed by a cell's
+    place in its component's chunk, so that the local A* keeps its own while the first answer is made."""
+
+    def __init__(self, chunk: int):
+        c2 = chunk * chunk
+        self.seen = np.zeros(c2, np.int32)
+        self.stamp = 0
+        self.closed = np.empty(c2, np.uint8)
+        self.g = np.empty(c2)
+        self.parent = np.empty(c2, np.int32)
+        self.pos = np.empty(c2, np.int32)
+        self.hkey = np.empty(c2)
+        self.hcell = np.empty(c2, np.int32)
+        self.ctr = np.zeros(4, np.int64)
+
+    def next_stamps(self, n: int) -> int:
+        """The first of ``n`` fresh stamps."""
+        if self.stamp + n >= 2**31 - 1:
+            self.seen[:] = 0
+            self.stamp = 0
+        self.stamp += n
+        return self.stamp - n + 1
 
 
 class _CellSpace:
@@ -186,7 +214,7 @@ def _give(cm: ComponentMap | None, rs: _RouteSpace | None, cs: _CellSpace, ncell
 def prepare_components(grid: CSpaceGrid, p: Any, stop: Callable[[], bool] | None) -> ComponentMap:
     """Everything the queries of ``grid`` share, built before them (``hierarchy.prepare``): the component
     map (cached per grid, ``cells.components``), the generation-1 route space of its crossings, the local
-    A*'s per-cell arrays with every page touched (the first answer's refinement uses them too). Queries
+    A*'s per-cell arrays with every page touched. Queries
     then do no O(map) work of their own. ``stop`` is asked between slices
     (``SearchStopped``); what was done is kept and the next call or query goes on from there."""
     cm = component_map(grid, p.chunk, cache=True, stop=stop)
@@ -262,16 +290,21 @@ def plan_components(grid: CSpaceGrid, start: tuple[float, float], goal: tuple[fl
             return _coarse(g1, traces, t0, reached)
         tg = time.perf_counter()
         exp1 = tr1.expanded
-        first = None
-        if p.first_answer:  # the anytime first answer: generation 1's route refined to unit cells
-            first = _first_path(grid, cm, rs, cs, g1, s_cell, t_cell, start, goal, stop)
-            if first is None:  # stop() said stop in it
-                return _coarse(g1, traces, t0, False)
-            if stop is not None and stop():
-                return _first_result(traces, first, exp1, 0, t0, g1.t_first, tg, tr1, p, fmax, on_generation, True,
-                                     nx)
+        made = []  # the anytime first answer, when the local A* asks for it (``_local_astar``)
+
+        def first_answer() -> bool:  # generation 1's route refined to unit cells; False: stop() said stop
+            made.append(_first_path(grid, cm, rs, cs, g1, s_cell, t_cell, start, goal, stop))
+            return made[0] is not None and not (stop is not None and stop())
+
         # -- generation 2: the local A* over the reduced graph set at unit resolution -------------------
-        code = _local_astar(grid, cm, rs, cs, s_cell, t_cell, tc, start, goal, g1.cost, p, stop)
+        code = _local_astar(grid, cm, rs, cs, s_cell, t_cell, tc, start, goal, g1.cost, p, stop,
+                            first_answer if p.first_answer else None)
+        first = made[0] if made else None
+        if code == PAUSED:  # stopped in or right after the first answer
+            if first is None:
+                return _coarse(g1, traces, t0, False)
+            return _first_result(traces, first, exp1, int(cs.ctr[0]), t0, g1.t_first, tg, tr1, p, fmax, on_generation,
+                                 True, nx)
         exp2 = int(cs.ctr[0])
         exp_first = first[3] if first is not None else 0
         if code == K.EXHAUSTED:  # cannot happen (the route's components are connected); keep the promise anyway
@@ -557,10 +590,21 @@ def _portal_estimate(cm: ComponentMap, rs: _RouteSpace, tc: int, goal) -> None:
                        rs.toward, _dheap(rs, cm), rs.dnode, rs.ppos)
 
 
+#: the local A* still running after this many expansions (about a millisecond and a half) waits for
+#: the anytime first answer (``_first_path``); a query it answers sooner needs no earlier answer, and
+#: the first answer's own search (~20-30 % of a query's time on generated maps) is not made
+FIRST_AFTER = 1 << 12
+#: ``_local_astar``: stop() said stop in the first answer or right after it
+PAUSED = -1
+
+
 def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSpace, s_cell: int, t_cell: int,
-                 tc: int, start, goal, cost: float, p: Any, stop: Callable[[], bool] | None) -> int:
+                 tc: int, start, goal, cost: float, p: Any, stop: Callable[[], bool] | None,
+                 first_answer: Callable[[], bool] | None = None) -> int:
     """Generation 2: the local A* over the reduced graph set in budgets under ``stop``. Returns the
-    kernel's code; counters in cs.ctr."""
+    kernel's code, or ``PAUSED``; counters in cs.ctr. Not done after ``FIRST_AFTER`` expansions (or its
+    first budget, if smaller) it calls ``first_answer`` once, before it first asks ``stop``, and goes on
+    only if that returns True."""
     guided = _guidance(cm, rs, tc, start, goal, cost, p)
     fl = _fields(grid, cm, rs, t_cell) if guided == 3 else _NO_FIELDS
     stamp = cs.next_stamp()
@@ -575,12 +619,19 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
                 cs.ctr[2] = s_cell
                 return K.BUDGET
     cbudget = 1 << 62 if stop is None else CELL_BUDGET
+    budget = cbudget if first_answer is None else min(cbudget, FIRST_AFTER)
     while True:
         code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
                                 p.corridor_weight, guided, p.field_guide if guided == 3 else p.route_guide,
                                 rs.exit_box, rs.hrest, tc, goal[0], goal[1], cm.indptr, cm.pid, cm.portals, rs.hp,
                                 rs.toward, fl, cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell,
-                                cs.ctr, cbudget)
+                                cs.ctr, budget)
+        if code == K.BUDGET and first_answer is not None:
+            if not first_answer():
+                return PAUSED
+            first_answer = None
+            budget = cbudget
+            continue
         if code != K.BUDGET or (stop is not None and stop()):
             break
     return code
@@ -641,18 +692,20 @@ def _first_path(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSp
     1's route refined component by component into unit cells (``_refine.refine_route``, HPA*'s path
     refinement), valid by construction, in time about its length; pulled taut through its cells and
     checked with the exact segment test (the cell path itself when that fails or time is short).
-    The local A*'s per-cell arrays ``cs`` are free before it runs: the refinement takes its own stamps.
+    It searches in its own arrays (``rs.refine``, a chunk's worth) and writes its path to ``cs.out``,
+    which the local A* waiting for it does not use.
 
     (flat cells, path, length, expansions, time ready, the cell path's 8-connected length), or None when
     ``stop`` said stop first.
     """
-    base = cs.next_stamp(g1.k + 1)
-    cs.ctr[:] = 0
+    rf = rs.refine
+    base = rf.next_stamps(g1.k)
+    rf.ctr[:] = 0
     budget = 1 << 62 if stop is None else CELL_BUDGET
     while True:
-        n = R.refine_route(grid.blocked, cm.label, g1.route, g1.k, rs.entered, cm.crossings, cm.xmx, cm.xmy, s_cell,
-                           t_cell, FIRST_WEIGHT, cs.seen, base, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell,
-                           cs.out, cs.ctr, budget)
+        n = R.refine_route(grid.blocked, cm.label, g1.route, g1.k, rs.entered, cm.crossings, cm.xmx, cm.xmy,
+                           cm.comp_chunk, cm.mx, cm.chunk, s_cell, t_cell, FIRST_WEIGHT, rf.seen, base, rf.closed, rf.g,
+                           rf.parent, rf.pos, rf.hkey, rf.hcell, cs.out, rf.ctr, budget)
         if n != R.MORE:
             break
         if stop is not None and stop():
@@ -660,7 +713,7 @@ def _first_path(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSp
     if n == 0:  # cannot happen (every route component is connected, every crossing holds a portal)
         raise RuntimeError(f"the route's components hold no path ({start} -> {goal})")
     flat = cs.out[:n].copy()
-    expanded = int(cs.ctr[0])
+    expanded = int(rf.ctr[0])
     cost = _cell_cost(flat, grid.nx, stop)
     if cost is None:
         return None
@@ -947,6 +1000,19 @@ def warm_up_steps() -> None:
     _trace(cs, 0, 2, lambda: False)
     K.trace_cells(cs.parent, 0, 2, cs.out)  # a local A* stopped on its budget traces its best cell with it
     drop_straight(raw)  # the answer of a stop in the any-angle steps
+    # the first answer's refinement, which a small map's local A* does not wait for (``FIRST_AFTER``):
+    # two chunks joined by a gap, the route through them twice (the loop cut too)
+    b = np.zeros((12, 24), bool)
+    b[:, 12] = True
+    b[5:7, 12] = False
+    cm = ComponentMap(CSpaceGrid(b), 12)
+    left, right = int(cm.label[2 * 24 + 2]), int(cm.label[2 * 24 + 20])
+    x = next(i for i in range(cm.ncross) if {int(cm.crossings[i, 0]), int(cm.crossings[i, 1])} == {left, right})
+    rf = _RefineSpace(12)
+    R.refine_route(b, cm.label, np.array([left, right, left, right], np.int32), 4, np.array([-1, x, x, x], np.int32),
+                   cm.crossings, cm.xmx, cm.xmy, cm.comp_chunk, cm.mx, cm.chunk, 2 * 24 + 2, 9 * 24 + 20, FIRST_WEIGHT,
+                   rf.seen, rf.next_stamps(4), rf.closed, rf.g, rf.parent, rf.pos, rf.hkey, rf.hcell,
+                   np.empty(b.size, np.int32), rf.ctr, CELL_BUDGET)
 
 
 def _fitness(cost: float, grey: float, p: Any, fmax: float) -> float:

@@ -59,10 +59,11 @@ Deviations of the components engine (each a setting; ``engine="leaves"`` turns t
   as the estimate of the paper's local A*, kept per map (``hierarchy.corridor.FIELD_BYTES``).
 - *The straight segment is tried first* (``direct_check``), queries over short distances skip the
   coarse generation (``flat_below``), short final paths are tightened (``tighten_max_vertices``).
-- *An earlier first answer* (``first_answer``): before the local A*, generation 1's route is refined
-  component by component into a unit path (HPA*'s path refinement), a first collision-free path in time
-  about its length: the paper's "best path generated so far" for a stop before the final one (False:
-  the local A*'s path is the first).
+- *An earlier first answer* (``first_answer``): a local A* not done after ``corridor.FIRST_AFTER``
+  expansions waits while generation 1's route is refined component by component into a unit path
+  (HPA*'s path refinement), a first collision-free path in time about its length: the paper's "best
+  path generated so far" for a stop before the final one (False, or a local A* done sooner: the local
+  A*'s path is the first).
 - *The labelled component map is kept per grid* (``keep_map``, bounded by
   ``cells.components.CACHE_BYTES``): it depends on the map only. ``prepare(grid, params)`` builds it
   (and the per-grid search arrays) before the queries, as HPA* preprocesses its map.
@@ -193,10 +194,11 @@ class HMNHSParams:
     #: answered by the unit-resolution search alone (A*, MNHS with alpha = 1): over such distances the
     #: coarse generation costs more than it saves
     flat_below: float = 50.0
-    #: components engine: the anytime first answer. Before the local A*, the generation-1 route is
-    #: refined component by component into unit cells (an A* inside each component to the next crossing)
-    #: and pulled taut; a stop after it returns that path (complete, exact), the local A*'s path replaces
-    #: it when shorter. False: the first path is the local A*'s
+    #: components engine: the anytime first answer. A local A* still running after
+    #: ``corridor.FIRST_AFTER`` expansions waits while the generation-1 route is refined component by
+    #: component into unit cells (an A* inside each component to the next crossing) and pulled taut; a
+    #: stop after it returns that path (complete, exact), the local A*'s path replaces it when shorter.
+    #: False (or a local A* done sooner): the first path is the local A*'s
     first_answer: bool = True
     #: components engine: a bounded second look at the final path of an octile-guided local A*
     #: (``corridor._second_look``): an unweighted A* whose lower bound either proves the path within
