@@ -111,32 +111,9 @@ class _RouteSpace(VertexArrays):
         self.picks = np.empty(16, np.int32)
         self.unmarked = np.zeros(n, np.int32)  # every component at stamp 0: the whole grid (``_flat``)
         self.fl: tuple | None = None  # the field arrays of ``corridor_heuristic="fields"`` (``_fields``)
-        self.refine = _RefineSpace(cm.chunk)
-
-
-class _RefineSpace:
-    """The first answer's search arrays (``_refine.refine_route``): a chunk's worth, indexed by a cell's
-    place in its component's chunk, so that the local A* keeps its own while the first answer is made."""
-
-    def __init__(self, chunk: int):
-        c2 = chunk * chunk
-        self.seen = np.zeros(c2, np.int32)
-        self.stamp = 0
-        self.closed = np.empty(c2, np.uint8)
-        self.g = np.empty(c2)
-        self.parent = np.empty(c2, np.int32)
-        self.pos = np.empty(c2, np.int32)
-        self.hkey = np.empty(c2)
-        self.hcell = np.empty(c2, np.int32)
-        self.ctr = np.zeros(4, np.int64)
-
-    def next_stamps(self, n: int) -> int:
-        """The first of ``n`` fresh stamps."""
-        if self.stamp + n >= 2**31 - 1:
-            self.seen[:] = 0
-            self.stamp = 0
-        self.stamp += n
-        return self.stamp - n + 1
+        # the first answer's search (``_refine.refine_route``): a chunk's worth, indexed by a cell's place
+        # in its component's chunk, so that the local A* keeps its arrays while the first answer is made
+        self.refine = _CellSpace(cm.chunk * cm.chunk)
 
 
 class _CellSpace:
@@ -699,7 +676,7 @@ def _first_path(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSp
     ``stop`` said stop first.
     """
     rf = rs.refine
-    base = rf.next_stamps(g1.k)
+    base = rf.next_stamp(g1.k)
     rf.ctr[:] = 0
     budget = 1 << 62 if stop is None else CELL_BUDGET
     while True:
@@ -1008,10 +985,10 @@ def warm_up_steps() -> None:
     cm = ComponentMap(CSpaceGrid(b), 12)
     left, right = int(cm.label[2 * 24 + 2]), int(cm.label[2 * 24 + 20])
     x = next(i for i in range(cm.ncross) if {int(cm.crossings[i, 0]), int(cm.crossings[i, 1])} == {left, right})
-    rf = _RefineSpace(12)
+    rf = _CellSpace(12 * 12)
     R.refine_route(b, cm.label, np.array([left, right, left, right], np.int32), 4, np.array([-1, x, x, x], np.int32),
                    cm.crossings, cm.xmx, cm.xmy, cm.comp_chunk, cm.mx, cm.chunk, 2 * 24 + 2, 9 * 24 + 20, FIRST_WEIGHT,
-                   rf.seen, rf.next_stamps(4), rf.closed, rf.g, rf.parent, rf.pos, rf.hkey, rf.hcell,
+                   rf.seen, rf.next_stamp(4), rf.closed, rf.g, rf.parent, rf.pos, rf.hkey, rf.hcell,
                    np.empty(b.size, np.int32), rf.ctr, CELL_BUDGET)
 
 
