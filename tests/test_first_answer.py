@@ -173,6 +173,31 @@ def test_the_first_answer_is_made_only_for_a_local_astar_that_runs_past_first_af
     assert sooner.length == pytest.approx(long.length, abs=1e-9) and sooner.certain
 
 
+@pytest.mark.parametrize("heuristic,first_then_search", [("fields", True), ("octile", False)])
+def test_a_fields_guided_local_astar_waits_for_the_first_answer_before_it_starts(monkeypatch, heuristic,
+                                                                                 first_then_search):
+    """Guided by fields (a winding route), the local A* makes its fields as it starts, which costs
+    milliseconds: the first answer comes before it. Guided by the octile distance it starts first and
+    waits for the first answer after FIRST_AFTER expansions."""
+    grid = CSpaceGrid(_pocket())
+    order = []
+    real_first, real_search = corridor._first_path, corridor.K.corridor_astar
+
+    def first(*a):
+        order.append("first")
+        return real_first(*a)
+
+    def search(*a):
+        order.append("search")
+        return real_search(*a)
+
+    monkeypatch.setattr(corridor, "_first_path", first)
+    monkeypatch.setattr(corridor.K, "corridor_astar", search)
+    res = hmnhs(grid, START, GOAL, HMNHSParams(corridor_heuristic=heuristic))
+    assert res.certain and res.first_free_length is not None and "first" in order and "search" in order
+    assert (order.index("first") < order.index("search")) == first_then_search
+
+
 def test_a_route_through_a_component_twice_gives_a_simple_path():
     """A route a -> b -> a -> b (a detour generation 1 could take) refines to a path without the loop."""
     b = np.zeros((12, 24), bool)

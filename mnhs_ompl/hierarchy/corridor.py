@@ -567,9 +567,11 @@ def _portal_estimate(cm: ComponentMap, rs: _RouteSpace, tc: int, goal) -> None:
                        rs.toward, _dheap(rs, cm), rs.dnode, rs.ppos)
 
 
-#: the local A* still running after this many expansions (about a millisecond and a half) waits for
-#: the anytime first answer (``_first_path``); a query it answers sooner needs no earlier answer, and
-#: the first answer's own search (~20-30 % of a query's time on generated maps) is not made
+#: the local A* still running after this many expansions (1.5-2 ms CPU) waits for the anytime first
+#: answer (``_first_path``); a query it answers sooner needs no earlier answer, and the first answer's
+#: own search (~20-30 % of a query's time on generated maps) is not made. A fields-guided one (a
+#: winding route) makes its fields as it starts (bundled maze: ~3.5 ms): there the first answer comes
+#: before it
 FIRST_AFTER = 1 << 12
 #: ``_local_astar``: stop() said stop in the first answer or right after it
 PAUSED = -1
@@ -580,10 +582,14 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
                  first_answer: Callable[[], bool] | None = None) -> int:
     """Generation 2: the local A* over the reduced graph set in budgets under ``stop``. Returns the
     kernel's code, or ``PAUSED``; counters in cs.ctr. Not done after ``FIRST_AFTER`` expansions (or its
-    first budget, if smaller) it calls ``first_answer`` once, before it first asks ``stop``, and goes on
-    only if that returns True."""
+    first budget, if smaller; guided by fields: before it starts) it calls ``first_answer`` once, before
+    it first asks ``stop``, and goes on only if that returns True."""
     guided = _guidance(cm, rs, tc, start, goal, cost, p)
     fl = _fields(grid, cm, rs, t_cell) if guided == 3 else _NO_FIELDS
+    if first_answer is not None and guided == 3:
+        if not first_answer():
+            return PAUSED
+        first_answer = None
     stamp = cs.next_stamp()
     cs.ctr[:] = 0
     if guided == 3 and stop is not None:

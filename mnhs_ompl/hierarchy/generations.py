@@ -60,7 +60,8 @@ Deviations of the components engine (each a setting; ``engine="leaves"`` turns t
 - *The straight segment is tried first* (``direct_check``), queries over short distances skip the
   coarse generation (``flat_below``), short final paths are tightened (``tighten_max_vertices``).
 - *An earlier first answer* (``first_answer``): a local A* not done after ``corridor.FIRST_AFTER``
-  expansions waits while generation 1's route is refined component by component into a unit path
+  expansions (guided by fields, a winding route: before it starts) waits while generation 1's route is
+  refined component by component into a unit path
   (HPA*'s path refinement), a first collision-free path in time about its length: the paper's "best
   path generated so far" for a stop before the final one (False, or a local A* done sooner: the local
   A*'s path is the first).
@@ -195,7 +196,8 @@ class HMNHSParams:
     #: coarse generation costs more than it saves
     flat_below: float = 50.0
     #: components engine: the anytime first answer. A local A* still running after
-    #: ``corridor.FIRST_AFTER`` expansions waits while the generation-1 route is refined component by
+    #: ``corridor.FIRST_AFTER`` expansions (a fields-guided one: before it starts, its fields cost
+    #: milliseconds) waits while the generation-1 route is refined component by
     #: component into unit cells (an A* inside each component to the next crossing) and pulled taut; a
     #: stop after it returns that path (complete, exact), the local A*'s path replaces it when shorter.
     #: False (or a local A* done sooner): the first path is the local A*'s
