@@ -820,7 +820,12 @@ class HMNHS(GridPlanner):
         which a lazy grid does not know and which changes as the corridor is evaluated."""
         p = self.params
         if isinstance(grid, LazyValidityGrid) and p.engine == "components" and p.keep_map:
-            p = dataclasses.replace(p, keep_map=False)  # every snapshot is searched once
+            # every snapshot is searched once; made once per settings (dataclasses.replace validates
+            # the settings again, ~0.5 ms: a lazy solve searches several times)
+            lazy = getattr(self, "_lazy_params", None)
+            if lazy is None or lazy[0] is not p:
+                lazy = self._lazy_params = (p, dataclasses.replace(p, keep_map=False))
+            p = lazy[1]
         return p
 
 
