@@ -7,7 +7,8 @@ and compares it with the source folders, so a file the rules would leave out (a 
 folder without ``__init__.py``) fails here, not on a user's machine.
 
 The wheel also carries numba's cache of the kernels, compiled by setup.py while it is built (issue 15, the
-cold first command): the installed copy plans without compiling anything.
+cold first command): the installed copy plans without compiling anything, in ``mnhs plan``, ``mnhs
+movingai`` and an OMPL user's first HMNHS solve.
 """
 from __future__ import annotations
 
@@ -87,6 +88,33 @@ def test_bundled_worlds_are_found_through_the_package():
     assert bundled_world_path("small").parent.name == "worlds"
 
 
+#: what a new user runs first besides ``mnhs plan`` (whose warm_up the probe runs), each reaching kernels
+#: outside warm_up (kernel_cache._outside_queries): ``mnhs movingai`` (a grid-sourced world's box merge)
+#: and an OMPL user's HMNHS solve with a Python checker (the lazy grid's outline walk)
+FIRST_COMMANDS = f"""
+import contextlib, io
+from mnhs_ompl.cli import main
+with contextlib.redirect_stdout(io.StringIO()):
+    main(["movingai", {str(ROOT / "tests" / "data" / "AR0500SR.map.scen")!r}, "--limit", "2"])
+import ompl.base as ob, ompl.geometric as og
+from mnhs_ompl.ompl_bridge import HMNHS, set_ompl_log_level
+set_ompl_log_level("warn")
+space = ob.SE2StateSpace()
+b = ob.RealVectorBounds(2)
+b.setLow(0.0)
+b.setHigh(50.0)
+space.setBounds(b)
+ss = og.SimpleSetup(space)
+ss.setStateValidityChecker(lambda s: not (20.0 <= s.getX() <= 24.0 and s.getY() <= 40.0))
+start, goal = space.allocState(), space.allocState()
+start.setXY(5.0, 5.0)
+goal.setXY(45.0, 5.0)
+ss.setStartAndGoalStates(start, goal, 0.5)
+ss.setPlanner(HMNHS(ss.getSpaceInformation()))
+ss.solve(2.0)
+"""
+
+
 def test_the_wheel_carries_the_kernel_cache_and_its_install_compiles_nothing(wheel, tmp_path):
     with zipfile.ZipFile(wheel) as z:
         cached = [n for n in z.namelist() if n.endswith(CACHE_SUFFIXES)]
@@ -106,13 +134,14 @@ def test_the_wheel_carries_the_kernel_cache_and_its_install_compiles_nothing(whe
              "ev.register('numba:compile', L())\n"
              "from mnhs_ompl.planning import warm_up\n"
              "warm_up()\n"
-             "print(mnhs_ompl.__file__, len(n), sorted(set(n)))\n")
+             f"{FIRST_COMMANDS}\n"
+             "print('RESULT', mnhs_ompl.__file__, len(n), sorted(set(n)))\n")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env["PYTHONPATH"] = str(site)
     indexes = len(list(site.rglob("*.nbi")))
     r = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
-    where, count, names = r.stdout.split(" ", 2)
+    where, count, names = r.stdout.split("RESULT ")[-1].split(" ", 2)
     assert Path(where).is_relative_to(site), where  # the installed copy, not this checkout
     if built == ".".join(np.__version__.split(".")[:2]):  # CI: the build's NumPy is the one installed
         assert count == "0", f"compiled after install: {names}"
