@@ -9,6 +9,7 @@ import pytest
 
 from mnhs_ompl.cells.components import ComponentMap
 from mnhs_ompl.cspace import CSpaceGrid
+from mnhs_ompl.errors import NoPathError
 from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
 from mnhs_ompl.hierarchy import _corridor as K
 from mnhs_ompl.hierarchy import corridor as CO
@@ -145,3 +146,55 @@ def test_a_full_arena_falls_back_to_the_route_estimate(monkeypatch):
     opt = grid_astar(b, (int(s[1]), int(s[0])), (int(g[1]), int(g[0]))).length
     assert r.certain and polyline_free_exact(b, r.path_uv)
     assert r.generations[-1].cost <= 1.05 * opt + 1e-9
+
+
+def test_an_octile_local_astar_stuck_before_a_wall_goes_on_with_the_fields():
+    """Bundled single (one wall across the straight line; the route does not wind, so the local A* is
+    octile-guided): past ``fields_after`` x the route's cost in expansions the search is filling the
+    pocket before the wall; the fields take it round with a fraction of the expansions, at the same
+    length, exact."""
+    from mnhs_ompl.worlds import load_world
+
+    w = load_world("single")
+    grid = w.cspace
+    su, gu = grid.to_units(*w.start.xy), grid.to_units(*w.goal.xy)
+    opt = grid_astar(grid.blocked, grid.cell_of(*w.start.xy), grid.cell_of(*w.goal.xy)).length
+    res = {fa: hmnhs(grid, su, gu, HMNHSParams(fields_after=fa)) for fa in (8.0, None)}
+    for r in res.values():
+        assert r.certain and polyline_free_exact(grid.blocked, r.path_uv)
+        assert np.allclose(r.path_uv[0], su) and np.allclose(r.path_uv[-1], gu)
+        assert r.length <= 1.05 * opt
+    assert res[8.0].generations[-1].local_expanded * 4 < res[None].generations[-1].local_expanded
+    assert res[8.0].length <= 1.01 * res[None].length
+
+
+@pytest.mark.parametrize("kind", ["random", "blocks", "wall"])
+def test_the_switch_to_the_fields_keeps_every_path_exact(kind, monkeypatch):
+    """Switched after its first expansions (the open list keyed again, ``rekey_open``), the local A* still
+    reaches the goal on every connected query, with an exact path within the length bound."""
+    monkeypatch.setattr(CO, "FIELDS_AFTER_MIN", 1)
+    switched = []
+    rekey = K.rekey_open
+
+    def counted(*a):
+        switched.append(int(a[16][1]))  # the open cells keyed again
+        rekey(*a)
+
+    monkeypatch.setattr(K, "rekey_open", counted)
+    rng = np.random.default_rng(23)
+    for _ in range(8):
+        b = random_map(rng, int(rng.integers(60, 120)), int(rng.integers(60, 120)), kind)
+        grid = CSpaceGrid(b)
+        free = np.argwhere(~b)
+        for _ in range(3):
+            s, g = free[rng.integers(len(free))], free[rng.integers(len(free))]
+            try:
+                opt = grid_astar(b, (int(s[1]), int(s[0])), (int(g[1]), int(g[0]))).length
+            except NoPathError:
+                continue
+            su, gu = (s[1] + 0.5, s[0] + 0.5), (g[1] + 0.5, g[0] + 0.5)
+            r = hmnhs(grid, su, gu, HMNHSParams(chunk=8, flat_below=0.0, direct_check=False, fields_after=1e-3))
+            assert r.certain and polyline_free_exact(b, r.path_uv)
+            assert np.allclose(r.path_uv[0], su) and np.allclose(r.path_uv[-1], gu)
+            assert r.length <= 1.05 * opt + 1e-9
+    assert sum(n > 0 for n in switched) >= 5

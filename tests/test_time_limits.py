@@ -429,7 +429,7 @@ def test_hmnhs_components_out_of_time_in_the_geometry_returns_the_cell_path_unch
 
 #: the steps of a long query that ask stop() between slices (issue 15: each O(path length), 60-576 ms in
 #: one call on a 4000 x 4000 maze; the local A*'s route fields 0.5-0.8 s on a map's first query)
-GEOMETRY_STEPS = ("_cell_cost", "_points", "_taut", "_shortcut_steps", "polyline_free_in_slices", "_local_astar")
+GEOMETRY_STEPS = ("_cell_cost", "_points", "_taut", "_shortcut_steps", "polyline_free_in_slices", "_resolve_fields")
 
 
 class StopInStep:
@@ -478,7 +478,7 @@ def test_a_long_paths_geometry_asks_stop_in_every_step_and_slicing_changes_nothi
     cut = hmnhs(CSpaceGrid(b), (0.5, 0.5), (239.5, 239.5), p, stop=stop)
     assert len(cut.cells) > 10 * 64
     # the route's fields one component at a time, a poll between two; then the local A* in one budget
-    assert fields["calls"] >= 3 and stop.calls["_local_astar"] == fields["calls"] - 1
+    assert fields["calls"] >= 3 and stop.calls["_resolve_fields"] == fields["calls"] - 1
     for step in GEOMETRY_STEPS:
         assert stop.calls.get(step, 0) >= 2, (step, stop.calls)
     assert cut.certain and np.array_equal(cut.path_uv, ref.path_uv) and np.array_equal(cut.cells, ref.cells)

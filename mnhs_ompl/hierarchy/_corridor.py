@@ -729,6 +729,32 @@ def _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit
 
 
 @njit(cache=True)
+def rekey_open(blocked, label, cmark, cstamp, t, weight, guide, exit_box, hrest, tcomp, indptr, fl, g, pos, hkey,
+               hcell, ctr, scratch):
+    """Turn a ``corridor_astar`` paused on its budget (``ctr`` its counters) into a ``guided == 3`` one:
+    every open cell's key is made again with the fields estimate (``_field_estimate``) and the heap
+    rebuilt (``scratch``: room for the open cells). Its closed cells, g values and parents stay, so the
+    search goes on from its frontier: call ``corridor_astar`` again with ``guided = 3``."""
+    nx = blocked.shape[1]
+    gxc = t % nx
+    gyc = t // nx
+    size = ctr[1]
+    for i in range(size):
+        scratch[i] = hcell[i]
+    for i in range(size):
+        m = scratch[i]
+        my = m // nx
+        mx = m - my * nx
+        ax = abs(mx - gxc)
+        ay = abs(my - gyc)
+        hm = weight * (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay))
+        hm = max(hm, guide * _field_estimate(blocked, label, cmark, cstamp, indptr, tcomp, m, mx + 0.5, my + 0.5,
+                                             label[m], fl, exit_box, hrest))
+        gm = g[m]
+        _sift_up(hkey, hcell, pos, i, gm + hm - 1e-9 * gm, m)
+
+
+@njit(cache=True)
 def trace_cells(parent, s, t, out):
     """Flat cells s -> t along ``parent`` into ``out``; returns the count."""
     k = 0

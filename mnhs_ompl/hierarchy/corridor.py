@@ -100,7 +100,7 @@ class _RouteSpace(VertexArrays):
         self.exit_box = np.empty((n, 4))
         self.succ = np.empty(n, np.int32)
         self.hrest = np.empty(n)
-        # the guidance tables of the local A* and the first answer (``_guidance``, ``_portal_estimate``):
+        # the guidance tables of the local A* and the first answer (``_fill_guidance``, ``_portal_estimate``):
         # sized here, so that a prepared grid's queries allocate nothing O(map)
         self.dkey = np.empty(2 * cm.npor + 2)
         self.hp = np.empty(cm.npor)
@@ -500,16 +500,15 @@ def _transfer(cm: ComponentMap, rs: _RouteSpace, g1: _Generation1, p: Any) -> in
     return int(ncorr)
 
 
-def _guidance(cm: ComponentMap, rs: _RouteSpace, tc: int, start, goal, cost: float, p: Any) -> int:
-    """The local A*'s estimate (0 octile, 1 route, 2 portals), its tables filled for the marked set."""
-    guided = _guided(start, goal, cost, p)
+def _fill_guidance(cm: ComponentMap, rs: _RouteSpace, tc: int, goal, guided: int) -> None:
+    """The tables of the local A*'s estimate ``guided`` (0 octile, 1 route, 2 portals, 3 fields) for the
+    marked set."""
     if guided == 2:
         _portal_estimate(cm, rs, tc, goal)
     elif guided in (1, 3):
         K.route_heuristic(cm.indptr, cm.nbr, cm.pid, cm.portals, cm.pmx, cm.pmy, cm.cx, cm.cy, rs.cmark,
                           rs.cstamp, tc, goal[0], goal[1], rs.hc, rs.exit_box, rs.hrest, rs.succ, _dheap(rs, cm),
                           rs.dnode, rs.cpos)
-    return guided
 
 
 def _guided(start, goal, cost: float, p: Any) -> int:
@@ -583,8 +582,19 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
     """Generation 2: the local A* over the reduced graph set in budgets under ``stop``. Returns the
     kernel's code, or ``PAUSED``; counters in cs.ctr. Not done after ``FIRST_AFTER`` expansions (or its
     first budget, if smaller; guided by fields: before it starts) it calls ``first_answer`` once, before
-    it first asks ``stop``, and goes on only if that returns True."""
-    guided = _guidance(cm, rs, tc, start, goal, cost, p)
+    it first asks ``stop``, and goes on only if that returns True.
+
+    An octile-guided search (``corridor_heuristic="auto"`` on a nearly straight route) still going after
+    ``fields_after`` x the route's cost in expansions (at least ``FIELDS_AFTER_MIN``) is filling the
+    pocket in front of an obstacle the route goes round (bundled single: 187k expansions for a path of
+    1.5k cells): from there on the route's fields guide it, which know the way round. Its open cells
+    are keyed again (``rekey_open``); what it closed stays closed, so the work done is kept.
+    """
+    guided = _guided(start, goal, cost, p)
+    limit = 1 << 62
+    if guided == 0 and p.corridor_heuristic == "auto" and p.fields_after is not None:
+        limit = max(FIELDS_AFTER_MIN, int(p.fields_after * cost))
+    _fill_guidance(cm, rs, tc, goal, guided)
     fl = _fields(grid, cm, rs, t_cell) if guided == 3 else _NO_FIELDS
     if first_answer is not None and guided == 3:
         if not first_answer():
@@ -592,15 +602,46 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
         first_answer = None
     stamp = cs.next_stamp()
     cs.ctr[:] = 0
-    if guided == 3 and stop is not None:
+    if guided == 3 and stop is not None and not _resolve_fields(grid, cm, rs, tc, fl, (int(cm.label[s_cell]),), stop):
         # the route's fields (the first expansion resolves the start's chain of components to the goal),
         # FIELD_SLICE components at a time under stop(); stopped: no expansion, the start the best cell
-        sc = int(cm.label[s_cell])
-        while not K.resolve_field_part(grid.blocked, cm.label, rs.cmark, rs.cstamp, cm.indptr, tc, sc, fl,
+        cs.ctr[2] = s_cell
+        return K.BUDGET
+    code = _run_local(grid, cm, rs, cs, s_cell, t_cell, tc, goal, guided, fl, stamp, p, stop, limit, first_answer)
+    if code == K.BUDGET and int(cs.ctr[0]) >= limit and not (stop is not None and stop()):
+        _fill_guidance(cm, rs, tc, goal, 3)
+        fl = _fields(grid, cm, rs, t_cell)
+        opened = np.unique(cm.label[cs.hcell[:int(cs.ctr[1])]])
+        if stop is not None and not _resolve_fields(grid, cm, rs, tc, fl, opened, stop):
+            return K.BUDGET  # out of time: the best cell so far (cs.ctr[2]) as after any budget
+        K.rekey_open(grid.blocked, cm.label, rs.cmark, rs.cstamp, t_cell, p.corridor_weight, p.field_guide,
+                     rs.exit_box, rs.hrest, tc, cm.indptr, fl, cs.g, cs.pos, cs.hkey, cs.hcell, cs.ctr, cs.out)
+        code = _run_local(grid, cm, rs, cs, s_cell, t_cell, tc, goal, 3, fl, stamp, p, stop, 1 << 62, None)
+    return code
+
+
+#: ``HMNHSParams.fields_after`` never switches the local A* before this many expansions (a short
+#: query's search is cheap whatever its estimate)
+FIELDS_AFTER_MIN = 1 << 12
+
+
+def _resolve_fields(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, tc: int, fl: tuple, comps,
+                    stop: Callable[[], bool]) -> bool:
+    """The fields of the chains of components ``comps`` to the goal's, ``FIELD_SLICE`` components at a
+    time with stop() asked between; False when it said stop."""
+    for c in comps:
+        while not K.resolve_field_part(grid.blocked, cm.label, rs.cmark, rs.cstamp, cm.indptr, tc, int(c), fl,
                                        FIELD_SLICE):
             if stop():
-                cs.ctr[2] = s_cell
-                return K.BUDGET
+                return False
+    return True
+
+
+def _run_local(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSpace, s_cell: int, t_cell: int,
+               tc: int, goal, guided: int, fl: tuple, stamp: int, p: Any, stop: Callable[[], bool] | None,
+               limit: int, first_answer: Callable[[], bool] | None) -> int:
+    """The local A* (estimate ``guided``, its tables filled) until it ends, ``stop`` says stop or it has
+    made ``limit`` expansions in all (then BUDGET); ``first_answer`` as in ``_local_astar``."""
     cbudget = 1 << 62 if stop is None else CELL_BUDGET
     budget = cbudget if first_answer is None else min(cbudget, FIRST_AFTER)
     while True:
@@ -608,14 +649,15 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
                                 p.corridor_weight, guided, p.field_guide if guided == 3 else p.route_guide,
                                 rs.exit_box, rs.hrest, tc, goal[0], goal[1], cm.indptr, cm.pid, cm.portals, rs.hp,
                                 rs.toward, fl, cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell,
-                                cs.ctr, budget)
+                                cs.ctr, min(budget, limit - int(cs.ctr[0])))
         if code == K.BUDGET and first_answer is not None:
             if not first_answer():
                 return PAUSED
             first_answer = None
             budget = cbudget
-            continue
-        if code != K.BUDGET or (stop is not None and stop()):
+            if int(cs.ctr[0]) < limit:
+                continue
+        if code != K.BUDGET or int(cs.ctr[0]) >= limit or (stop is not None and stop()):
             break
     return code
 
@@ -996,6 +1038,10 @@ def warm_up_steps() -> None:
                    cm.crossings, cm.xmx, cm.xmy, cm.comp_chunk, cm.mx, cm.chunk, 2 * 24 + 2, 9 * 24 + 20, FIRST_WEIGHT,
                    rf.seen, rf.next_stamp(4), rf.closed, rf.g, rf.parent, rf.pos, rf.hkey, rf.hcell,
                    np.empty(b.size, np.int32), rf.ctr, CELL_BUDGET)
+    # and the switch of an octile-guided local A* to the fields (``_local_astar``), on an empty open list
+    fl = _NO_FIELDS
+    K.rekey_open(np.zeros((4, 8), bool), np.zeros(32, np.int32), np.zeros(1, np.int32), 0, 0, 1.0, 1.0, _NO_BOX, _NO_F, 0, _NO_I64, fl,
+                 cs.g, cs.pos, cs.hkey, cs.hcell, np.zeros(4, np.int64), cs.out)
 
 
 def _fitness(cost: float, grey: float, p: Any, fmax: float) -> float:

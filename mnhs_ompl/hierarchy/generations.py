@@ -152,6 +152,12 @@ class HMNHSParams:
     #: Moving AI random512 median 1.25, maze512 10th percentile 2.76; measured with the route through
     #: component centroids, which the route through crossings replaced: its costs are a little lower)
     winding_above: float = 1.8
+    #: components engine, ``corridor_heuristic="auto"``: an octile-guided local A* (a route that does not
+    #: wind) still searching after this many times the route's cost in expansions (at least 4096) is
+    #: filling the pocket in front of an obstacle the route goes round; from there on it is guided as
+    #: "fields" (its open cells keyed again, its closed cells kept). Searches that are not stuck stay
+    #: under it (fresh rooms, city, clutter: 1-11 x); bundled single 187k -> 25k expansions. None: never
+    fields_after: float | None = 8.0
     #: components engine: factor on the route estimate of ``corridor_heuristic="route"``
     route_guide: float = 1.0
     #: components engine: factor on the estimate of ``corridor_heuristic="fields"`` (exact distances
@@ -226,6 +232,8 @@ class HMNHSParams:
         if not (self.corridor_weight >= 1.0 and self.route_weight >= 1.0):
             raise ValueError(f"corridor_weight and route_weight must be >= 1, got {self.corridor_weight}, "
                              f"{self.route_weight}")
+        if self.fields_after is not None and not self.fields_after > 0:
+            raise ValueError(f"fields_after must be positive or None, got {self.fields_after}")
         if self.length_bound is not None and not self.length_bound >= 1.0:
             raise ValueError(f"length_bound must be >= 1 or None, got {self.length_bound}")
         if self.certainty is not None and not 0.0 < self.certainty <= 1.0:
@@ -267,7 +275,8 @@ class HMNHSParams:
                                 ("direct_check", "direct"), ("route_guide", "guide"), ("field_guide", "fguide"),
                                 ("tighten_max_vertices", "tighten"), ("tighten_passes", "tpass"), ("flat_below", "flat"),
                                 ("winding_above", "winding"), ("goal_neuron", "goal"), ("first_answer", "first"),
-                                ("route_fitness", "rf"), ("length_bound", "bound")):
+                                ("route_fitness", "rf"), ("length_bound", "bound"),
+                                ("fields_after", "fafter")):
                 if getattr(self, name) != getattr(d, name):
                     t += f",{short}={getattr(self, name)}"
         if self.fitness != "log":
