@@ -607,7 +607,8 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
         # FIELD_SLICE components at a time under stop(); stopped: no expansion, the start the best cell
         cs.ctr[2] = s_cell
         return K.BUDGET
-    code = _run_local(grid, cm, rs, cs, s_cell, t_cell, tc, goal, guided, fl, stamp, p, stop, limit, first_answer)
+    pending = [first_answer]
+    code = _run_local(grid, cm, rs, cs, s_cell, t_cell, tc, goal, guided, fl, stamp, p, stop, limit, pending)
     if code == K.BUDGET and int(cs.ctr[0]) >= limit and not (stop is not None and stop()):
         _fill_guidance(cm, rs, tc, goal, 3)
         fl = _fields(grid, cm, rs, t_cell)
@@ -616,7 +617,7 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
             return K.BUDGET  # out of time: the best cell so far (cs.ctr[2]) as after any budget
         K.rekey_open(grid.blocked, cm.label, rs.cmark, rs.cstamp, t_cell, p.corridor_weight, p.field_guide,
                      rs.exit_box, rs.hrest, tc, cm.indptr, fl, cs.g, cs.pos, cs.hkey, cs.hcell, cs.ctr, cs.out)
-        code = _run_local(grid, cm, rs, cs, s_cell, t_cell, tc, goal, 3, fl, stamp, p, stop, 1 << 62, None)
+        code = _run_local(grid, cm, rs, cs, s_cell, t_cell, tc, goal, 3, fl, stamp, p, stop, 1 << 62, pending)
     return code
 
 
@@ -639,25 +640,31 @@ def _resolve_fields(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, tc: int
 
 def _run_local(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSpace, s_cell: int, t_cell: int,
                tc: int, goal, guided: int, fl: tuple, stamp: int, p: Any, stop: Callable[[], bool] | None,
-               limit: int, first_answer: Callable[[], bool] | None) -> int:
+               limit: int, pending: list) -> int:
     """The local A* (estimate ``guided``, its tables filled) until it ends, ``stop`` says stop or it has
-    made ``limit`` expansions in all (then BUDGET); ``first_answer`` as in ``_local_astar``."""
+    made ``limit`` expansions in all (then BUDGET); ``pending[0]``: the first answer as in
+    ``_local_astar`` (None once made)."""
     cbudget = 1 << 62 if stop is None else CELL_BUDGET
-    budget = cbudget if first_answer is None else min(cbudget, FIRST_AFTER)
+    budget = cbudget if pending[0] is None else min(cbudget, max(FIRST_AFTER - int(cs.ctr[0]), 1))
     while True:
         code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
                                 p.corridor_weight, guided, p.field_guide if guided == 3 else p.route_guide,
                                 rs.exit_box, rs.hrest, tc, goal[0], goal[1], cm.indptr, cm.pid, cm.portals, rs.hp,
                                 rs.toward, fl, cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell,
                                 cs.ctr, min(budget, limit - int(cs.ctr[0])))
-        if code == K.BUDGET and first_answer is not None:
-            if not first_answer():
+        if code == K.BUDGET and pending[0] is not None and int(cs.ctr[0]) >= FIRST_AFTER:
+            if not pending[0]():
                 return PAUSED
-            first_answer = None
+            pending[0] = None
             budget = cbudget
             if int(cs.ctr[0]) < limit:
                 continue
-        if code != K.BUDGET or int(cs.ctr[0]) >= limit or (stop is not None and stop()):
+        if code == K.BUDGET and int(cs.ctr[0]) >= limit:
+            break  # the switch to the fields (``_local_astar``)
+        if code == K.BUDGET and pending[0] is not None:
+            budget = min(cbudget, max(FIRST_AFTER - int(cs.ctr[0]), 1))
+            continue
+        if code != K.BUDGET or (stop is not None and stop()):
             break
     return code
 
