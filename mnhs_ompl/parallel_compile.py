@@ -26,7 +26,9 @@ def _path_kernels() -> list:
     from mnhs_ompl import _pathgeom as G
     from mnhs_ompl.hierarchy import _anyangle as A
 
-    return [A.final_path, A.chain_portals, A.funnel, A.shortcut_forward, G.tighten, G.polyline_free]
+    # what a query calls (shortcut_forward runs inside final_path and shortcut_forward_part)
+    return [A.final_path, A.chain_portals, A.chain_portals_part, A.funnel, A.funnel_start, A.funnel_part,
+            A.shortcut_forward_part, G.tighten, G.polyline_free]
 
 
 def _cold(kernels: list) -> bool:
@@ -67,6 +69,7 @@ def _compile() -> None:
     the compiled specialisations are the query's."""
     from mnhs_ompl.cspace import CSpaceGrid
     from mnhs_ompl.hierarchy.corridor import _any_angle, warm_up_steps
+    from mnhs_ompl.pathgeom import polyline_free
 
     b = np.zeros((3, 4), bool)
     b[1, 1] = True
@@ -74,3 +77,4 @@ def _compile() -> None:
     raw = np.stack([flat % 4, flat // 4], 1) + 0.5
     _any_angle(CSpaceGrid(b), flat, (0.5, 0.5), (2.5, 2.5), raw, True, 32, 2, lambda: False)
     warm_up_steps()
+    polyline_free(b, raw)  # the whole-path check of a short path (the steps check long ones in slices)

@@ -97,6 +97,6 @@ def test_the_path_kernels_compiled_by_the_child_are_the_ones_a_query_loads(tmp_p
     probe = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, timeout=900)
     assert probe.returncode == 0, probe.stderr
     counts = json.loads(probe.stdout.strip().splitlines()[-1])
-    assert len(counts) == 6
+    assert len(counts) == 9
     for name, (hits, misses) in counts.items():
         assert hits >= 1 and misses == 0, (name, hits, misses)
