@@ -267,6 +267,8 @@ class GridPlanner(ob.Planner):
         self._best: list[Pose3] | None = None  # the exact path found so far (kept until clear())
         self._approx: list[Pose3] | None = None  # the valid prefix nearest to the goal so far
         self._approx_d = math.inf
+        #: a prefix whose unchecked tail (``Prefix.tail``) would end nearer still, and that distance
+        self._tail: tuple[Prefix, float] | None = None
         self._grid_checks = 0  # checker calls of grids replaced by finer ones
         self._verifier: PathVerifier | None = None  # made at the first solve (the checker is set by then)
         #: the grid the last search ran on (for a lazy grid: the snapshot the components engine labelled)
@@ -438,6 +440,7 @@ class GridPlanner(ob.Planner):
             pass
         finally:
             self._record_grid()
+        self._check_tail()
         if self._approx is not None:
             poses, d = self._verifier.nearest_to_goal(self._approx, goal)
             if len(poses) >= 2 and polyline_length(poses) > 0.0:
@@ -537,7 +540,7 @@ class GridPlanner(ob.Planner):
                 if complete and pre.broken_segment is None and whole:
                     cut = V.cut_at_goal(poses, goal)
                     raise _StoppedExact(cut if cut is not None else poses)
-                self._offer(pre.poses, goal)
+                self._offer(pre, goal)
                 raise SearchStopped("stopped inside the search")
             if lazy:
                 _, new_blocked = grid.ensure_corridor(path_uv_of(res), margin=0, trace_radius=self.trace_radius)
@@ -548,8 +551,8 @@ class GridPlanner(ob.Planner):
             if lazy and self._learn_invalid_corners(grid, poses, stop):
                 continue
             poses = V.subdivide(poses)  # stop() between motions of bounded length
-            pre = V.valid_prefix(poses, stop)
-            self._offer(pre.poses, goal)
+            pre = V.valid_prefix(poses, stop, extend=False)
+            self._offer(pre, goal)
             if pre.broken_segment is None:
                 cut = V.cut_at_goal(poses, goal)
                 return cut if cut is not None else poses
@@ -589,22 +592,18 @@ class GridPlanner(ob.Planner):
         its far end checks the whole segment first. Invalid probes are learned as rejections; True when
         something was learned (search again before the motions are checked)."""
         V = self._verifier
-        seen: dict[Pose3, bool] = {}
+        dists = [d * grid.resolution for d in self.CORNER_PROBES]
+        found: set[Pose3] = set()  # invalid probes learned in this call (a bend is probed from both sides)
         learned = False
         for i in range(len(poses) - 1):
             if stop():
                 raise SearchStopped("stopped while checking the corners of a path")
             p, q = poses[i], poses[i + 1]
-            for end, other in ((p, q), (q, p)):
-                for x in V.near(end, other, [d * grid.resolution for d in self.CORNER_PROBES]):
-                    if x in seen:
-                        if not seen[x]:
-                            break  # learned already
-                        continue
-                    seen[x] = ok = V.valid(x)
-                    if not ok:
-                        learned = self._learn_rejection(grid, other, x) or learned
-                        break
+            for from_p in (True, False):
+                x = V.probe(p, q, dists, from_p)
+                if x is not None and x not in found:
+                    found.add(x)
+                    learned = self._learn_rejection(grid, q if from_p else p, x) or learned
         return learned
 
     def _learn_rejection(self, grid: LazyValidityGrid, a: Pose3, bad: Pose3) -> bool:
@@ -643,13 +642,37 @@ class GridPlanner(ob.Planner):
                 return True
         return False
 
-    def _offer(self, prefix: list[Pose3], goal: Any) -> None:
-        """Keep the valid prefix whose end is nearest to the goal (refined densely only at the end)."""
-        if len(prefix) < 2:
+    def _offer(self, pre: Prefix, goal: Any) -> None:
+        """Keep the valid prefix whose end is nearest to the goal (refined densely only at the end). Its
+        tail inside the broken segment needs a motion check of its own: it is kept aside unchecked and
+        checked only if the solve ends without an exact path (``_check_tail``)."""
+        V = self._verifier
+        if not pre.poses:
             return
-        d = min(goal.distanceGoal(self._verifier.state(p)) for p in prefix)
-        if d < self._approx_d:
-            self._approx, self._approx_d = list(prefix), float(d)
+        d = min(goal.distanceGoal(V.state(p)) for p in pre.poses)
+        if len(pre.poses) >= 2 and d < self._approx_d:
+            self._approx, self._approx_d = list(pre.poses), float(d)
+        if pre.tail is not None:
+            dt = goal.distanceGoal(V.state(pre.tail))
+            if dt < min(self._approx_d, self._tail[1] if self._tail is not None else math.inf):
+                self._tail = (pre, float(dt))
+
+    def _check_tail(self) -> None:
+        """The kept-aside tail (``_offer``) becomes the approximate answer if its motion passes, checked
+        past the stop for at most ``STOPPED_GRACE_S`` (the time limit + 50 ms is ours)."""
+        if self._tail is None:
+            return
+        pre, dt = self._tail
+        self._tail = None
+        if dt >= self._approx_d:
+            return
+        end = time.perf_counter() + STOPPED_GRACE_S
+        try:
+            ok = self._verifier.motion(pre.poses[-1], pre.tail, lambda: time.perf_counter() > end)
+        except SearchStopped:
+            return
+        if ok:
+            self._approx, self._approx_d = list(pre.poses) + [pre.tail], dt
 
     def _snap(self, grid: Any, pose: Pose3) -> tuple[tuple[float, float], Pose3 | None]:
         """Grid point to search from, and the free cell centre it was moved to (None if not moved)."""
