@@ -84,12 +84,14 @@ def main(argv: list[str] | None = None) -> int:
           f"{'built inside each hmnhs run (--fresh-map)' if args.fresh_map else f'in {t_cm:.2f} s'}; {load_note()}")
     print("overshoot = wall time - limit; cpu = this process's CPU time (the machine is shared: a wall "
           "overshoot with a small CPU time is load); gap = the longest wall time between two calls of the "
-          "grid planners' stop callback, or from the last call to the return")
-    print(f"{'planner':<12} {'limit s':>8} {'wall s':>8} {'cpu s':>7} {'overshoot ms':>13} {'gap ms':>8}  status")
+          "grid planners' stop callback, or from the last call to the return; gap cpu = this process's CPU time "
+          "in that gap")
+    print(f"{'planner':<12} {'limit s':>8} {'wall s':>8} {'cpu s':>7} {'overshoot ms':>13} {'gap ms':>8} "
+          f"{'gap cpu ms':>10}  status")
     worst = 0.0
     for planner in args.planners.split(","):
         for limit in (float(x) for x in args.limits.split(",")):
-            calls: list[tuple[float, str]] = []
+            calls: list[tuple[float, float, str]] = []
             if planner == "hmnhs" and args.fresh_map:
                 from mnhs_ompl.cells.components import clear_cache
 
@@ -100,14 +102,14 @@ def main(argv: list[str] | None = None) -> int:
                 out = plan_world(world, planner, time_limit=limit)
             wall = time.perf_counter() - t0
             cpu = time.process_time() - c0
-            ts = [(t0, "start"), *calls, (time.perf_counter(), "return")]
-            gap, where = max(((b[0] - a[0]), f"{a[1]} -> {b[1]}") for a, b in zip(ts, ts[1:])) if calls else \
-                (float("nan"), "")
+            ts = [(t0, c0, "start"), *calls, (time.perf_counter(), time.process_time(), "return")]
+            gap, gap_cpu, where = max(((b[0] - a[0]), b[1] - a[1], f"{a[2]} -> {b[2]}")
+                                      for a, b in zip(ts, ts[1:])) if calls else (float("nan"), float("nan"), "")
             over = wall - limit
             worst = max(worst, over)
             flag = "" if over <= SLACK_S else "  <-- over the 50 ms promise"
-            print(f"{planner:<12} {limit:>8g} {wall:>8.3f} {cpu:>7.3f} {over * 1e3:>13.1f} {gap * 1e3:>8.1f}  "
-                  f"{out.status}{flag}", flush=True)
+            print(f"{planner:<12} {limit:>8g} {wall:>8.3f} {cpu:>7.3f} {over * 1e3:>13.1f} {gap * 1e3:>8.1f} "
+                  f"{gap_cpu * 1e3:>10.1f}  {out.status}{flag}", flush=True)
             if args.where:
                 print(f"{'':12} longest gap between {where}")
     print(f"worst overshoot {worst * 1e3:.1f} ms (promise: {SLACK_S * 1e3:.0f} ms)")
@@ -116,9 +118,9 @@ def main(argv: list[str] | None = None) -> int:
 
 class _recording:
     """Wrap the grid planners' deadline (``planning._deadline``) so that each call of the stop callback
-    records its time and its caller."""
+    records its wall and CPU time and its caller."""
 
-    def __init__(self, calls: list[float]):
+    def __init__(self, calls: list[tuple[float, float, str]]):
         self.calls = calls
 
     def __enter__(self):
@@ -134,7 +136,7 @@ class _recording:
 
             def stop() -> bool:
                 f = sys._getframe(1)
-                calls.append((time.perf_counter(), f"{Path(f.f_code.co_filename).stem}.{f.f_code.co_name}:{f.f_lineno}"))
+                calls.append((time.perf_counter(), time.process_time(), f"{Path(f.f_code.co_filename).stem}.{f.f_code.co_name}:{f.f_lineno}"))
                 return inner()
 
             return stop

@@ -352,16 +352,18 @@ def turning_points(pts, out):
 
 
 @njit(cache=True)
-def _visible(blocked, pts, i, j):
+def _visible(blocked, pts, i, j, spent):
+    """The segment test of points i and j; adds its cost (cells it may walk, plus 2) to spent[0]."""
+    spent[0] += 2 + int(abs(pts[j, 0] - pts[i, 0]) + abs(pts[j, 1] - pts[i, 1]))
     return segment_free(blocked, pts[i, 0], pts[i, 1], pts[j, 0], pts[j, 1])
 
 
 @njit(cache=True)
-def _last_visible(blocked, pts, i, lo, hi):
+def _last_visible(blocked, pts, i, lo, hi, spent):
     """Binary search for a visible point in (lo, hi), lo visible from i and hi hidden."""
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if _visible(blocked, pts, i, mid):
+        if _visible(blocked, pts, i, mid, spent):
             lo = mid
         else:
             hi = mid
@@ -378,15 +380,33 @@ def shortcut(blocked, pts, keep, samples):
     ones, the farthest visible one refined by binary search against its hidden neighbour sample. So a
     kept point costs O(samples + log n) segment tests, where the full scan cost O(n) (seconds on the
     10^4-point paths of long maze routes), and a detour that comes back into view is still cut.
-    Consecutive points are assumed visible (the input is a free polyline).
+    Consecutive points are assumed visible (the input is a free polyline). Returns the count of kept
+    indices written to ``keep``.
     """
+    st = np.zeros(3, np.int64)
+    shortcut_part(blocked, pts, keep, samples, st, 1 << 62)
+    return st[1]
+
+
+@njit(cache=True)
+def shortcut_part(blocked, pts, keep, samples, st, budget):
+    """``shortcut`` from the state st = (kept point i, indices kept, unused; start: zeros), which it
+    updates, until its segment tests have cost about ``budget`` cells (``_visible``); True when done,
+    st[1] indices in ``keep``. A long path is shortened in slices this way, a stop condition asked
+    between them (issue 15: A*'s 1.7 x 10^5-point maze path took ~0.4 s in one call)."""
     n = pts.shape[0]
-    k = 0
-    keep[k] = 0
-    k += 1
-    i = k - 1  # 0, typed int64 (a literal 0 made numba compile _visible and _last_visible twice)
+    i = st[0]
+    k = st[1]
+    if k == 0:
+        keep[0] = 0
+        k = 1
+    spent = np.zeros(1, np.int64)
     while i < n - 1:
-        if _visible(blocked, pts, i, n - 1):
+        if spent[0] >= budget:
+            st[0] = i
+            st[1] = k
+            return False
+        if _visible(blocked, pts, i, n - 1, spent):
             j = n - 1
         else:
             lo = i + 1  # visible
@@ -396,26 +416,28 @@ def shortcut(blocked, pts, keep, samples):
                 t = i + 2 * step
                 if t >= hi:
                     break
-                if _visible(blocked, pts, i, t):
+                if _visible(blocked, pts, i, t, spent):
                     lo = t
                     step *= 2
                 else:
                     hi = t
                     break
-            j = _last_visible(blocked, pts, i, lo, hi)
+            j = _last_visible(blocked, pts, i, lo, hi, spent)
             stride = max(1, (n - 2 - j) // samples) if n - 2 - j > samples else 1
             above = n - 1  # hidden
             t = n - 2
             while t > j:
-                if _visible(blocked, pts, i, t):
-                    j = t if stride == 1 else _last_visible(blocked, pts, i, t, above)
+                if _visible(blocked, pts, i, t, spent):
+                    j = t if stride == 1 else _last_visible(blocked, pts, i, t, above, spent)
                     break
                 above = t
                 t -= stride
         keep[k] = j
         k += 1
         i = j
-    return k
+    st[0] = i
+    st[1] = k
+    return True
 
 
 @njit(cache=True)

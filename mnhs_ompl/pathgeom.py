@@ -205,6 +205,21 @@ def shorten(blocked: np.ndarray, pts) -> np.ndarray:
     return p[keep[:k]].copy()
 
 
+def shorten_in_slices(blocked: np.ndarray, pts, stop: Callable[[], bool], slice_cells: int) -> np.ndarray | None:
+    """``shorten`` (the same path) in slices of segment tests costing about ``slice_cells`` cells,
+    ``stop()`` asked between them (issue 15: a time limit + 50 ms); None when it said stop."""
+    p = np.ascontiguousarray(pts, dtype=np.float64)
+    if p.shape[0] <= 2:
+        return p.copy()
+    b = np.ascontiguousarray(blocked, dtype=np.bool_)
+    keep = np.empty(p.shape[0], np.int64)
+    st = np.zeros(3, np.int64)
+    while not K.shortcut_part(b, p, keep, SHORTCUT_SAMPLES, st, slice_cells):
+        if stop():
+            return None
+    return p[keep[:st[1]]].copy()
+
+
 def tighten(blocked: np.ndarray, pts, *, passes: int = 12, min_gain: float = TIGHTEN_MIN_GAIN) -> np.ndarray:
     """Cut corners as deep as the grid allows (see ``_pathgeom.tighten``), then drop needless vertices."""
     p = np.ascontiguousarray(pts, dtype=np.float64)
@@ -260,4 +275,4 @@ def yaw_along(pts) -> np.ndarray:
 
 
 __all__ = ["segment_lengths", "polyline_length", "segment_free", "polyline_free", "polyline_free_in_slices",
-           "portals", "raw_path", "funnel", "shorten", "geometric_path", "tighten", "yaw_along"]
+           "portals", "raw_path", "funnel", "shorten", "shorten_in_slices", "geometric_path", "tighten", "yaw_along"]

@@ -18,10 +18,12 @@ from mnhs_ompl.errors import InvalidEndpointError, MnhsError, NoPathError, Searc
 from mnhs_ompl.hierarchy import HMNHSParams, Preparation, hmnhs
 from mnhs_ompl.hierarchy import prepare as prepare_grid
 from mnhs_ompl.hierarchy import warm_up as _warm_up_hmnhs
-from mnhs_ompl.outcome import PlanOutcome
+from mnhs_ompl.hierarchy.corridor import TEST_SLICE
+from mnhs_ompl.outcome import PlanOutcome, Waypoints
 from mnhs_ompl.parallel_compile import finish as finish_path_kernels
 from mnhs_ompl.parallel_compile import start_path_kernels
-from mnhs_ompl.pathgeom import first_blocked, polyline_free, polyline_length, shorten, yaw_along
+from mnhs_ompl.pathgeom import (first_blocked, polyline_free_in_slices, polyline_length, shorten_in_slices,
+                                yaw_along)
 from mnhs_ompl.registry import GRID_PLANNERS, planner_key
 from mnhs_ompl.search.astar import grid_astar
 from mnhs_ompl.search.mnhs import mnhs_grid
@@ -37,13 +39,12 @@ def _deadline(time_limit: float | None):
     return lambda: time.perf_counter() >= end
 
 
-def _waypoints(grid, path_uv: np.ndarray) -> list[tuple[float, float, float]]:
+def _waypoints(grid, path_uv: np.ndarray) -> Waypoints:
     xs, ys = grid.from_units(path_uv[:, 0], path_uv[:, 1])
-    yaw = yaw_along(path_uv)
-    # tolist() gives Python floats in one call: element-wise float() of numpy scalars cost ~9 us a point,
-    # 0.18 s after the time limit for a maze's 2 x 10^4 waypoints (issue 15)
-    xs, ys, yaw = (np.broadcast_to(np.asarray(v, dtype=float), yaw.shape).tolist() for v in (xs, ys, yaw))
-    return list(zip(xs, ys, yaw))
+    # one (n, 3) array: a list of tuples of a maze's 1.7 x 10^5 waypoints cost 60-160 ms of CPU after
+    # the planner had returned inside its time limit (issue 15)
+    return Waypoints(np.column_stack(np.broadcast_arrays(np.asarray(xs, dtype=float), np.asarray(ys, dtype=float),
+                                                         yaw_along(path_uv))))
 
 
 def grid_params(params: HMNHSParams | None = None, **settings: Any) -> HMNHSParams:
@@ -124,7 +125,8 @@ def warm_up(planners: tuple[str, ...] = GRID_PLANNERS) -> None:
         else:
             b = np.zeros((16, 16), bool)
             b[2:14, 7] = True
-            _unit_outcome(CSpaceGrid(b), (1.5, 1.5), (14.5, 14.5), key, 2, None, key, time.perf_counter())
+            # a never-firing stop: the sliced shortening and check a timed query runs
+            _unit_outcome(CSpaceGrid(b), (1.5, 1.5), (14.5, 14.5), key, 2, lambda: False, key, time.perf_counter())
         _warm.add(key)
     # a stopped plan's unverified answer is cut to its valid prefix inside the time limit
     valid_prefix(np.zeros((4, 4), bool), np.array([[0.5, 0.5], [3.5, 3.5]]))
@@ -255,17 +257,18 @@ def _unit_outcome(grid, start, goal, key: str, alpha: int, stop, name: str, t0: 
         r = mnhs_grid(grid, sc, gc, alpha=alpha, stop=stop)
     cells_path = np.asarray(r.cells, dtype=float)
     raw = np.vstack([[start], cells_path[1:-1] + 0.5, [goal]]) if len(cells_path) > 1 else np.array([start, goal])
-    if stop is not None and stop():
-        # out of time after the search: the cell path as found. Every step joins two free cells that
-        # share an edge, or a corner with both edge neighbours free (no corner cutting), so it stays
-        # inside free cells: valid without the O(length) exact check
+    # the shortening and its exact check walk O(path) cells (~0.8 s on a 4000^2 maze's A* path): in
+    # slices under stop(). Out of time after the search or inside them: the cell path as found. Every step
+    # joins two free cells that share an edge, or a corner with both edge neighbours free (no corner
+    # cutting), so it stays inside free cells: valid without the check (issue 15)
+    go = stop if stop is not None else (lambda: False)
+    final = None if go() else shorten_in_slices(grid.blocked, raw, go, TEST_SLICE)
+    ok = None if final is None else polyline_free_in_slices(grid.blocked, final, go, TEST_SLICE)
+    if ok is False:
+        final = raw
+        ok = polyline_free_in_slices(grid.blocked, raw, go, TEST_SLICE)
+    if ok is None:
         final, ok = raw, True
-    else:
-        final = shorten(grid.blocked, raw)
-        ok = polyline_free(grid.blocked, final)
-        if not ok:
-            final = raw
-            ok = polyline_free(grid.blocked, raw)
     res_m = grid.resolution
     status, final, _ = _status_and_path(grid, final, ok, stop is not None and stop())
     return PlanOutcome(status=status, planner=name,

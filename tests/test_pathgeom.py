@@ -286,3 +286,22 @@ def test_drop_straight_keeps_the_turns_and_the_same_polyline():
     assert out.tolist() == [[0.2, 0.3], [1.5, 0.5], [3.5, 0.5], [5.5, 2.5], [5.5, 3.5], [5.5, 2.5], [6.0, 2.5]]
     assert polyline_length(out) == pytest.approx(polyline_length(pts))
     assert drop_straight(pts[:2]).tolist() == pts[:2].tolist()
+
+
+def test_shorten_in_slices_is_shorten_and_stops_between_slices():
+    from mnhs_ompl.pathgeom import shorten_in_slices
+    from mnhs_ompl.search.astar import grid_astar
+
+    b = np.zeros((120, 120), bool)
+    for i, x in enumerate(range(15, 120, 15)):  # walls with their gap at alternate ends: a winding path
+        b[:-3, x] = True
+        if i % 2:
+            b[:, x] = b[::-1, x]
+    cells = grid_astar(b, (0, 0), (119, 119)).cells
+    raw = cells + 0.5
+    ref = shorten(b, raw)
+    polls = []
+    got = shorten_in_slices(b, raw, lambda: polls.append(1) or False, 16)
+    assert np.array_equal(got, ref) and len(polls) >= 2
+    assert shorten_in_slices(b, raw, lambda: True, 16) is None
+    assert np.array_equal(shorten_in_slices(b, raw[:2], lambda: True, 16), raw[:2])  # nothing to slice

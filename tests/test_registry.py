@@ -88,3 +88,23 @@ def test_plan_outcome_json_is_plain_json(small):
     back = json.loads(json.dumps(out.to_json()))
     assert back["status"] == out.status and len(back["waypoints"]) == len(out.waypoints)
     assert [g["index"] for g in back["generations"]] == list(range(1, len(out.generations) + 1))
+
+
+@pytest.mark.parametrize("planner", GRID_PLANNERS)
+def test_grid_waypoints_read_as_tuples_of_floats(small, planner):
+    """A grid planner's waypoints are an (n, 3) array read as a sequence of (x, y, yaw) tuples (a list
+    of tuples of a long path cost 60-160 ms after the time limit, issue 15): indexing, slicing,
+    iteration, equality, truth and JSON behave as the list's would."""
+    import json
+
+    import numpy as np
+
+    out = plan_world(small, planner, time_limit=5.0)
+    w = out.waypoints
+    rows = list(w)
+    assert len(rows) == len(w) >= 2 and all(type(r) is tuple and len(r) == 3 for r in rows)
+    assert all(type(v) is float for r in rows for v in r)
+    assert w[0] == rows[0] and w[-1] == rows[-1] and w[1:] == rows[1:] and w == rows and bool(w)
+    assert np.asarray(w).shape == (len(w), 3) and np.array_equal(np.asarray(w), np.array(rows))
+    assert json.loads(json.dumps(out.to_json()))["waypoints"] == [list(r) for r in rows]
+    assert [x for x, _, _ in w] == [r[0] for r in rows]

@@ -18,7 +18,7 @@ from mnhs_ompl.cspace import CSpaceGrid
 from mnhs_ompl.errors import SearchStopped
 from mnhs_ompl.pathgeom import polyline_free
 from mnhs_ompl.planning import plan_grid, plan_world
-from mnhs_ompl.search.astar import STOP_EVERY, grid_astar
+from mnhs_ompl.search.astar import SEARCH_BUDGET, STOP_EVERY, grid_astar
 from mnhs_ompl.search.mnhs import mnhs_grid
 
 
@@ -49,11 +49,11 @@ class CountingStop:
 def test_astar_asks_stop_every_k_expansions_and_resumes_exactly():
     b = _maze()
     free = grid_astar(b, (0, 0), (239, 239), record_order=True)
-    assert free.expanded > 5 * STOP_EVERY  # the search spans several budgets
+    assert free.expanded > 5 * SEARCH_BUDGET  # the search spans several budgets
     stop = CountingStop()
     cut = grid_astar(b, (0, 0), (239, 239), record_order=True, stop=stop)
-    # once before the search, then after every STOP_EVERY expansions until the goal
-    assert stop.calls == 1 + free.expanded // STOP_EVERY
+    # once before the search, then after every SEARCH_BUDGET expansions until the goal
+    assert stop.calls == 1 + free.expanded // SEARCH_BUDGET
     assert np.array_equal(cut.cells, free.cells) and cut.expanded == free.expanded
     assert np.array_equal(cut.order, free.order)  # the same expansions in the same order
 
@@ -61,7 +61,7 @@ def test_astar_asks_stop_every_k_expansions_and_resumes_exactly():
 @pytest.mark.parametrize("fire_at", [1, 2, 4])
 def test_astar_stops_after_the_budgets_it_was_given(fire_at):
     stop = CountingStop(fire_at)
-    with pytest.raises(SearchStopped, match=f"stopped after {(fire_at - 1) * STOP_EVERY} expansions"):
+    with pytest.raises(SearchStopped, match=f"stopped after {(fire_at - 1) * SEARCH_BUDGET} expansions"):
         grid_astar(_maze(), (0, 0), (239, 239), stop=stop)
     assert stop.calls == fire_at
 
@@ -77,7 +77,7 @@ def test_astar_setup_asks_stop_between_slices(monkeypatch):
     slices = -(-b.size // 4096)
     stop = CountingStop()
     cut = grid_astar(b, (0, 0), (239, 239), stop=stop)
-    assert stop.calls == slices + free.expanded // STOP_EVERY  # 1 before, slices - 1 between, the budgets
+    assert stop.calls == slices + free.expanded // SEARCH_BUDGET  # 1 before, slices - 1 between, the budgets
     assert np.array_equal(cut.cells, free.cells) and cut.expanded == free.expanded
     for fire_at in (2, slices):  # during the setup: no expansion yet
         stop = CountingStop(fire_at)
@@ -85,7 +85,7 @@ def test_astar_setup_asks_stop_between_slices(monkeypatch):
             grid_astar(b, (0, 0), (239, 239), stop=stop)
         assert stop.calls == fire_at
     stop = CountingStop(slices + 1)  # the first budget is expanded
-    with pytest.raises(SearchStopped, match=f"stopped after {STOP_EVERY} expansions"):
+    with pytest.raises(SearchStopped, match=f"stopped after {SEARCH_BUDGET} expansions"):
         grid_astar(b, (0, 0), (239, 239), stop=stop)
 
 
@@ -505,3 +505,64 @@ def test_a_stop_inside_a_long_paths_geometry_returns_a_valid_honest_answer(monke
     pts = np.array([grid.to_units(x, y) for x, y, _ in out.waypoints])
     assert len(pts) >= 2 and polyline_free(b, pts) and np.allclose(pts[0], (0.5, 0.5))
     assert np.allclose(pts[-1], (239.5, 239.5)) == (out.status == "exact")
+
+
+def test_astar_traces_a_long_path_in_slices_under_stop(monkeypatch):
+    """The walk back along the parents is a cache miss a cell on a large map (~35 ms for a 4000^2
+    maze's path in one call): TRACE_SLICE cells at a time, stop() between; the same path; stopped
+    inside it, SearchStopped (the path is not made yet)."""
+    import mnhs_ompl.search.astar as astar
+
+    b = _maze()
+    ref = grid_astar(b, (0, 0), (239, 239))
+    monkeypatch.setattr(astar, "TRACE_SLICE", 64)
+    slices = -(-len(ref.cells) // 64)
+    assert slices >= 3
+    budgets = 1 + ref.expanded // SEARCH_BUDGET
+    stop = CountingStop()
+    cut = grid_astar(b, (0, 0), (239, 239), stop=stop)
+    assert stop.calls == budgets + slices - 1
+    assert np.array_equal(cut.cells, ref.cells) and cut.length == ref.length and cut.expanded == ref.expanded
+    with pytest.raises(SearchStopped, match="tracing the path"):
+        grid_astar(b, (0, 0), (239, 239), stop=CountingStop(budgets + 1))
+    one = grid_astar(b, (5, 5), (5, 5), stop=CountingStop())  # start == goal: a one-cell trace
+    assert one.cells.tolist() == [[5, 5]] and one.length == 0.0
+
+
+@pytest.mark.parametrize("planner", ["astar", "mnhs"])
+def test_unit_planners_shorten_and_check_in_slices_the_same_path(monkeypatch, planner):
+    import mnhs_ompl.planning as planning
+
+    b = _maze()
+    grid = CSpaceGrid(b)
+    ref = plan_grid(grid, (0.5, 0.5), (239.5, 239.5), planner, time_limit=None)
+    monkeypatch.setattr(planning, "TEST_SLICE", 256)
+    stop = StopInStep()
+    monkeypatch.setattr(planning, "_deadline", lambda limit: stop)
+    out = plan_grid(grid, (0.5, 0.5), (239.5, 239.5), planner, time_limit=5.0)
+    assert stop.calls.get("shorten_in_slices", 0) >= 2 and stop.calls.get("polyline_free_in_slices", 0) >= 1
+    assert out.status == ref.status == "exact"
+    assert np.array_equal(np.asarray(out.waypoints), np.asarray(ref.waypoints)) and out.length == ref.length
+
+
+@pytest.mark.parametrize("fire_at", [1, 3])
+@pytest.mark.parametrize("step", ["shorten_in_slices", "polyline_free_in_slices"])
+@pytest.mark.parametrize("planner", ["astar", "mnhs"])
+def test_unit_planners_stopped_in_the_shortening_return_the_cell_path(monkeypatch, planner, step, fire_at):
+    """Out of time between two slices of the shortening or its check: the cell path as found (valid by
+    construction: edge steps and corner steps between two free edge neighbours), exact, to the goal."""
+    import mnhs_ompl.planning as planning
+
+    b = _maze()
+    grid = CSpaceGrid(b)
+    ref = plan_grid(grid, (0.5, 0.5), (239.5, 239.5), planner, time_limit=None)
+    monkeypatch.setattr(planning, "TEST_SLICE", 64)
+    stop = StopInStep(step, fire_at)
+    monkeypatch.setattr(planning, "_deadline", lambda limit: stop)
+    out = plan_grid(grid, (0.5, 0.5), (239.5, 239.5), planner, time_limit=5.0)
+    assert stop.fired, stop.calls
+    assert out.status == "exact"
+    pts = np.array([grid.to_units(x, y) for x, y, _ in out.waypoints])
+    assert polyline_free(b, pts) and np.allclose(pts[0], (0.5, 0.5)) and np.allclose(pts[-1], (239.5, 239.5))
+    assert len(pts) > len(ref.waypoints)  # not shortened
+    assert out.length == pytest.approx(ref.raw_length, rel=1e-9)

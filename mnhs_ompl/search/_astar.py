@@ -269,19 +269,35 @@ def astar_kernel(state, nx, ny, s, t, conn8, hcode, lifo, record, diag_cost, cut
 
 
 @njit(cache=True)
-def trace_path(parent, nx, s, t, diag_cost):
-    """Cells (ix, iy) from s to t along ``parent`` and the sum of their step costs, added from s."""
-    k = 1
-    n = t
-    while n != s:
-        n = parent[n]
+def trace_part(parent, s, out, st, budget):
+    """The walk back from the goal: the cells from st[1] towards s along ``parent`` into out[st[0]:]
+    (goal first), at most ``budget`` of them; st = (cells written, next cell), which it updates. True
+    once s is written. Each step is a cache miss on a large map (a 4000^2 maze's path of 2 x 10^5 cells
+    took ~35 ms in one call), so a time-limited search traces in slices, asking stop() between them."""
+    k = st[0]
+    n = st[1]
+    for _ in range(budget):
+        out[k] = n
         k += 1
+        if n == s:
+            st[0] = k
+            st[1] = n
+            return True
+        n = parent[n]
+    st[0] = k
+    st[1] = n
+    return False
+
+
+@njit(cache=True)
+def path_cells(chain, k, nx, diag_cost):
+    """Cells (ix, iy) of the traced chain ``chain[:k]`` (goal first: ``trace_part``) from s to the goal,
+    and the sum of their step costs, added from s."""
     cells = np.empty((k, 2), dtype=np.int64)
-    n = t
-    for i in range(k - 1, -1, -1):
+    for i in range(k):
+        n = chain[k - 1 - i]
         cells[i, 0] = n % nx
         cells[i, 1] = n // nx
-        n = parent[n]
     length = 0.0
     for i in range(1, k):
         if cells[i, 0] != cells[i - 1, 0] and cells[i, 1] != cells[i - 1, 1]:

@@ -62,8 +62,9 @@ class _Workspace:
     """Per-cell arrays of one search, kept between calls.
 
     Only ``state`` is rewritten per query; the others are read only where the kernel has written them
-    first. Reusing them spares each query the page faults of ~40 bytes per touched cell, which on
-    512 x 512 Moving AI maps was 20-40 % of the run time.
+    first (``pos`` holds the traced path once the search is over). Reusing them spares each query the
+    page faults of ~40 bytes per touched cell, which on 512 x 512 Moving AI maps was 20-40 % of the run
+    time.
     """
 
     __slots__ = ("f", "g", "heap", "n", "parent", "pos", "state")
@@ -89,9 +90,16 @@ _MAX_CELLS = 2**28
 #: expansions between two calls of the stop callback: well under 1 ms of search on this project's machine,
 #: against ~1 us for the call and the kernel's re-entry
 STOP_EVERY = 1 << 12
+#: expansions of ``grid_astar`` between two calls of the stop callback: fewer than ``STOP_EVERY``, because
+#: a search into untouched memory faults in huge pages of its per-cell arrays (~4 ms each here): 4096
+#: expansions of a 4000^2 maze's first query took up to 34 ms of CPU (issue 15); 1024 cost ~1 % more
+#: CPU than 4096 on that map's whole search
+SEARCH_BUDGET = 1 << 10
 _NO_BUDGET = np.int64(1) << 62
 #: cells of the per-query state written between two calls of the stop callback (about 1 ms each)
 SETUP_SLICE = 1 << 18
+#: cells of the found path traced between two calls of the stop callback (a few ms: each a cache miss)
+TRACE_SLICE = 1 << 15
 
 
 def _take_workspace(n: int) -> _Workspace:
@@ -123,7 +131,7 @@ def grid_astar(
 
     Raises ``InvalidEndpointError`` for an endpoint outside the grid or blocked and ``NoPathError``
     when the goal is unreachable. ``stop`` (a time limit, OMPL's termination condition) is asked before
-    the search and every ``STOP_EVERY`` expansions; ``SearchStopped`` when it says so. ``start == goal`` gives a one-cell path of length 0 (1 expansion).
+    the search and every ``SEARCH_BUDGET`` expansions; ``SearchStopped`` when it says so. ``start == goal`` gives a one-cell path of length 0 (1 expansion).
     "octile" and "euclidean" are consistent for both connectivities (optimal paths); "manhattan" is
     consistent only for 4-connectivity.
 
@@ -180,7 +188,7 @@ def _checked(blocked, start, goal, tie_break: str) -> tuple[np.ndarray, tuple[in
 def _search(arr: np.ndarray, start: tuple[int, int], goal: tuple[int, int], connectivity: int, hcode: int,
             lifo: bool, record_order: bool, diag_cost: float = _astar.SQRT2,
             cut_corners: bool = False, stop: Callable[[], bool] | None = None,
-            budget: int = STOP_EVERY) -> GridPath:
+            budget: int = SEARCH_BUDGET) -> GridPath:
     """The search itself, on validated input. ``diag_cost``/``cut_corners`` other than the defaults
     (with ``_astar.H_CHEBYSHEV``) give the cost model of pyastar2d (``grid_astar_unit_diagonals``).
     ``stop`` is asked before the search, between slices of ``SETUP_SLICE`` cells of its O(cells) setup and
@@ -219,7 +227,12 @@ def _search(arr: np.ndarray, start: tuple[int, int], goal: tuple[int, int], conn
         if code == _astar.EXHAUSTED:
             raise NoPathError(f"no {connectivity}-connected path from cell {(sx, sy)} to cell {(gx, gy)} "
                               f"({expanded} cells reachable)")
-        cells, length = _astar.trace_path(ws.parent, nx, s, t, diag_cost)
+        # the walk back along parent (into pos, free once the search is over), TRACE_SLICE cells at a time
+        st = np.array([0, t], np.int64)
+        while not _astar.trace_part(ws.parent, s, ws.pos, st, TRACE_SLICE if stop is not None else n + 1):
+            if stop():
+                raise SearchStopped(f"stopped after {expanded} expansions, tracing the path")
+        cells, length = _astar.path_cells(ws.pos, st[0], nx, diag_cost)
     finally:
         _give_workspace(ws)
     return GridPath(cells=cells, length=float(length), expanded=int(expanded),
