@@ -15,6 +15,7 @@ from typing import Any
 import yaml
 
 from mnhs_ompl.errors import FileFieldError
+from mnhs_ompl.filenames import special_file
 
 def _as_float(x: Any) -> float:
     """``float(x)`` of an int or float; a YAML integer too large for a float becomes ``inf``."""
@@ -24,8 +25,15 @@ def _as_float(x: Any) -> float:
         return math.inf if x > 0 else -math.inf
 
 
-class _Loader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that also reads YAML 1.2 floats such as ``1e-9`` and ``5E3`` as numbers.
+#: libyaml's parser when PyYAML has it: ~40x faster than the pure-Python one (a world of 10^4 polygon
+#: points took 8 s to parse), and it refuses more than 1000 nesting levels with a marked error
+_C_PARSER = bool(getattr(yaml, "__with_libyaml__", False))
+#: the largest YAML input file read (a world, a ROS map's YAML, a campaign): dense maps are images
+MAX_YAML_BYTES = 16 << 20
+
+
+class _Loader(yaml.CSafeLoader if _C_PARSER else yaml.SafeLoader):  # type: ignore[misc]
+    """PyYAML's safe loader that also reads YAML 1.2 floats such as ``1e-9`` and ``5E3`` as numbers.
 
     PyYAML follows YAML 1.1, where an exponent without a dot (``1e-9``) is a *string*; an engineer writing
     ``resolution: 1e-3`` means a number, and would otherwise get "expected a number".
@@ -46,6 +54,16 @@ REQUIRED: Any = ...
 
 def read_yaml(path: Path, error: type[FileFieldError]) -> tuple[str, Any]:
     """(text, parsed data) of a YAML file; unreadable, non-UTF-8 or malformed files raise ``error``."""
+    special = special_file(path)
+    if special:
+        raise error(path, None, str(path), special)
+    try:
+        size = path.stat().st_size
+    except (OSError, ValueError):
+        size = 0  # read_text says why
+    if size > MAX_YAML_BYTES:
+        raise error(path, None, f"{size:,} bytes", f"a YAML file larger than {MAX_YAML_BYTES >> 20} MB is not "
+                    "supported (a dense map is an occupancy image or a ROS map)")
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as e:
@@ -60,17 +78,22 @@ def read_yaml(path: Path, error: type[FileFieldError]) -> tuple[str, Any]:
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         if mark is None and isinstance(e, yaml.reader.ReaderError):
-            # a character YAML does not allow (a NUL, a control character): name its line
-            line = text.count("\n", 0, e.position)
+            # a character YAML does not allow (a NUL, a control character): name its line (libyaml counts
+            # the position in UTF-8 bytes)
+            line = (text.encode("utf-8")[:e.position].count(b"\n") if _C_PARSER
+                    else text.count("\n", 0, e.position))
             shown = text.splitlines()[line].strip() if line < len(text.splitlines()) else ""
+            ch = chr(e.character) if isinstance(e.character, int) else e.character
             raise error(path, f"line {line + 1}", shown,
-                        f"malformed YAML: character {e.character!r} is not allowed") from None
+                        f"malformed YAML: character {ch!r} is not allowed") from None
         if mark is None:
             raise error(path, None, str(path), f"malformed YAML: {' '.join(str(e).split())}") from None
         lines = text.splitlines()
         shown = lines[mark.line].strip() if mark.line < len(lines) else ""
-        raise error(path, f"line {mark.line + 1}", shown,
-                    f"malformed YAML: {getattr(e, 'problem', None) or e}") from None
+        problem = getattr(e, "problem", None) or e
+        if "maximum nesting depth" in str(problem):  # libyaml's limit (the pure-Python parser recurses)
+            problem = "nested too deeply"
+        raise error(path, f"line {mark.line + 1}", shown, f"malformed YAML: {problem}") from None
 
 
 class FieldReader:

@@ -81,6 +81,37 @@ def test_output_paths_that_cannot_be_written(tmp_path, capsys, monkeypatch):
     assert Path("afile").read_text() == "x"
 
 
+@pytest.mark.parametrize("value,needle", [("", "is empty"), ("  ", "is empty"), ("a\0b.png", "NUL"),
+                                          ("sub/a\0b", "NUL")])
+@pytest.mark.parametrize("command", ["plan", "show", "sim", "bench", "demo"])
+def test_empty_and_nul_output_paths_are_one_line(tmp_path, capsys, monkeypatch, command, value, needle):
+    """``-o ''`` wrote sim's and bench's files into the working directory (or, for plan, nothing at all);
+    a NUL character was a ValueError (exit 3) from the first open()."""
+    monkeypatch.chdir(tmp_path)
+    argv = {"plan": ["plan", "small", "--planner", "astar"], "show": ["show", "small"],
+            "sim": ["sim", "small", "--planner", "astar"], "bench": ["bench", "small", "--planners", "astar"],
+            "demo": ["demo", "--no-sim"]}[command]
+    assert main([*argv, "-o", value]) == 2
+    _one_line(capsys, "-o/--output", needle)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", ["plan", "show"])
+@pytest.mark.parametrize("name", [".png", "sub/.png", "x.jpg", "x.png.txt", "x"])
+def test_picture_outputs_must_have_a_png_suffix(tmp_path, capsys, monkeypatch, command, name):
+    # ".png" is a hidden file without a suffix: matplotlib wrote it as ".png.png"
+    monkeypatch.chdir(tmp_path)
+    argv = ["plan", "small", "--planner", "astar"] if command == "plan" else ["show", "small"]
+    assert main([*argv, "-o", name]) == 2
+    _one_line(capsys, "must name a .png file")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_png_suffix_in_capitals_is_a_png(tmp_path, capsys):
+    assert main(["show", "small", "-o", str(tmp_path / "S.PNG")]) == 0
+    assert (tmp_path / "S.PNG").stat().st_size > 1000
+
+
 def test_plan_output_in_a_new_directory_is_made(tmp_path, capsys):
     assert main(["plan", "small", "--planner", "astar", "-o", str(tmp_path / "new" / "dir" / "p.png")]) == 0
     assert (tmp_path / "new" / "dir" / "p.png").stat().st_size > 1000

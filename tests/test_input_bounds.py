@@ -312,3 +312,103 @@ def test_campaign_upper_bounds_name_the_field():
     with pytest.raises(CampaignError, match="above") as ei:  # task 1 would use seed 2**32
         parse_campaign({**base, "planners": ["astar", "hmnhs"], "seed": 2**32 - 1})
     assert ei.value.field == "seed"
+
+
+# ---------------------------------------------------------------- files that are not regular files
+def _small_ros(tmp_path, image: str):
+    (tmp_path / "r.yaml").write_text(f"image: {image}\nresolution: 0.1\norigin: [0, 0, 0]\n")
+    return tmp_path / "r.yaml"
+
+
+@pytest.mark.parametrize("kind", ["world.yaml", "world.map", "world.map.scen", "world.png", "ros image"])
+def test_a_fifo_is_refused_not_read_forever(tmp_path, capsys, kind):
+    """Reading a FIFO blocks until a writer comes: a world, image, map or scenario that is a pipe, a
+    socket or a device is one line, at once."""
+    import os
+
+    if kind == "ros image":
+        os.mkfifo(tmp_path / "m.pgm")
+        f = _small_ros(tmp_path, "m.pgm")
+    else:
+        f = tmp_path / kind
+        os.mkfifo(f)
+    with pytest.raises(WorldError, match="not a regular file"):
+        load_world(f)
+    assert main(["plan", str(f), "--planner", "astar"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a regular file" in err
+
+
+def test_a_fifo_campaign_and_path_file_are_refused(tmp_path, capsys):
+    import os
+
+    os.mkfifo(tmp_path / "c.yaml")
+    os.mkfifo(tmp_path / "p.json")
+    assert main(["bench", "--campaign", str(tmp_path / "c.yaml"), "-o", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+    assert main(["sim", "small", "--path", str(tmp_path / "p.json"), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a regular file" in err
+
+
+# ---------------------------------------------------------------- how much a YAML world may hold
+def test_too_many_obstacles_is_one_line_before_any_geometry(tmp_path):
+    from mnhs_ompl.worlds.fields import MAX_OBSTACLES
+
+    data = copy.deepcopy(BASE)
+    data["obstacles"] = [{"type": "circle", "center": [1.0, 1.0], "radius": 0.1}] * (MAX_OBSTACLES + 1)
+    f = tmp_path / "w.yaml"
+    f.write_text(yaml.safe_dump(data))  # aliases: a small file
+    t0 = time.process_time()
+    with pytest.raises(WorldError, match="obstacles is not supported") as ei:
+        load_world(f)
+    assert ei.value.field == "obstacles" and str(MAX_OBSTACLES + 1) in str(ei.value)
+    assert time.process_time() - t0 < 5  # refused before the shapely geometry (~1 ms an obstacle)
+    data["obstacles"] = data["obstacles"][:MAX_OBSTACLES // 100]
+    f.write_text(yaml.safe_dump(data))
+    assert len(load_world(f).obstacles) == MAX_OBSTACLES // 100
+
+
+def test_too_many_polygon_points_is_one_line(tmp_path):
+    import math
+
+    from mnhs_ompl.worlds.fields import MAX_POLYGON_POINTS
+
+    n = MAX_POLYGON_POINTS // 2 + 1
+    ring = [[2.5 + math.cos(t * 6.2 / n), 2.0 + math.sin(t * 6.2 / n)] for t in range(n)]
+    data = copy.deepcopy(BASE)
+    data["obstacles"] = [{"type": "polygon", "points": ring}, {"type": "polygon", "points": ring}]
+    f = tmp_path / "w.yaml"
+    f.write_text(yaml.safe_dump(data))
+    with pytest.raises(WorldError, match="polygon points in all is not supported"):
+        load_world(f)
+
+
+def test_a_yaml_file_above_the_size_cap_is_refused_unread(tmp_path, monkeypatch):
+    import mnhs_ompl.yamlio as yamlio
+
+    f = tmp_path / "w.yaml"
+    f.write_text(yaml.safe_dump(BASE) + "#" * 4096 + "\n")
+    monkeypatch.setattr(yamlio, "MAX_YAML_BYTES", 4096)
+    with pytest.raises(WorldError, match="larger than"):
+        load_world(f)
+
+
+def test_a_workspace_far_from_the_origin_names_its_bounds_exactly(tmp_path):
+    # :g printed [1e+06, 1e+06] x [1e+06, 1e+06] for a 5 m workspace at 10^6
+    data = copy.deepcopy(BASE)
+    data["workspace"]["origin"] = [1e6, 2e6]
+    f = tmp_path / "w.yaml"
+    f.write_text(yaml.safe_dump(data))
+    with pytest.raises(WorldError, match=r"outside the workspace \[1000000, 1000005\] x \[2000000, 2000004\]"):
+        load_world(f)
+
+
+@pytest.mark.parametrize("text,line", [("a: b\x00c\n", 1), ("name: \u00e9\u00e9\u00e9\nb: \x07\n", 2),
+                                       ("a: [1,\n", 2)])
+def test_malformed_yaml_names_its_line(tmp_path, text, line):
+    f = tmp_path / "w.yaml"
+    f.write_text(text, encoding="utf-8")
+    with pytest.raises(WorldError, match="malformed YAML") as ei:
+        load_world(f)
+    assert ei.value.field == f"line {line}" and "\n" not in str(ei.value)

@@ -61,10 +61,23 @@ def _first_existing(path: Path) -> Path:
     return p
 
 
-def check_output_file(path: str, option: str = "-o/--output") -> None:
-    """``MnhsError`` unless ``path`` can be written as a file: not a directory, and every existing
-    ancestor a directory (``a_file/x.png`` would fail only after the planning)."""
+def _check_path_text(path: str, option: str) -> None:
+    """A path the operating system can take: not empty, no NUL character (``open`` raises ValueError)."""
+    if not path.strip():
+        raise MnhsError(f"{option} is empty: name a path")
+    if "\0" in path:
+        raise MnhsError(f"{option} {path!r}: a path cannot contain a NUL character")
+
+
+def check_output_file(path: str, option: str = "-o/--output", suffix: str | None = None) -> None:
+    """``MnhsError`` unless ``path`` can be written as a file (with ``suffix``, e.g. ``".png"``, when
+    given): not a directory, and every existing ancestor a writable directory (``a_file/x.png`` would
+    fail only after the planning)."""
+    _check_path_text(path, option)
     p = Path(path)
+    if suffix is not None and p.suffix.lower() != suffix:
+        # Path(".png").suffix is "": a hidden file without one (matplotlib would write ".png.png")
+        raise MnhsError(f"{option} must name a {suffix} file, got {path!r}")
     if p.is_dir():
         raise MnhsError(f"{option} names a directory, expected a file: {path!r}")
     anc = _first_existing(p.parent if str(p.parent) else Path("."))
@@ -76,6 +89,7 @@ def check_output_file(path: str, option: str = "-o/--output") -> None:
 
 def check_output_dir(path: str, option: str = "-o/--output") -> None:
     """``MnhsError`` unless ``path`` is a directory or can be made one (no existing file in the way)."""
+    _check_path_text(path, option)
     p = Path(path)
     anc = _first_existing(p)
     if anc.exists() and not anc.is_dir():

@@ -38,10 +38,8 @@ def run(args: argparse.Namespace) -> int:
     grid = is_grid_planner(args.planner)
     if not (args.time_limit > 0 and math.isfinite(args.time_limit)):
         raise MnhsError(f"--time-limit must be a positive number of seconds, got {args.time_limit}")
-    if args.output and not args.output.lower().endswith(".png"):
-        raise MnhsError(f"-o/--output must name a .png file, got {args.output!r}")
-    if args.output:
-        check_output_file(args.output)
+    if args.output is not None:
+        check_output_file(args.output, suffix=".png")
     world = load_world(args.world, query=args.query)
     out = plan_world(world, args.planner, time_limit=args.time_limit, seed=args.seed,
                      params=params if grid else None)

@@ -23,9 +23,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.cells is not None and args.cells < 1:
         raise MnhsError(f"--cells must be a positive chunk size, got {args.cells}")
-    if not args.output.lower().endswith(".png"):
-        raise MnhsError(f"-o/--output must name a .png file, got {args.output!r}")
-    check_output_file(args.output)
+    check_output_file(args.output, suffix=".png")
     world = load_world(args.world, query=args.query)
     cells = CellMap(world.cspace, args.cells) if args.cells else None
     title = f"{world.name}: {world.nx}x{world.ny} cells, {len(world.obstacles)} obstacles"

@@ -40,7 +40,12 @@ def read_waypoints(path: str | Path) -> list[list[float]]:
     """Waypoints from a JSON file: a list of [x, y(, yaw)] or an object with a ``waypoints`` list."""
     from mnhs_ompl.errors import MnhsError
 
+    from mnhs_ompl.filenames import special_file
+
     path = Path(path)
+    special = special_file(path)
+    if special:
+        raise MnhsError(f"{path}: {special}")
     try:
         data = json.loads(path.read_text())
     except FileNotFoundError:

@@ -24,6 +24,11 @@ MAX_CELLS = 64_000_000
 MAX_COORD = 1e7
 #: the range of a grid resolution (metres per cell)
 MIN_RESOLUTION, MAX_RESOLUTION = 1e-6, 1e3
+#: the most obstacles of a YAML world, and the most polygon vertices in all: each is a shapely geometry
+#: rasterised one by one (~1 ms each; 200 000 circles took minutes before any message). The densest
+#: bundled world has 600; a denser map is an occupancy image or a ROS map
+MAX_OBSTACLES = 10_000
+MAX_POLYGON_POINTS = 100_000
 
 
 def world_reader(file: str | Path | None) -> FieldReader:
@@ -100,4 +105,5 @@ def check_inside(rd: FieldReader, field: str, pose: Pose, bounds: tuple[float, f
     """``WorldError`` naming ``field`` when the pose lies outside the workspace ``(x0, y0, x1, y1)``."""
     x0, y0, x1, y1 = bounds
     if not (x0 <= pose.x <= x1 and y0 <= pose.y <= y1):
-        raise rd.err(field, [pose.x, pose.y], f"outside the workspace [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}]")
+        raise rd.err(field, [pose.x, pose.y],
+                     f"outside the workspace [{x0:.12g}, {x1:.12g}] x [{y0:.12g}, {y1:.12g}]")

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from mnhs_ompl.errors import WorldError
+from mnhs_ompl.filenames import special_file
 from mnhs_ompl.worlds.fields import MAX_RESOLUTION, MIN_RESOLUTION, check_grid_size, pose_arg, robot_arg
 from mnhs_ompl.worlds.gridworld import make_grid_world
 from mnhs_ompl.worlds.model import Pose, Robot, World
@@ -35,6 +36,9 @@ def read_image(path: str | Path, *, file: str | Path | None = None, field: str =
 
     path = Path(path)
     where = str(file if file is not None else path)
+    special = special_file(path)
+    if special:
+        raise WorldError(where, field, str(path), special)
     try:
         with warnings.catch_warnings():
             # Pillow warns (on stderr) above 89 Mpx and refuses above 179 Mpx; the refusal stays an

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from mnhs_ompl.errors import WorldError
+from mnhs_ompl.filenames import special_file
 from mnhs_ompl.worlds.fields import MAX_CELLS_PER_SIDE, check_grid_size
 from mnhs_ompl.worlds.gridworld import make_grid_world
 from mnhs_ompl.worlds.model import Pose, Robot, World
@@ -52,6 +53,9 @@ class Query:
 
 
 def _read_text(path: Path, what: str) -> list[str]:
+    special = special_file(path)
+    if special:
+        raise WorldError(path, None, str(path), f"{what} file {special}")
     try:
         return path.read_text(encoding="ascii", errors="strict").splitlines()
     except FileNotFoundError:

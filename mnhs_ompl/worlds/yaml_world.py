@@ -13,8 +13,8 @@ import yaml
 from shapely import affinity
 
 from mnhs_ompl.errors import WorldError
-from mnhs_ompl.worlds.fields import (MAX_CELLS_PER_SIDE, check_grid_size, check_inside, parse_pose,
-                                     parse_resolution, parse_robot, world_reader)
+from mnhs_ompl.worlds.fields import (MAX_CELLS_PER_SIDE, MAX_OBSTACLES, MAX_POLYGON_POINTS, check_grid_size,
+                                     check_inside, parse_pose, parse_resolution, parse_robot, world_reader)
 from mnhs_ompl.worlds.model import Obstacle, World
 from mnhs_ompl.worlds.obstacle import DEFAULT_OBSTACLE_HEIGHT
 from mnhs_ompl.yamlio import FieldReader
@@ -96,6 +96,14 @@ def parse_world(data: Any, file: str | Path = "<world>", name: str | None = None
     obs_raw = data.get("obstacles") or []
     if not isinstance(obs_raw, list):
         raise rd.err("obstacles", obs_raw, "expected a list")
+    if len(obs_raw) > MAX_OBSTACLES:
+        raise rd.err("obstacles", f"{len(obs_raw)} obstacles", f"more than {MAX_OBSTACLES:,} obstacles is not "
+                     "supported (a dense map is an occupancy image or a ROS map)")
+    npts = sum(len(o["points"]) for o in obs_raw
+               if isinstance(o, dict) and isinstance(o.get("points"), (list, tuple)))
+    if npts > MAX_POLYGON_POINTS:
+        raise rd.err("obstacles", f"{npts} polygon points", f"more than {MAX_POLYGON_POINTS:,} polygon points in "
+                     "all is not supported (a dense map is an occupancy image or a ROS map)")
     obstacles = tuple(_obstacle(rd, o, i) for i, o in enumerate(obs_raw))
     desc = rd.text(data, "description", "description", default="")
     wname = rd.text(data, "name", "name", default=name if name is not None else Path(str(file)).stem)
