@@ -121,10 +121,12 @@ def test_a_stop_inside_the_refinement_returns_the_coarse_route(monkeypatch):
     assert np.allclose(res.path_uv[0], START) and np.allclose(res.path_uv[-1], GOAL)
 
 
-@pytest.mark.parametrize("kind,seed", [("random", 3), ("random", 5), ("blocks", 7), ("blocks", 11)])
+@pytest.mark.parametrize("kind,seed", [("random", 3), ("random", 5), ("blocks", 7), ("blocks", 11), ("maze", 13),
+                                       ("maze", 17)])
 def test_the_final_path_is_never_longer_than_the_first_answer(monkeypatch, kind, seed):
     """Every long query of a random map: the first answer a valid cell chain and exact, the final path
-    exact and the shorter of the first answer and the path without it."""
+    exact and the shorter of the first answer and the path without it (mazes: route components walked
+    down the exact distances the local A* made, ``_refine._descend``)."""
     rng = np.random.default_rng(seed)
     b = random_map(rng, 160, 160, kind)
     grid = CSpaceGrid(b)
@@ -150,11 +152,34 @@ def test_the_final_path_is_never_longer_than_the_first_answer(monkeypatch, kind,
             continue
         refined += 1
         flat, path, length = firsts[0][:3]
-        assert _valid_chain(b, flat, int(sy) * 160 + int(sx), int(gy) * 160 + int(gx))
+        assert _valid_chain(b, flat, int(sy) * b.shape[1] + int(sx), int(gy) * b.shape[1] + int(gx))
         assert _exact(b, path, s, g) and res.first_free_length == pytest.approx(length)
         # the local A*'s path unless the first answer is shorter (then that one stays)
         assert res.length == pytest.approx(min(ref.length, length), abs=1e-9)
     assert refined > 0
+
+
+def test_a_map_s_kept_fields_are_walked_down_instead_of_searched(monkeypatch):
+    """A maze query asked again: the route components whose exact distances a fields-guided local A*
+    made on this map are walked down them (``_refine._descend``, one step a cell, no search), so the
+    second first answer expands fewer cells; it stays a valid cell chain and exact."""
+    rng = np.random.default_rng(23)
+    b = random_map(rng, 160, 160, "maze")
+    grid = CSpaceGrid(b)
+    firsts = _recording(monkeypatch, grid)
+    monkeypatch.setattr(corridor, "FIRST_AFTER", 1)
+    p = HMNHSParams(corridor_heuristic="fields")
+    free = np.argwhere(~b)
+    (sy, sx), (gy, gx) = free[0], free[-1]
+    s, g = (sx + 0.5, sy + 0.5), (gx + 0.5, gy + 0.5)
+    for _ in range(2):
+        res = hmnhs(grid, s, g, p)
+        assert res.certain and _exact(b, res.path_uv, s, g)
+    assert len(firsts) == 2
+    for flat, path, length, *_ in firsts:
+        nx = b.shape[1]  # 159: grid_maze's odd side
+        assert _valid_chain(b, flat, int(sy) * nx + int(sx), int(gy) * nx + int(gx)) and _exact(b, path, s, g)
+    assert firsts[1][3] < firsts[0][3]
 
 
 def test_the_first_answer_is_made_only_for_a_local_astar_that_runs_past_first_after(monkeypatch):
@@ -215,7 +240,8 @@ def test_a_route_through_a_component_twice_gives_a_simple_path():
     s_cell, t_cell = 2 * 24 + 2, 9 * 24 + 20
     k = R.refine_route(b, cm.label, route, 4, entered, cm.crossings, cm.xmx, cm.xmy, cm.comp_chunk, cm.mx, cm.chunk,
                        s_cell, t_cell, 1.5, seen, 1, np.empty(n, np.uint8), np.empty(n), np.empty(n, np.int32),
-                       np.empty(n, np.int32), np.empty(n), np.empty(n, np.int32), out, ctr, 1 << 62)
+                       np.empty(n, np.int32), np.empty(n), np.empty(n, np.int32), out, ctr, 1 << 62, np.empty(0),
+                       np.empty(0, np.int32), np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, np.int32))
     assert k > 0 and _valid_chain(b, out[:k], s_cell, t_cell)
 
 

@@ -28,7 +28,7 @@ _DY = (-1, -1, -1, 0, 1, 1, 1, 0)
 
 @njit(cache=True)
 def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, comp_chunk, cmx, chunk, s, t, weight, seen,
-                 stamp0, closed, g, parent, pos, hkey, hcell, out, ctr, budget):
+                 stamp0, closed, g, parent, pos, hkey, hcell, out, ctr, budget, farena, flidx, eslot, indptr, nbr):
     """The unit path from flat cell ``s`` to ``t`` through the components ``route[0 .. k - 1]``: into ``out``,
     returns its cell count (0 if a component's search fails, which a valid route never does), or ``MORE``.
 
@@ -44,6 +44,11 @@ def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, comp_ch
     it is not the local A*'s: the first answer can be made while that search waits (``corridor``).
     Searches use stamps ``stamp0 + i`` of ``seen`` (a component may come twice); loops between two visits
     of one cell are cut at the end.
+    A component (not the goal's) whose exact distances to its exit towards ``route[i + 1]`` a fields-guided
+    local A* made on this map (``corridor_heuristic="fields"``, kept per map: ``eslot[e]``, the offset in
+    ``farena`` of the field of the component graph's edge e, ``indptr, nbr``; cells numbered by
+    ``flidx``; empty arrays: none) needs no search: its path is the descent along those distances
+    (``_descend``), one step a cell.
     ``out``: room for the path (a grid's cells suffice unless the route comes back many times; 0 when
     full). Resumable (a time limit holds here too): after the component in which the expansions pass
     ``budget`` it returns ``MORE``; call again with the same arrays. ``ctr`` = [expansions, components
@@ -62,6 +67,19 @@ def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, comp_ch
             ctr[3] = m
             return MORE
         c = route[i]
+        off = -1
+        if eslot.shape[0] > 0 and i + 1 < k:
+            for e in range(indptr[c], indptr[c + 1]):
+                if nbr[e] == route[i + 1]:  # the first such edge holds the pair's field (``make_field``)
+                    off = eslot[e]
+                    break
+        if off >= 0:
+            m2, across = _descend(blocked, label, c, route[i + 1], cur, farena, off, flidx, out, m)
+            if m2 > 0:
+                expanded += m2 - m
+                m = m2
+                cur = across
+                continue
         stamp = stamp0 + i
         ch = comp_chunk[c]
         x0 = (ch % cmx) * chunk
@@ -177,6 +195,64 @@ def refine_route(blocked, label, route, k, entered, crossings, xmx, xmy, comp_ch
     ctr[0] += expanded
     ctr[1] = k
     return _cut_loops(route, k, out, m)
+
+
+@njit(cache=True)
+def _descend(blocked, label, c, nxt, cur, arena, off, lidx, out, m):
+    """Cells of component c from ``cur`` down its distances (``arena[off + lidx[v]]``, exact to its exit:
+    each step to the neighbour that keeps distance + step least) into ``out[m:]``, to a cell of distance
+    0 (the goal, or with ``nxt >= 0`` a cell with a 4-neighbour in ``nxt``, which is returned as the cell
+    across). Returns (the new count, the cell across), or (0, -1) if ``out`` is full."""
+    ny, nx = blocked.shape
+    v = cur
+    d = arena[off + lidx[v]]
+    while True:
+        if m >= out.shape[0]:
+            return 0, -1
+        out[m] = v
+        m += 1
+        if d == 0.0:
+            break
+        y = v // nx
+        x = v - y * nx
+        best = -1
+        bkey = np.inf
+        bd = d
+        for kk in range(8):
+            dx = _DX[kk]
+            dy = _DY[kk]
+            wx = x + dx
+            wy = y + dy
+            if wx < 0 or wx >= nx or wy < 0 or wy >= ny:
+                continue
+            w = wy * nx + wx
+            if label[w] != c:
+                continue
+            if dx != 0 and dy != 0 and (blocked[y, wx] or blocked[wy, x]):
+                continue
+            dw = arena[off + lidx[w]]
+            key = dw + (1.0 if dx == 0 or dy == 0 else SQRT2)
+            if dw < d and key < bkey:
+                bkey = key
+                best = w
+                bd = dw
+        if best < 0:  # cannot happen (exact distances fall along a shortest path)
+            return 0, -1
+        v = best
+        d = bd
+    if nxt < 0:
+        return m, -1
+    y = v // nx
+    x = v - y * nx
+    if y > 0 and label[v - nx] == nxt:
+        return m, v - nx
+    if y + 1 < ny and label[v + nx] == nxt:
+        return m, v + nx
+    if x > 0 and label[v - 1] == nxt:
+        return m, v - 1
+    if x + 1 < nx and label[v + 1] == nxt:
+        return m, v + 1
+    return 0, -1
 
 
 @njit(cache=True)

@@ -28,7 +28,9 @@ the coarse graph honest:
   a local A* not done after ``FIRST_AFTER`` expansions waits while generation 1's route is refined into
   unit cells component by component (an A* inside each component from the crossing it enters by to the
   next crossing, bounded by the component's size: HPA*'s path refinement, in arrays of its own), pulled
-  taut and checked: a first collision-free answer in time about its length (``first_answer``). A stop
+  taut and checked: a first collision-free answer in time about its length (``first_answer``; a
+  component whose exact distances to the next one a fields-guided query on this map made is walked
+  down them instead of searched). A stop
   after it returns that path, complete and exact; the local A*'s path replaces it when shorter (a stop
   in the any-angle step leaves the local A*'s cell path). A query the local A* answers sooner needs no
   earlier answer and pays for none.
@@ -725,19 +727,23 @@ def _first_path(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSp
     refinement), valid by construction, in time about its length; pulled taut through its cells and
     checked with the exact segment test (the cell path itself when that fails or time is short).
     It searches in its own arrays (``rs.refine``, a chunk's worth) and writes its path to ``cs.out``,
-    which the local A* waiting for it does not use.
+    which the local A* waiting for it does not use. A route component whose exact distances to the next
+    one a fields-guided local A* made on this map (``_fields``, kept per map) is walked down them,
+    without a search.
 
     (flat cells, path, length, expansions, time ready, the cell path's 8-connected length), or None when
     ``stop`` said stop first.
     """
     rf = rs.refine
+    fl = rs.fl
+    fa = (_NO_F, _NO_I32, _NO_I64, _NO_I64, _NO_I32) if fl is None else (fl[0], fl[2], fl[1], cm.indptr, cm.nbr)
     base = rf.next_stamp(g1.k)
     rf.ctr[:] = 0
     budget = 1 << 62 if stop is None else CELL_BUDGET
     while True:
         n = R.refine_route(grid.blocked, cm.label, g1.route, g1.k, rs.entered, cm.crossings, cm.xmx, cm.xmy,
                            cm.comp_chunk, cm.mx, cm.chunk, s_cell, t_cell, FIRST_WEIGHT, rf.seen, base, rf.closed, rf.g,
-                           rf.parent, rf.pos, rf.hkey, rf.hcell, cs.out, rf.ctr, budget)
+                           rf.parent, rf.pos, rf.hkey, rf.hcell, cs.out, rf.ctr, budget, *fa)
         if n != R.MORE:
             break
         if stop is not None and stop():
@@ -1044,7 +1050,7 @@ def warm_up_steps() -> None:
     R.refine_route(b, cm.label, np.array([left, right, left, right], np.int32), 4, np.array([-1, x, x, x], np.int32),
                    cm.crossings, cm.xmx, cm.xmy, cm.comp_chunk, cm.mx, cm.chunk, 2 * 24 + 2, 9 * 24 + 20, FIRST_WEIGHT,
                    rf.seen, rf.next_stamp(4), rf.closed, rf.g, rf.parent, rf.pos, rf.hkey, rf.hcell,
-                   np.empty(b.size, np.int32), rf.ctr, CELL_BUDGET)
+                   np.empty(b.size, np.int32), rf.ctr, CELL_BUDGET, _NO_F, _NO_I32, _NO_I64, _NO_I64, _NO_I32)
     # and the switch of an octile-guided local A* to the fields (``_local_astar``), on an empty open list
     fl = _NO_FIELDS
     K.rekey_open(np.zeros((4, 8), bool), np.zeros(32, np.int32), np.zeros(1, np.int32), 0, 0, 1.0, 1.0, _NO_BOX, _NO_F, 0, _NO_I64, fl,
