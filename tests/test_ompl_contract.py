@@ -575,7 +575,7 @@ def test_a_refined_grid_keeps_the_checkers_answers_at_its_centres():
         grid.refined(2)
 
 
-def test_the_outline_walk_evaluates_a_band_along_the_obstacle_not_its_inside():
+def test_the_outline_walk_evaluates_the_outline_and_its_free_layer_not_the_inside():
     # a 40 x 40 block in a 100 x 100 grid; the walk starts at one blocked cell of its left side
     grid = LazyValidityGrid(lambda x, y, a: not (30 <= x < 70 and 30 <= y < 70), (0, 0, 100, 100), resolution=1.0)
     grid.ensure_cells(np.array([29, 30]), np.array([50, 50]))  # a free cell next to a blocked one
@@ -583,15 +583,24 @@ def test_the_outline_walk_evaluates_a_band_along_the_obstacle_not_its_inside():
     known = grid.known
     ring = np.zeros((100, 100), bool)
     ring[29:71, 29:71] = True
-    ring[32:68, 32:68] = False  # the band: one free layer, the outline and one inner layer
+    ring[31:69, 31:69] = False  # the band: one free layer and the outline (no cell of the inside)
     assert known[ring].all()  # the whole outline, all the way round
-    assert not known[~ring].any()  # nothing inside the band's inner edge, nothing away from the block
+    assert not known[~ring].any()  # nothing inside the outline, nothing away from the block
     assert n == int(ring.sum()) - 2
     # within a radius only the part of the outline near the hit
     grid2 = LazyValidityGrid(lambda x, y, a: not (30 <= x < 70 and 30 <= y < 70), (0, 0, 100, 100), resolution=1.0)
     grid2.ensure_cells(np.array([29, 30]), np.array([50, 50]))
     grid2.trace_obstacles(np.array([30]), np.array([50]), radius=5)
-    assert grid2.known[45:56, 29:32].all() and grid2.known.sum() == 3 * 11  # rows 45-55 of the band
+    assert grid2.known[45:56, 29:31].all() and grid2.known.sum() == 2 * 11  # rows 45-55 of the band
+
+
+def test_the_outline_walk_follows_the_side_of_a_thin_wall_the_path_came_from():
+    # a wall one cell thick; the walk starts from the west side: the east side is the other free region's
+    grid = LazyValidityGrid(lambda x, y, a: not (50 <= x < 51 and 20 <= y < 80), (0, 0, 100, 100), resolution=1.0)
+    grid.ensure_cells(np.array([49, 50]), np.array([50, 50]))
+    grid.trace_obstacles(np.array([50]), np.array([50]), radius=5)
+    assert grid.known[45:56, 49:51].all()  # the wall and its west side near the hit
+    assert not grid.known[:, 51].any()  # nothing of the east side
 
 
 def test_a_bundled_world_through_a_counting_python_checker_evaluates_under_5_percent_of_the_cells():

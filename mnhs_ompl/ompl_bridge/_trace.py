@@ -118,6 +118,37 @@ def wave(cx, cy, n, blocked, known, done, hits, radius, mark, stamp):
 
 
 @njit(cache=True)
+def eligible(cx, cy, u, known, blocked):
+    """Of the neighbours (cx, cy)[:u], move the still unknown ones to the front and, first among them,
+    those with a known free 8-neighbour (the only ones the walk evaluates: the outline of the free
+    region it follows and its free layer; the obstacle's inner cells never get such a neighbour).
+    Returns (how many are eligible, how many are still unknown)."""
+    ny, nx = known.shape
+    m = 0
+    for k in range(u):
+        if not known[cy[k], cx[k]]:
+            cx[m], cx[k] = cx[k], cx[m]
+            cy[m], cy[k] = cy[k], cy[m]
+            m += 1
+    e = 0
+    for k in range(m):
+        x = cx[k]
+        y = cy[k]
+        ok = False
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                xx = x + dx
+                yy = y + dy
+                if 0 <= xx < nx and 0 <= yy < ny and known[yy, xx] and not blocked[yy, xx]:
+                    ok = True
+        if ok:
+            cx[e], cx[k] = cx[k], cx[e]
+            cy[e], cy[k] = cy[k], cy[e]
+            e += 1
+    return e, m
+
+
+@njit(cache=True)
 def record(blocked, known, ix, iy, b):
     """Write evaluated cells (ix[k], iy[k]) -> blocked b[k], known. Returns (lowest row written, lowest
     row of a blocked cell written; the grid's row count when none), for the summed-area tables."""

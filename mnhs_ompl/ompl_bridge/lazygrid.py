@@ -401,12 +401,15 @@ class LazyValidityGrid(CSpaceGrid):
         """Evaluate the outline of the blocked regions holding the blocked cells (ix, iy), within
         ``radius`` cells (Chebyshev) of one of them; returns the cells evaluated.
 
-        A blocked cell with a known free 8-neighbour is on an outline; its unknown 8-neighbours are
-        evaluated and the outline cells among them expand in turn, so the cost is a band three cells
-        wide along the outline (one free layer, the outline, one inner layer), not the obstacle's area.
-        A blocked cell is taken as inside only once all its neighbours are known, so the walk goes
-        round convex corners (``_trace``: two numba kernels per wave, the checker called in between). After it, a search no longer tries to
-        slip through the part of the obstacle it just ran into."""
+        A blocked cell with a known free 8-neighbour is on an outline; of its unknown 8-neighbours those
+        next to a known free cell are evaluated (again as they become so: ``_trace.eligible``), and the
+        outline cells among them expand in turn. So the cost is a band two cells wide along the outline
+        of the free region the walk started from (its free layer and the outline), not the obstacle's
+        area, nor the far side of a thin wall (neither ever touches a known free cell; the inner layer
+        the walk used to evaluate only told it where the inside was). A blocked cell is taken as inside
+        only once all its neighbours are known, so the walk goes round convex corners (``_trace``: one
+        kernel call per wave, the checker called in between). After it, a search no longer tries to slip
+        through the part of the obstacle it just ran into."""
         ix = np.asarray(ix, dtype=np.int64).ravel()
         iy = np.asarray(iy, dtype=np.int64).ravel()
         keep = self._blocked[iy, ix]
@@ -423,9 +426,12 @@ class LazyValidityGrid(CSpaceGrid):
         evaluated = 0
         wave = 1
         while n:
-            if u:
-                self._evaluate(cx[:u], cy[:u], fresh=True)
-                evaluated += int(u)
+            while u:  # what the wave's evaluations make eligible is evaluated in the same wave
+                k, u = _trace.eligible(cx, cy, u, self._known, self._blocked)
+                if k == 0:
+                    break
+                self._evaluate(cx[:k], cy[:k], fresh=True)
+                evaluated += int(k)
             wave += 1
             cx, cy, n, u = _trace.wave(cx, cy, n, self._blocked, self._known, done, hits, int(radius), mark, wave)
         return evaluated
