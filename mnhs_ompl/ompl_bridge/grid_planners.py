@@ -440,9 +440,15 @@ class GridPlanner(ob.Planner):
             pass
         finally:
             self._record_grid()
-        self._check_tail()
+        # the approximate answer's last motions are new: checked within STOPPED_GRACE_S past here
+        end = time.perf_counter() + STOPPED_GRACE_S
+
+        def grace() -> bool:
+            return time.perf_counter() > end
+
+        self._check_tail(grace)
         if self._approx is not None:
-            poses, d = self._verifier.nearest_to_goal(self._approx, goal)
+            poses, d = self._verifier.nearest_to_goal(self._approx, goal, grace)
             if len(poses) >= 2 and polyline_length(poses) > 0.0:
                 ou.OMPL_WARN(f"{name}: approximate solution: a valid path that ends {d:.3g} from the goal")
                 return self._add(poses, True, d, kind=_S.APPROXIMATE_SOLUTION,
@@ -538,7 +544,8 @@ class GridPlanner(ob.Planner):
                 poses = V.subdivide(self._poses(grid, res, s, g, s_snap, g_snap, to_goal=complete))
                 pre, whole = self._checked_past_stop(poses)
                 if complete and pre.broken_segment is None and whole:
-                    cut = V.cut_at_goal(poses, goal)
+                    end = time.perf_counter() + STOPPED_GRACE_S
+                    cut = V.cut_at_goal(poses, goal, lambda: time.perf_counter() > end)
                     raise _StoppedExact(cut if cut is not None else poses)
                 self._offer(pre, goal)
                 raise SearchStopped("stopped inside the search")
@@ -554,7 +561,7 @@ class GridPlanner(ob.Planner):
             pre = V.valid_prefix(poses, stop, extend=False)
             self._offer(pre, goal)
             if pre.broken_segment is None:
-                cut = V.cut_at_goal(poses, goal)
+                cut = V.cut_at_goal(poses, goal, stop)
                 return cut if cut is not None else poses
             if not lazy:
                 raise _Exhausted(f"si.checkMotion rejects segment {pre.broken_segment} of the grid path")
@@ -657,18 +664,17 @@ class GridPlanner(ob.Planner):
             if dt < min(self._approx_d, self._tail[1] if self._tail is not None else math.inf):
                 self._tail = (pre, float(dt))
 
-    def _check_tail(self) -> None:
+    def _check_tail(self, grace: Callable[[], bool]) -> None:
         """The kept-aside tail (``_offer``) becomes the approximate answer if its motion passes, checked
-        past the stop for at most ``STOPPED_GRACE_S`` (the time limit + 50 ms is ours)."""
+        past the stop until ``grace()`` (``STOPPED_GRACE_S``: the time limit + 50 ms is ours)."""
         if self._tail is None:
             return
         pre, dt = self._tail
         self._tail = None
         if dt >= self._approx_d:
             return
-        end = time.perf_counter() + STOPPED_GRACE_S
         try:
-            ok = self._verifier.motion(pre.poses[-1], pre.tail, lambda: time.perf_counter() > end)
+            ok = self._verifier.motion(pre.poses[-1], pre.tail, grace)
         except SearchStopped:
             return
         if ok:

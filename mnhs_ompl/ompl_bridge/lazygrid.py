@@ -450,12 +450,14 @@ def cells_along(pts: np.ndarray, margin: int = 0) -> tuple[np.ndarray, np.ndarra
     Each segment is sampled every 0.25 cell, so every cell the segment passes through is included."""
     if pts.shape[0] == 0:
         return np.empty(0, np.int64), np.empty(0, np.int64)
-    parts = [pts[:1]]
-    for a, b in zip(pts, pts[1:]):
-        n = max(1, int(math.ceil(4.0 * float(np.hypot(*(b - a))))))
-        t = np.linspace(0.0, 1.0, n + 1)[1:, None]
-        parts.append(a + t * (b - a))
-    p = np.floor(np.vstack(parts)).astype(np.int64)
+    a, b = pts[:-1], pts[1:]
+    # one array operation for all segments (a per-segment loop cost ~0.25 ms a path on short paths)
+    n = np.maximum(1, np.ceil(4.0 * np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])).astype(np.int64))
+    seg = np.repeat(np.arange(n.size), n)
+    k = np.arange(seg.size) - np.repeat(np.cumsum(n) - n, n) + 1  # 1 .. n of each segment
+    t = (k * (1.0 / n[seg]))[:, None]
+    t[k == n[seg]] = 1.0  # as np.linspace: the segment's end exactly
+    p = np.floor(np.vstack([pts[:1], a[seg] + t * (b[seg] - a[seg])])).astype(np.int64)
     if margin > 0:
         d = np.arange(-margin, margin + 1)
         dx, dy = np.meshgrid(d, d)

@@ -255,7 +255,7 @@ class PathVerifier:
         if not extend:
             return Prefix(keep, i, invalid, pt(last) if last >= 0 else None)
         # a point before the first invalid state; a motion to it is checked in states of its own
-        while last >= 0 and not self.motion(p, pt(last)):
+        while last >= 0 and not self.motion(p, pt(last), stop):
             last -= 1
         if last >= 0:
             keep.append(pt(last))
@@ -267,8 +267,11 @@ class PathVerifier:
             return list(pre.poses)
         return list(pre.poses) + [pre.tail]
 
-    def cut_at_goal(self, poses: list[Pose3], goal: Any) -> list[Pose3] | None:
+    def cut_at_goal(self, poses: list[Pose3], goal: Any, stop: Callable[[], bool] | None = None) -> list[Pose3] | None:
         """``poses`` up to the first state that satisfies ``goal`` (None when none does).
+
+        ``poses`` is a valid path; the motion to the cut is new (checked in states of its own): when
+        ``stop`` fires during it, the whole of ``poses`` is returned if its last state satisfies the goal.
 
         For OMPL's own ``GoalState`` / ``GoalStates`` a segment is sampled only if it can reach the
         goal's threshold: their ``distanceGoal`` is the space's distance to the goal state(s), so along
@@ -290,13 +293,20 @@ class PathVerifier:
                     continue
             for x in self.along(p, q):
                 if goal.isSatisfied(self.state(x)):
-                    if x == q or self.motion(p, x):
-                        return list(poses[: i + 1]) + [x]
+                    try:
+                        if x == q or self.motion(p, x, stop):
+                            return list(poses[: i + 1]) + [x]
+                    except SearchStopped:
+                        if goal.isSatisfied(self.state(poses[-1])):
+                            return list(poses)
+                        raise
                     return list(poses[: i + 2])
         return None
 
-    def nearest_to_goal(self, poses: list[Pose3], goal: Any) -> tuple[list[Pose3], float]:
-        """A valid path's beginning that ends at its state nearest to the goal, and that distance.
+    def nearest_to_goal(self, poses: list[Pose3], goal: Any,
+                        stop: Callable[[], bool] | None = None) -> tuple[list[Pose3], float]:
+        """A valid path's beginning that ends at its state nearest to the goal, and that distance (when
+        ``stop`` fires during the motion to a state inside a segment, the path ends at the vertex before).
 
         ``distanceGoal`` at every vertex, then densely (every validity step) on the segments next to the
         nearest vertex, so that the cost does not grow with the path's length."""
@@ -312,6 +322,10 @@ class PathVerifier:
         d, i, x = best
         if x == poses[i]:
             return list(poses[: i + 1]), float(d)
-        if not self.motion(poses[i], x):
+        try:
+            ok = self.motion(poses[i], x, stop)
+        except SearchStopped:
+            ok = False
+        if not ok:
             return list(poses[: i + 1]), float(dv[i])
         return list(poses[: i + 1]) + [x], float(d)
