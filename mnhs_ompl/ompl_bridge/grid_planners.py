@@ -541,7 +541,7 @@ class GridPlanner(ob.Planner):
                 # is the approximate answer, never an exact one (issue 15); a first answer that passes
                 # whole within those segments is exact (a later solve may still improve on it)
                 complete = bool(getattr(res, "certain", False))
-                poses = V.subdivide(self._poses(grid, res, s, g, s_snap, g_snap, to_goal=complete))
+                poses = V.subdivide(self._poses(grid, res, s, g, s_snap, g_snap, to_goal=complete), always=True)
                 pre, whole = self._checked_past_stop(poses)
                 if complete and pre.broken_segment is None and whole:
                     end = time.perf_counter() + STOPPED_GRACE_S
@@ -581,7 +581,10 @@ class GridPlanner(ob.Planner):
         head = poses[:STOPPED_CHECK + 1]
         end = time.perf_counter() + STOPPED_GRACE_S
         try:
-            return V.valid_prefix(head, lambda: time.perf_counter() > end), len(head) == len(poses)
+            # a motion begun is finished (at most MOTION_STATES states: ``subdivide(always=True)``), so that
+            # a loaded machine still gets the path's first motions checked
+            return (V.valid_prefix(head, lambda: time.perf_counter() > end, inside=False),
+                    len(head) == len(poses))
         except SearchStopped:  # out of grace: the motions accepted so far
             k = 0
             while k + 1 < len(head) and (head[k], head[k + 1]) in V.accepted:

@@ -173,12 +173,13 @@ class PathVerifier:
                 return self.state_of(p, q, i, n)
         return None
 
-    def subdivide(self, poses: list[Pose3], most: int = MOTION_STATES) -> list[Pose3]:
+    def subdivide(self, poses: list[Pose3], most: int = MOTION_STATES, always: bool = False) -> list[Pose3]:
         """``poses`` with every motion that ``si.checkMotion`` would check in more than ``most`` states
         split evenly (OMPL's interpolation, so the path is the same motion): each segment of the result
         is checked in a bounded time, and stop() can be asked between them. Unchanged when the motions
-        are checked here state by state (``discrete``: stop() is polled inside them)."""
-        if len(poses) < 2 or self.discrete:
+        are checked here state by state (``discrete``: stop() is polled inside them), unless ``always``
+        (a check past a stop that finishes the motion it is in, ``valid_prefix(inside=False)``)."""
+        if len(poses) < 2 or (self.discrete and not always):
             return list(poses)
         out = [poses[0]]
         for p, q in zip(poses, poses[1:]):
@@ -215,26 +216,28 @@ class PathVerifier:
                 out.append(self.get(self._tmp))
         return out
 
-    def first_broken(self, poses: list[Pose3], stop: Callable[[], bool] | None = None) -> int | None:
+    def first_broken(self, poses: list[Pose3], stop: Callable[[], bool] | None = None,
+                     inside: bool = True) -> int | None:
         """Index of the first segment ``si.checkMotion`` rejects (None: the path is valid).
 
-        ``stop`` is polled between segments; SearchStopped when it fires."""
+        ``stop`` is polled between segments (and inside them unless ``inside=False``); SearchStopped when
+        it fires."""
         for i, (p, q) in enumerate(zip(poses, poses[1:])):
             if stop is not None and stop():
                 raise SearchStopped("stopped while checking the motions of a path")
-            if not self.motion(p, q, stop):
+            if not self.motion(p, q, stop if inside else None):
                 return i
         return None
 
     def valid_prefix(self, poses: list[Pose3], stop: Callable[[], bool] | None = None,
-                     extend: bool = True) -> Prefix:
+                     extend: bool = True, inside: bool = True) -> Prefix:
         """The longest valid beginning of ``poses`` (it may end inside the first broken segment).
 
         ``extend=False``: the part inside the broken segment is left as ``Prefix.tail``, unchecked (the
         motion to it is checked in states of its own: a caller that may not need it saves the calls)."""
         if not poses or not self.valid(poses[0]):
             return Prefix([])
-        i = self.first_broken(poses, stop)
+        i = self.first_broken(poses, stop, inside)
         if i is None:
             return Prefix(list(poses))
         keep = list(poses[: i + 1])
@@ -255,7 +258,7 @@ class PathVerifier:
         if not extend:
             return Prefix(keep, i, invalid, pt(last) if last >= 0 else None)
         # a point before the first invalid state; a motion to it is checked in states of its own
-        while last >= 0 and not self.motion(p, pt(last), stop):
+        while last >= 0 and not self.motion(p, pt(last), stop if inside else None):
             last -= 1
         if last >= 0:
             keep.append(pt(last))
