@@ -49,6 +49,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from mnhs_ompl.cells import _components as CK
 from mnhs_ompl.cells.components import ComponentMap, cached_component_map, component_map
 from mnhs_ompl.errors import NoPathError, SearchStopped
 from mnhs_ompl.cspace import CSpaceGrid
@@ -58,6 +59,7 @@ from mnhs_ompl.pathgeom import (SHORTCUT_SAMPLES, TIGHTEN_MIN_GAIN, TIGHTEN_STEP
                                 polyline_free_in_slices, polyline_length, segment_free, tighten)
 from mnhs_ompl.hierarchy import _corridor as K
 from mnhs_ompl.hierarchy import _refine as R
+from mnhs_ompl.hierarchy import _regions as L
 from mnhs_ompl.search.astar import STOP_EVERY, grid_astar
 from mnhs_ompl.search.vertex_arrays import VertexArrays
 
@@ -116,6 +118,51 @@ class _RouteSpace(VertexArrays):
         # the first answer's search (``_refine.refine_route``): a chunk's worth, indexed by a cell's place
         # in its component's chunk, so that the local A* keeps its arrays while the first answer is made
         self.refine = _CellSpace(cm.chunk * cm.chunk)
+        self.levels: dict[int, _Regions] = {}  # generation 1's second level by block size (``_region_route``)
+
+
+class _Regions:
+    """Generation 1's second level (``_regions``): regions of ``group x group`` chunks' components, their
+    graph over the crossings between them and the per-query arrays of the route over it, kept with the
+    route space (a prepared map's queries allocate nothing O(map))."""
+
+    def __init__(self, cm: ComponentMap, group: int):
+        self.region = np.empty(cm.n, np.int32)
+        nr = self.nr = int(L.build_regions(cm.n, cm.crossings, cm.ncross, cm.comp_chunk, cm.mx, group, self.region))
+        # the region graph over the crossings between two regions; ``pid`` the crossing's row in
+        # ``cm.crossings``, so that a route vertex 2x + j is the same crossing at both levels
+        ra, rb = self.region[cm.crossings[:, 0]], self.region[cm.crossings[:, 1]]
+        border = np.flatnonzero(ra != rb).astype(np.int32)
+        pairs = np.stack([ra[border], rb[border]], 1).astype(np.int32)
+        self.indptr = np.empty(nr + 1, np.int64)
+        self.nbr = np.empty(2 * border.size, np.int32)
+        row = np.empty(2 * border.size, np.int32)
+        CK.build_csr(nr, pairs, border.size, self.indptr, self.nbr, row)
+        self.pid = border[row]
+        nv = 2 * cm.ncross + 2
+        self.vcomp = np.empty(nv, np.int32)
+        self.vcomp[:nv - 2] = self.region[cm.crossings[:, :2].reshape(-1)]
+        # grayness of a region (eq. 3 over it): its unit cells over its block's
+        self.gray = np.bincount(self.region, weights=cm.size, minlength=nr) / float((group * cm.chunk) ** 2)
+        order = np.argsort(self.region, kind="stable").astype(np.int32)
+        self.clist = order
+        self.cindptr = np.zeros(nr + 1, np.int64)
+        np.cumsum(np.bincount(self.region, minlength=nr), out=self.cindptr[1:])
+        self.rmark = np.zeros(nr, np.int32)
+        self.allow = np.zeros(cm.n, np.int32)
+        self.stamp = 0
+        self.order = np.empty(nr, np.int32)
+        self.oindptr = np.empty(cm.n + 1, np.int64)
+        self.onbr = np.empty(2 * cm.ncross, np.int32)
+        self.opid = np.empty(2 * cm.ncross, np.int32)
+
+    def next_stamp(self) -> int:
+        if self.stamp >= 2**31 - 2:
+            self.rmark[:] = 0
+            self.allow[:] = 0
+            self.stamp = 0
+        self.stamp += 1
+        return self.stamp
 
 
 class _CellSpace:
@@ -436,27 +483,29 @@ def _route(cm: ComponentMap, rs: _RouteSpace, start, goal, sc: int, tc: int, p: 
     """Generation 1: MNHS over the crossings of the component graph (route_fitness: distance or eq. 4-5).
     Raises SearchStopped, and NoPathError when the start's free region does not reach the goal."""
     tg = time.perf_counter()
-    rs.reset()
     mode = _MODES[p.route_fitness or p.fitness]
     invk = 1.0 / p.scale
     sv, tv = rs.sv, rs.tv
-    rs.vcomp[sv], rs.vcomp[tv] = sc, tc
-    K.route_init(sv, cm.gray[sc], start[0], start[1], goal[0], goal[1], mode, invk, fmax, rs.g, rs.lg,
-                 rs.key, rs.parent, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl, rs.rng, rs.ctr)
     sel = np.empty(max(p.alpha, 1), np.int32)
     budget = 1 << 62 if stop is None else max(p.budget, 1)
-    while True:
-        if stop is not None and stop():
-            raise SearchStopped(f"stopped before the first path ({int(rs.ctr[1])} expansions)")
-        code = K.route_search(cm.xindptr, cm.xnbr, cm.xid, cm.xmx, cm.xmy, cm.gray, rs.vcomp, sv, tv, goal[0],
-                              goal[1], p.alpha, mode, invk, fmax, p.route_weight, p.goal_neuron == "best",
-                              budget, rs.g, rs.lg, rs.key, rs.parent, rs.state, rs.tie, rs.px, rs.py, rs.fwd,
-                              rs.lvl, rs.rng, rs.ctr, sel)
-        if code != K.BUDGET:
-            break
-    if code == K.EXHAUSTED:
-        raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal "
-                          f"({int(rs.ctr[1])} portal crossings expanded)")
+    graph, exp0 = (cm.xindptr, cm.xnbr, cm.xid), 0
+    if p.route_regions is not None and cm.ncross >= REGION_MIN_CROSSINGS:
+        lv = rs.levels.get(p.route_regions)
+        if lv is None:
+            lv = rs.levels[p.route_regions] = _Regions(cm, p.route_regions)
+        lv.vcomp[sv], lv.vcomp[tv] = lv.region[sc], lv.region[tc]
+        _route_search(rs, lv.indptr, lv.nbr, lv.pid, cm.xmx, cm.xmy, lv.gray, lv.vcomp, start, goal, p, mode, invk,
+                      fmax, budget, sel, stop, 0)
+        exp0 = int(rs.ctr[1])
+        nchain = K.trace(rs.parent, tv, rs.buf)
+        stamp = lv.next_stamp()
+        L.allow_route(rs.buf, nchain, lv.vcomp, lv.indptr, lv.nbr, REGION_RING, lv.rmark, stamp, lv.order,
+                      lv.cindptr, lv.clist, lv.allow, stamp)
+        L.masked_csr(cm.n, cm.xindptr, cm.xnbr, cm.xid, lv.allow, stamp, lv.oindptr, lv.onbr, lv.opid)
+        graph = (lv.oindptr, lv.onbr, lv.opid)
+    rs.vcomp[sv], rs.vcomp[tv] = sc, tc
+    _route_search(rs, *graph, cm.xmx, cm.xmy, cm.gray, rs.vcomp, start, goal, p, mode, invk, fmax, budget, sel, stop,
+                  exp0)
     nchain = K.trace(rs.parent, tv, rs.buf)
     route = np.empty(nchain - 1, np.int32)
     k = K.route_components(rs.buf, nchain, rs.vcomp, route, rs.entered)
@@ -468,8 +517,38 @@ def _route(cm: ComponentMap, rs: _RouteSpace, start, goal, sc: int, tc: int, p: 
     now = time.perf_counter()
     tr1 = GenerationTrace(index=1, cells=route, cell_rects=rects, path_uv=route_pts, length=route_len,
                           cost=cost, grayness=grey, fitness=_fitness(cost, grey, p, fmax), leaves=cm.n,
-                          expanded=int(rs.ctr[1]), time_s=now - tg, elapsed_s=now - t0)
+                          expanded=exp0 + int(rs.ctr[1]), time_s=now - tg, elapsed_s=now - t0)
     return _Generation1(tr1, route, k, route_pts, cost, grey, now - t0)
+
+
+#: generation 1 routes over regions first (``HMNHSParams.route_regions``) on a component map with at
+#: least this many crossings; on a smaller one the route over the components is cheap already
+REGION_MIN_CROSSINGS = 1 << 12
+#: the route over the components may use the regions on the region route and their neighbours this
+#: many steps out in the region graph
+REGION_RING = 1
+
+
+def _route_search(rs: _RouteSpace, indptr, nbr, pid, pmx, pmy, gray, vcomp, start, goal, p: Any, mode: int,
+                  invk: float, fmax: float, budget: int, sel, stop: Callable[[], bool] | None, before: int) -> None:
+    """MNHS from the start to the goal over the route graph ``indptr, nbr, pid`` (components or regions,
+    their vertices ``vcomp``) into ``rs``'s vertex arrays. Raises SearchStopped, and NoPathError when the
+    start's free region does not reach the goal (``before``: expansions of an earlier level, reported)."""
+    sv, tv = rs.sv, rs.tv
+    rs.reset()
+    K.route_init(sv, gray[vcomp[sv]], start[0], start[1], goal[0], goal[1], mode, invk, fmax, rs.g, rs.lg,
+                 rs.key, rs.parent, rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl, rs.rng, rs.ctr)
+    while True:
+        if stop is not None and stop():
+            raise SearchStopped(f"stopped before the first path ({before + int(rs.ctr[1])} expansions)")
+        code = K.route_search(indptr, nbr, pid, pmx, pmy, gray, vcomp, sv, tv, goal[0], goal[1], p.alpha, mode, invk,
+                              fmax, p.route_weight, p.goal_neuron == "best", budget, rs.g, rs.lg, rs.key, rs.parent,
+                              rs.state, rs.tie, rs.px, rs.py, rs.fwd, rs.lvl, rs.rng, rs.ctr, sel)
+        if code != K.BUDGET:
+            break
+    if code == K.EXHAUSTED:
+        raise NoPathError(f"no path from {start} to {goal}: the start's free region does not reach the goal "
+                          f"({before + int(rs.ctr[1])} portal crossings expanded)")
 
 
 def _coarse(g1: _Generation1, traces: list, t0: float, reached: bool) -> PlanResult:
@@ -1051,6 +1130,12 @@ def warm_up_steps() -> None:
                    cm.crossings, cm.xmx, cm.xmy, cm.comp_chunk, cm.mx, cm.chunk, 2 * 24 + 2, 9 * 24 + 20, FIRST_WEIGHT,
                    rf.seen, rf.next_stamp(4), rf.closed, rf.g, rf.parent, rf.pos, rf.hkey, rf.hcell,
                    np.empty(b.size, np.int32), rf.ctr, CELL_BUDGET, _NO_F, _NO_I32, _NO_I64, _NO_I64, _NO_I32)
+    # generation 1's second level (``_Regions``), which only a large component map reaches
+    lv = _Regions(cm, 2)
+    stamp = lv.next_stamp()
+    L.allow_route(np.array([0, 1], np.int32), 2, lv.vcomp, lv.indptr, lv.nbr, REGION_RING, lv.rmark, stamp, lv.order,
+                  lv.cindptr, lv.clist, lv.allow, stamp)
+    L.masked_csr(cm.n, cm.xindptr, cm.xnbr, cm.xid, lv.allow, stamp, lv.oindptr, lv.onbr, lv.opid)
     # and the switch of an octile-guided local A* to the fields (``_local_astar``), on an empty open list
     fl = _NO_FIELDS
     K.rekey_open(np.zeros((4, 8), bool), np.zeros(32, np.int32), np.zeros(1, np.int32), 0, 0, 1.0, 1.0, _NO_BOX, _NO_F, 0, _NO_I64, fl,

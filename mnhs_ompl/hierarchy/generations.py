@@ -181,6 +181,12 @@ class HMNHSParams:
     route_fitness: str | None = "distance"
     #: components engine: weight of the heuristic in the generation-1 MNHS over components (1: the paper)
     route_weight: float = 1.5
+    #: components engine: on a large component map (``corridor.REGION_MIN_CROSSINGS`` crossings or more)
+    #: generation 1 first routes over regions, the components of blocks of this many chunks a side joined
+    #: inside their block (HPA*'s next abstraction level), then over the components of the regions on
+    #: that route and their neighbours only. None (the default: its length was not yet measured on large
+    #: rooms, clutter and caves maps): one level, over the components
+    route_regions: int | None = None
     #: components engine: keep the labelled component map of a grid for later queries (bounded cache,
     #: ``cells.components.CACHE_BYTES``): it is knowledge about the map, not about the query
     keep_map: bool = True
@@ -276,7 +282,7 @@ class HMNHSParams:
                                 ("tighten_max_vertices", "tighten"), ("tighten_passes", "tpass"), ("flat_below", "flat"),
                                 ("winding_above", "winding"), ("goal_neuron", "goal"), ("first_answer", "first"),
                                 ("route_fitness", "rf"), ("length_bound", "bound"),
-                                ("fields_after", "fafter")):
+                                ("fields_after", "fafter"), ("route_regions", "regions")):
                 if getattr(self, name) != getattr(d, name):
                     t += f",{short}={getattr(self, name)}"
         if self.fitness != "log":
@@ -295,8 +301,8 @@ class HMNHSParams:
 
 #: the smallest value of each whole-number setting (``_OPTIONAL`` ones may also be None)
 _MINIMA = {"alpha": 1, "beta": 0, "chunk": 1, "refine_depth": 1, "max_generations": 1, "tighten_passes": 1,
-           "tighten_max_vertices": 0, "corridor_ring": 0}
-_OPTIONAL = {"refine_depth"}
+           "tighten_max_vertices": 0, "corridor_ring": 0, "route_regions": 2}
+_OPTIONAL = {"refine_depth", "route_regions"}
 #: the values each choice setting accepts
 _CHOICES = {"waypoints": ("portals", "centres"), "endpoints": ("exact", "centres"),
             "beta_spacing": ("rank", "cost"), "local_search": ("reduced", "entire"),
