@@ -103,13 +103,8 @@ def test_a_rejected_motion_reports_the_first_invalid_state_along_it():
 def test_another_motion_validator_is_asked_itself():
     from mnhs_ompl.ompl_bridge.verify import PathVerifier
 
-    space = ob.SE2StateSpace()
-    b = ob.RealVectorBounds(2)
-    b.setLow(0.0)
-    b.setHigh(20.0)
-    space.setBounds(b)
-    si = ob.SpaceInformation(space)
-    si.setStateValidityChecker(lambda s: True)
+    ss, _ = user_setup(ROOM, lambda s: True, (1, 1), (19, 19))
+    si = ss.getSpaceInformation()  # set up alone: SimpleSetup.setup() crashes with a Python validator
 
     class Refusing(ob.MotionValidator):
         def __init__(self, si):
