@@ -218,7 +218,7 @@ def test_mutated_moving_ai(tmp_path, capsys, seed):
         d.mkdir()
         m = d / "a.map"
         m.write_text(_mutate_text(MAP, rng) if rng.random() < 0.7 else MAP, encoding="utf-8")
-        scen = "version 1\n0\ta.map\t8\t6\t0\t0\t7\t5\t9.48528137\n1\ta.map\t8\t6\t7\t0\t0\t5\t8.6\n"
+        scen = "version 1\n0\ta.map\t8\t6\t0\t0\t7\t5\t9.48528137\n1\ta.map\t8\t6\t7\t0\t0\t5\t9.6\n"
         s = d / "a.map.scen"
         s.write_text(_mutate_text(scen, rng) if rng.random() < 0.7 else scen, encoding="utf-8")
         q = rng.choice(["0", "1", "2", "-1"])

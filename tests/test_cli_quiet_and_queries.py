@@ -103,7 +103,7 @@ def _two_maps(tmp_path):
 def test_movingai_plans_each_query_on_its_own_map(tmp_path, capsys):
     blocked_a, blocked_b = _two_maps(tmp_path)
     lines = ["version 1",
-             "0\ta.map\t8\t6\t0\t0\t7\t5\t8.07106781",
+             "0\ta.map\t8\t6\t0\t0\t7\t5\t9.07106781",
              "0\tb.map\t10\t7\t0\t1\t0\t5\t20.0",  # around the wall of b (straight down on a)
              "0\ta.map\t8\t6\t1\t4\t6\t1\t6.24264069"]
     (tmp_path / "two.map.scen").write_text("\n".join(lines) + "\n")
@@ -121,8 +121,8 @@ def test_movingai_plans_each_query_on_its_own_map(tmp_path, capsys):
 
 def test_movingai_refuses_a_line_whose_size_disagrees_with_its_map(tmp_path, capsys):
     _two_maps(tmp_path)
-    (tmp_path / "bad.map.scen").write_text("version 1\n0\ta.map\t8\t6\t0\t0\t7\t5\t8.07106781\n"
-                                           "0\tb.map\t8\t6\t0\t0\t7\t5\t8.07106781\n")
+    (tmp_path / "bad.map.scen").write_text("version 1\n0\ta.map\t8\t6\t0\t0\t7\t5\t9.07106781\n"
+                                           "0\tb.map\t8\t6\t0\t0\t7\t5\t9.07106781\n")
     code, out, err = _run(capsys, "movingai", tmp_path / "bad.map.scen")
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
     assert "line 3" in err and "map size differs from b.map (10x7)" in err

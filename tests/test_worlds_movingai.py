@@ -113,6 +113,11 @@ def _err(fn, *args, file, field, value=..., match=None, **kw):
         (MAP + "......\n", "line 9", "......"),
         (MAP.replace("map\n", ""), "line 4", "..@..."),
         ("", "map", None),
+        # a character outside the format's terrain was silently an obstacle
+        (MAP.replace(".T..G.", ".T..?."), "line 6", "?"),
+        (MAP.replace(".T..G.", ".T..g."), "line 6", "g"),
+        (MAP.replace("S...@.", "S..\x00@."), "line 7", "\x00"),
+        (MAP.replace("@@..WO", "@@.. O"), "line 8", " "),
     ],
 )
 def test_bad_maps(tmp_path, text, field, value):
@@ -130,11 +135,17 @@ def test_bad_maps(tmp_path, text, field, value):
         ("0\ttiny.map\t6\t4\t6\t2\t5\t0\t1.0", "start (6, 2) is outside"),
         ("0\ttiny.map\t6\t4\t0\t2\t5\t-1\t1.0", "goal (5, -1) is outside"),
         ("0\ttiny.map\t6\t4\t0\t2\t5\t0\t-3", "optimal length"),
+        # shorter than any 8-connected path: octile (0, 2) -> (5, 0) = 5 + 2 (sqrt 2 - 1) = 5.83
+        ("0\ttiny.map\t6\t4\t0\t2\t5\t0\t5.8", "shorter than the octile distance 5.828427"),
+        ("0\ttiny.map\t6\t4\t0\t2\t0\t2\t0.5", None),  # start == goal: optimum 0 (0.5 is longer: fine)
     ],
 )
 def test_bad_scenario_lines(tiny, line, match):
     scen = tiny.with_name("tiny.map.scen")
     scen.write_text(SCEN + line + "\n")
+    if match is None:  # a neighbour of a bad line that is fine
+        assert read_scenario(scen)[-1].optimal == float(line.split("\t")[-1])
+        return
     _err(read_scenario, scen, file=scen, field="line 4", value=line.strip(), match=match)
     _err(load_world, scen, file=scen, field="line 4", match=match)
 
@@ -166,9 +177,15 @@ def test_scenario_level_errors(tiny, tmp_path):
     )
 
 
+def test_every_terrain_character_of_the_format_loads(tmp_path):
+    p = tmp_path / "all.map"
+    p.write_text("type octile\nheight 1\nwidth 7\nmap\n.G@OTSW\n")
+    assert read_map(p).tolist() == [[False, False, True, True, True, False, True]]
+
+
 def test_start_goal_in_an_obstacle_loads(tiny):
     scen = tiny.with_name("tiny.map.scen")
-    scen.write_text("version 1\n" + "\t".join("0 tiny.map 6 4 2 0 0 3 1.0".split()) + "\n")
+    scen.write_text("version 1\n" + "\t".join("0 tiny.map 6 4 2 0 0 3 4.0".split()) + "\n")
     w = load_world(scen)
     assert not w.cspace.is_free_point(*w.start.xy) and not w.cspace.is_free_point(*w.goal.xy)
 

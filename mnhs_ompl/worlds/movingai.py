@@ -36,6 +36,9 @@ __all__ = [
 ]
 
 PASSABLE = frozenset(".GS")
+#: every terrain character of the format: passable ``.`` ``G`` ``S``; out of bounds ``@`` ``O``, trees
+#: ``T``, water ``W``. Any other character is an input error, not silently an obstacle
+TERRAIN = frozenset(".G@OTSW")
 
 
 @dataclass(frozen=True)
@@ -128,6 +131,14 @@ def read_map(path: str | Path) -> np.ndarray:
                 path, f"line {i + h + k + 1}", extra[:60], f"more rows than the header's height {h}"
             )
     grid = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8).reshape(h, w)
+    known = np.zeros(256, dtype=bool)
+    known[[ord(c) for c in TERRAIN]] = True
+    bad = np.argwhere(~known[grid])
+    if len(bad):
+        r, c = (int(v) for v in bad[0])
+        raise WorldError(path, f"line {i + r + 1}", chr(grid[r, c]),
+                         f"unknown terrain character at column {c + 1} (expected one of {''.join(sorted(TERRAIN))}; "
+                         f"{len(bad)} such characters in the map)")
     passable = np.zeros(256, dtype=bool)
     passable[[ord(c) for c in PASSABLE]] = True
     return ~passable[grid]
@@ -181,6 +192,14 @@ def read_scenario(path: str | Path) -> list[Query]:
         if not math.isfinite(optimal) or optimal < 0:
             raise WorldError(
                 path, f"line {n}", text, f"optimal length must be a finite number >= 0, got {optimal}"
+            )
+        dx, dy = abs(gx - sx), abs(gy - sy)
+        octile = max(dx, dy) + (math.sqrt(2.0) - 1.0) * min(dx, dy)
+        if optimal < octile * (1.0 - 1e-6) - 1e-6:
+            # no 8-connected path is shorter than the octile distance: the line is wrong (columns swapped?)
+            raise WorldError(
+                path, f"line {n}", text, f"optimal length {optimal:g} is shorter than the octile distance "
+                f"{octile:.6f} from start to goal"
             )
         out.append(Query(bucket, fields[1], width, height, (sx, sy), (gx, gy), optimal, n))
     return out
