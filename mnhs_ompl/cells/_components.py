@@ -16,7 +16,184 @@ Cells are flat indices ``iy * nx + ix``; ``label[i]`` is the component of cell i
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.cpython.unsafe.numbers import trailing_zeros
+from numba.extending import intrinsic
+
+_ZERO = np.uint64(0)
+_ONE = np.uint64(1)
+_ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
+#: the widest chunk ``label_bits`` labels (a chunk row is one 64-bit word); wider ones go to ``label_bands``
+WORD_CHUNK = 64
+
+
+@intrinsic
+def _popcount(typingctx, x):
+    """Set bits of a uint64 (LLVM's ctpop: one instruction on x86-64)."""
+    sig = types.uint64(types.uint64)
+
+    def codegen(context, builder, signature, args):
+        return builder.ctpop(args[0])
+    return sig, codegen
+
+
+@njit(cache=True)
+def label_bits(words, wy0, nx, ny, c, label, b0, b1, ncomp, size, sx, sy, chunk_of, area, mrow, rs, re, par, lid,
+               acc, rowst):
+    """``label_bands`` for chunks of at most ``WORD_CHUNK`` columns, from bit masks: the same labels,
+    numbering and statistics.
+
+    ``words[y - wy0, j]`` bit i is 1 when cell (64 j + i, y) is free (``free_words``; one spare zero word
+    a row). A chunk row is one 64-bit mask; its runs are found with trailing-zero counts, not cell by
+    cell, and a run's joins with the runs above are the runs of the two masks' overlap (the k-th run of
+    a row is the one whose start is the k-th set bit of ``m & ~(m << 1)``: a popcount). Chunks are
+    labelled one at a time (union-find over the chunk's runs, the root a set's least run, which comes
+    first in row-major order). A component's sums (cells, 2x + 1, 2y + 1 in chunk coordinates: 13 + 19
+    + 19 bits for c <= 64) are packed in one integer, one add a run. Fully free and fully blocked chunks
+    are written without runs. Workspace: ``mrow`` c masks, ``rs``/``re``/``par``/``lid``/``acc``
+    ``chunk_runs(c)`` entries, ``rowst`` c + 1. Same contract as ``label_bands`` otherwise (bands
+    ``b0 .. b1 - 1``; returns (next band, ncomp); stops early when the per-component arrays are short).
+    """
+    mx = (nx + c - 1) // c
+    cap = size.shape[0]
+    bound = band_runs(nx, c)
+    for bi in range(b0, b1):
+        if ncomp + bound > cap:
+            return bi, ncomp
+        y0, h = _band_rows(bi, c, ny)
+        for kx in range(mx):
+            ck = bi * mx + kx
+            x0 = kx * c
+            w = min(x0 + c, nx) - x0
+            full = _ALL if w == 64 else (_ONE << np.uint64(w)) - _ONE
+            j = x0 >> 6
+            o = np.uint64(x0 & 63)
+            nfull = 0
+            nempty = 0
+            for r in range(h):
+                wr = words[y0 + r - wy0]
+                v = wr[j] >> o
+                if o != _ZERO:
+                    v |= wr[j + 1] << (np.uint64(64) - o)
+                v &= full
+                mrow[r] = v
+                nfull += v == full
+                nempty += v == _ZERO
+            ar = w * h
+            if nempty == h:
+                for r in range(h):
+                    base = (y0 + r) * nx + x0
+                    _fill(label, base, base + w, -1)
+                continue
+            if nfull == h:
+                k = ncomp
+                ncomp += 1
+                size[k] = ar
+                sx[k] = x0 * ar + 0.5 * (h * w * w)
+                sy[k] = y0 * ar + 0.5 * (w * h * h)
+                chunk_of[k] = ck
+                area[k] = ar
+                for r in range(h):
+                    base = (y0 + r) * nx + x0
+                    _fill(label, base, base + w, k)
+                continue
+            nr = 0
+            for r in range(h):
+                rowst[r] = nr
+                m = mrow[r]
+                st = m & ~(m << _ONE)
+                en = m & ~(m >> _ONE)
+                r0 = nr - 1
+                while st != _ZERO:
+                    rs[nr] = trailing_zeros(st)
+                    re[nr] = trailing_zeros(en) + 1
+                    par[nr] = nr
+                    nr += 1
+                    st &= st - _ONE
+                    en &= en - _ONE
+                if r == 0:
+                    continue
+                mp = mrow[r - 1]
+                ov = m & mp
+                ovs = ov & ~(ov << _ONE)  # one bit per (run, run above) pair that overlap
+                stc = m & ~(m << _ONE)
+                stp = mp & ~(mp << _ONE)
+                p0 = rowst[r - 1] - 1
+                tcur = -1
+                troot = -1
+                while ovs != _ZERO:
+                    x = trailing_zeros(ovs)
+                    upto = ((_ONE << np.uint64(x)) << _ONE) - _ONE
+                    t = r0 + np.int64(_popcount(stc & upto))
+                    a = _root(par, p0 + np.int64(_popcount(stp & upto)))
+                    if t != tcur:  # the run's first overlap: a run above has a smaller index than t
+                        tcur = t
+                        par[t] = a
+                        troot = a
+                    elif a < troot:
+                        par[troot] = a
+                        troot = a
+                    elif troot < a:
+                        par[a] = troot
+                    ovs &= ovs - _ONE
+            rowst[h] = nr
+            # numbering: par[t] <= t, so a run's parent is numbered before it
+            nl = 0
+            for t in range(nr):
+                p = par[t]
+                isnew = p == t
+                k = lid[p]
+                k = ncomp + nl if isnew else k
+                lid[t] = k
+                nl += isnew
+            _fill(acc, 0, nl, 0)
+            for r in range(h):
+                y2 = 2 * r + 1
+                base = (y0 + r) * nx + x0
+                t0 = rowst[r]
+                t1 = rowst[r + 1]
+                for t in range(t0, t1):
+                    a = np.int64(rs[t])
+                    b = np.int64(re[t])
+                    n = b - a
+                    acc[lid[t] - ncomp] += n + ((n * (a + b)) << 13) + ((n * y2) << 32)
+                if 8 * (t1 - t0) > w:  # many short runs: one branch-free pass over the cells
+                    m = mrow[r]
+                    st = m & ~(m << _ONE)
+                    rk = t0 - 1
+                    for x in range(w):
+                        f = (m >> np.uint64(x)) & _ONE
+                        rk += np.int64((st >> np.uint64(x)) & _ONE)
+                        v = lid[np.uint64(max(rk, 0))]
+                        label[np.uint64(base + x)] = v if f != _ZERO else -1
+                else:
+                    prev = base
+                    for t in range(t0, t1):
+                        a = base + rs[t]
+                        b = base + re[t]
+                        _fill(label, prev, a, -1)
+                        _fill(label, a, b, lid[t])
+                        prev = b
+                    _fill(label, prev, base + w, -1)
+            for q in range(nl):  # unsigned indices, as in _fill
+                v = acc[np.uint64(q)]
+                n = v & 0x1FFF
+                k = np.uint64(ncomp + q)
+                size[k] = n
+                sx[k] = x0 * n + 0.5 * ((v >> 13) & 0x7FFFF)
+                sy[k] = y0 * n + 0.5 * (v >> 32)
+                chunk_of[k] = ck
+                area[k] = ar
+            ncomp += nl
+    return b1, ncomp
+
+
+@njit(inline="always")
+def _fill(a, lo, hi, v):
+    """a[lo:hi] = v. Unsigned indices: numba's wrap-around of a negative signed index made LLVM write
+    such a loop with AVX-512 scatters (~5 x slower than its vector stores)."""
+    for i in range(np.uint64(lo), np.uint64(hi)):
+        a[i] = v
 
 
 @njit(cache=True)
@@ -48,8 +225,7 @@ def label_bands(blocked, sat, c, label, rx0, rx1, rpar, rid, rstart, b0, b1, nco
     for bi in range(b0, b1):
         if ncomp + bound > cap:
             return bi, ncomp
-        y0 = bi * c
-        h = min(y0 + c, ny) - y0
+        y0, h = _band_rows(bi, c, ny)
         for kx in range(mx):
             x0 = kx * c
             x1 = min(x0 + c, nx)
@@ -135,6 +311,13 @@ def label_bands(blocked, sat, c, label, rx0, rx1, rpar, rid, rstart, b0, b1, nco
                     for i in range(base + a, base + b):
                         label[i] = k
     return b1, ncomp
+
+
+@njit(cache=True)
+def _band_rows(bi, c, ny):
+    """First grid row and row count of band ``bi`` (the last band may be cut by the grid's side)."""
+    y0 = bi * c
+    return y0, min(y0 + c, ny) - y0
 
 
 @njit(cache=True)

@@ -12,8 +12,9 @@ on this graph (diagonal steps without corner cutting are two straight steps thro
 The grayness of a component (eq. 3 per component) is its unit cells over the chunk's unit cells: the
 fraction of the chunk the component can use.
 
-Building one costs one pass over the grid (flood fill per chunk, then the chunk borders); it depends on
-the grid only, not on a query, so ``component_map`` keeps the last few per grid (a bounded cache).
+Building one costs one pass over the grid (bit masks of the chunk rows, their runs joined by union-find,
+then the chunk borders); it depends on the grid only, not on a query, so ``component_map`` keeps the last
+few per grid (a bounded cache).
 """
 from __future__ import annotations
 
@@ -35,6 +36,17 @@ BUILD_SLICE = 1 << 16
 CROSSING_GAP = 8
 
 
+def _free_words(blocked: np.ndarray) -> np.ndarray:
+    """Rows of ``blocked`` as bit masks of their free cells for ``label_bits``: bit i of ``words[y, j]``
+    is cell (64 j + i, y); one zero word more a row (a chunk row may straddle two words)."""
+    ny, nx = blocked.shape
+    nw = (nx + 63) // 64 + 1
+    out = np.zeros((ny, 8 * nw), np.uint8)
+    # packbits fills a row's last byte with zeros (blocked): no free cell past the grid's side
+    out[:, :(nx + 7) // 8] = np.packbits(~blocked, axis=1, bitorder="little")
+    return out.view("<u8")
+
+
 class _Build:
     """A ComponentMap under construction: labelling, then borders, in slices of about ``BUILD_SLICE``
     cells with ``stop()`` asked between them; an interrupted build goes on where it stopped."""
@@ -48,8 +60,16 @@ class _Build:
         self.label = np.empty(nx * ny, np.int32)
         self.nbands = -(-ny // chunk)
         nrun = K.band_runs(nx, chunk)
-        self.rx0, self.rx1, self.rpar, self.rid = (np.empty(nrun, np.int32) for _ in range(4))
-        self.rstart = np.empty(chunk * self.mx + 1, np.int32)
+        self.bits = chunk <= K.WORD_CHUNK
+        if self.bits:  # a chunk row is one 64-bit word (``label_bits``); the workspace is one chunk's runs
+            per = chunk * ((chunk + 1) // 2) + 2
+            self.mrow = np.empty(chunk, np.uint64)
+            self.rs, self.re, self.rpar, self.lid = (np.empty(per, np.int32) for _ in range(4))
+            self.acc = np.empty(per, np.int64)
+            self.rstart = np.empty(chunk + 1, np.int32)
+        else:
+            self.rx0, self.rx1, self.rpar, self.rid = (np.empty(nrun, np.int32) for _ in range(4))
+            self.rstart = np.empty(chunk * self.mx + 1, np.int32)
         cap = max(1024, 2 * nrun)
         self.size = np.empty(cap, np.int64)
         self.sx = np.empty(cap)
@@ -80,14 +100,22 @@ class _Build:
             if stop is not None and stop():
                 raise SearchStopped(f"stopped while labelling the component map ({self.progress:.0%} built)")
             b1 = self.nbands if stop is None else min(self.nbands, self.next_band + per)
-            self.next_band, self.ncomp = K.label_bands(self.grid.blocked, self.grid.sat, c, self.label, self.rx0,
-                                                       self.rx1, self.rpar, self.rid, self.rstart, self.next_band,
-                                                       b1, self.ncomp, self.size, self.sx, self.sy, self.chunk_of,
-                                                       self.area)
+            if self.bits:
+                y0 = self.next_band * c
+                words = _free_words(self.grid.blocked[y0:min(b1 * c, self.ny)])
+                self.next_band, self.ncomp = K.label_bits(words, y0, self.nx, self.ny, c, self.label,
+                                                          self.next_band, b1, self.ncomp, self.size, self.sx,
+                                                          self.sy, self.chunk_of, self.area, self.mrow, self.rs,
+                                                          self.re, self.rpar, self.lid, self.acc, self.rstart)
+            else:
+                self.next_band, self.ncomp = K.label_bands(self.grid.blocked, self.grid.sat, c, self.label,
+                                                           self.rx0, self.rx1, self.rpar, self.rid, self.rstart,
+                                                           self.next_band, b1, self.ncomp, self.size, self.sx,
+                                                           self.sy, self.chunk_of, self.area)
             if self.next_band < b1:  # the per-component arrays are full: grow them and go on
                 for name in ("size", "sx", "sy", "chunk_of", "area"):
                     old = getattr(self, name)
-                    new = np.empty(2 * old.shape[0] + self.rx0.shape[0], old.dtype)
+                    new = np.empty(2 * old.shape[0] + K.band_runs(self.nx, c), old.dtype)
                     new[:self.ncomp] = old[:self.ncomp]
                     setattr(self, name, new)
         per = max(1, BUILD_SLICE // max(self.nx, self.ny))
