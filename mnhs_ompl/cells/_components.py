@@ -51,7 +51,7 @@ def label_bits(words, wy0, nx, ny, c, label, b0, b1, ncomp, size, sx, sy, chunk_
     first in row-major order). A component's sums (cells, 2x + 1, 2y + 1 in chunk coordinates: 13 + 19
     + 19 bits for c <= 64) are packed in one integer, one add a run. Fully free and fully blocked chunks
     are written without runs. Workspace: ``mrow`` c masks, ``rs``/``re``/``par``/``lid``/``acc``
-    ``chunk_runs(c)`` entries, ``rowst`` c + 1. Same contract as ``label_bands`` otherwise (bands
+    c * ceil(c / 2) + 2 entries (a chunk's runs and a spare), ``rowst`` c + 1. Same contract as ``label_bands`` otherwise (bands
     ``b0 .. b1 - 1``; returns (next band, ncomp); stops early when the per-component arrays are short).
     """
     mx = (nx + c - 1) // c
