@@ -560,7 +560,8 @@ def _field_estimate(blocked, label, cmark, cstamp, indptr, tcomp, m, x, y, lm, f
 
 @njit(cache=True)
 def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, exit_box, hrest, tcomp, gxf, gyf,
-                   indptr, pid, portals, hp, toward, fl, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr, budget):
+                   indptr, pid, portals, hp, toward, fl, tf, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr,
+                   budget):
     """A* from flat cell s to t over the free cells whose component has ``cmark == cstamp``.
 
     8-connected, straight steps 1, diagonal sqrt 2, no corner cutting (judged on the grid itself, so a
@@ -571,7 +572,9 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
     winds (mazes, rooms, a big obstacle) it guides the search, where it runs straight (clutter) the
     octile term does. ``guided == 3`` takes ``guide`` x (the cell's exact distance to its component's
     exit + the cost on from there, ``resolve_field``; ``fl`` its arrays) instead of the route term, made
-    for a component the first time the search reaches it. Neither estimate is admissible with weights
+    for a component the first time the search reaches it; ``guided == 4`` ``guide`` x the transit
+    guidance's estimate (``hierarchy._transit``, ``tf`` its arrays; the octile term alone in the goal's
+    component and in one it did not reach). Neither estimate is admissible with weights
     above 1, so closed cells are never re-opened and the path is near, not at, the corridor optimum.
     The open list is the module's indexed heap (``hkey``, ``hcell``, ``pos``: each open cell once, a
     smaller g sets its key in place); among equal keys the deeper cell (larger g) comes first.
@@ -588,7 +591,7 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
     syc = s // nx
     if ctr[3] != 0:
         return _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit_box, hrest, tcomp, gxf,
-                              gyf, indptr, pid, portals, hp, toward, fl, seen, sstamp, closed, g, parent, pos,
+                              gyf, indptr, pid, portals, hp, toward, fl, tf, seen, sstamp, closed, g, parent, pos,
                               hkey, hcell, ctr, budget)
     ax = abs(sxc - gxc)
     ay = abs(syc - gyc)
@@ -615,13 +618,14 @@ def corridor_astar(blocked, label, cmark, cstamp, s, t, weight, guided, guide, e
     ctr[2] = s
     ctr[3] = 1
     return _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit_box, hrest, tcomp, gxf, gyf,
-                          indptr, pid, portals, hp, toward, fl, seen, sstamp, closed, g, parent, pos, hkey, hcell,
+                          indptr, pid, portals, hp, toward, fl, tf, seen, sstamp, closed, g, parent, pos, hkey, hcell,
                           ctr, budget)
 
 
 @njit(cache=True)
 def _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit_box, hrest, tcomp, gxf, gyf,
-                   indptr, pid, portals, hp, toward, fl, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr, budget):
+                   indptr, pid, portals, hp, toward, fl, tf, seen, sstamp, closed, g, parent, pos, hkey, hcell, ctr,
+                   budget):
     ny, nx = blocked.shape
     gxc = t % nx
     gyc = t // nx
@@ -632,6 +636,9 @@ def _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit
     ay = abs(by - gyc)
     hbest = max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay)
     farena, flidx, ffoff, frest, ffst = fl[0], fl[2], fl[3], fl[4], fl[5]
+    tq, tlidx, tcst, tcoff, tccnt, tlst, th_, tvoff, tvcell, tarena = (tf[0], tf[1], tf[2], tf[3], tf[4], tf[5], tf[6],
+                                                                      tf[7], tf[8], tf[9])
+    tqs, ttc = tq[0], tq[1]
     expanded = 0
     code = EXHAUSTED
     while size > 0:
@@ -718,6 +725,29 @@ def _corridor_loop(blocked, label, cmark, cstamp, t, weight, guided, guide, exit
                     ddy = max(exit_box[lm, 1] - (my + 0.5), 0.0, (my + 0.5) - exit_box[lm, 3])
                     hg = max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy) + frest[lm]
                 hm = max(hm, guide * hg)
+            elif guided == 4 and lm != ttc and tcst[lm] == tqs:
+                # the transit guidance's estimate (``hierarchy._transit``): the least field value + H over the
+                # component's undominated vertices, in order of H, so the loop ends at the first H above the
+                # best (spelt out: a helper called per cell cost ~0.3 us in its arrays' refcounts). The goal's
+                # component keeps the octile term: its vertices lie behind a path that ends inside it
+                lx = tlidx[m]
+                ht = np.inf
+                for kk in range(tcoff[lm], tcoff[lm] + tccnt[lm]):
+                    v = tlst[kk]
+                    hv = th_[v]
+                    if hv >= ht:
+                        break
+                    off = tvoff[v]
+                    if off >= 0:
+                        d = tarena[off + lx]
+                    else:
+                        vy = tvcell[v] // nx
+                        ddx = abs(tvcell[v] - vy * nx - mx)
+                        ddy = abs(vy - my)
+                        d = max(ddx, ddy) + (SQRT2 - 1.0) * min(ddx, ddy)
+                    if d + hv < ht:
+                        ht = d + hv
+                hm = max(hm, guide * ht)
             fm = gm + hm - 1e-9 * gm
             g[m] = gm
             parent[m] = n

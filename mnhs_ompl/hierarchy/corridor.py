@@ -60,6 +60,7 @@ from mnhs_ompl.pathgeom import (SHORTCUT_SAMPLES, TIGHTEN_MIN_GAIN, TIGHTEN_STEP
 from mnhs_ompl.hierarchy import _corridor as K
 from mnhs_ompl.hierarchy import _refine as R
 from mnhs_ompl.hierarchy import _regions as L
+from mnhs_ompl.hierarchy.transit import TransitSpace
 from mnhs_ompl.search.astar import STOP_EVERY, grid_astar
 from mnhs_ompl.search.vertex_arrays import VertexArrays
 
@@ -115,6 +116,7 @@ class _RouteSpace(VertexArrays):
         self.picks = np.empty(16, np.int32)
         self.unmarked = np.zeros(n, np.int32)  # every component at stamp 0: the whole grid (``_flat``)
         self.fl: tuple | None = None  # the field arrays of ``corridor_heuristic="fields"`` (``_fields``)
+        self.transit: TransitSpace | None = None  # ``corridor_heuristic="transit"``'s graph and fields
         # the first answer's search (``_refine.refine_route``): a chunk's worth, indexed by a cell's place
         # in its component's chunk, so that the local A* keeps its arrays while the first answer is made
         self.refine = _CellSpace(cm.chunk * cm.chunk)
@@ -425,7 +427,8 @@ def _second_look(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
         if stop is not None and stop():
             return None
         code = K.corridor_astar(grid.blocked, cm.label, rs.unmarked, 0, s_cell, t_cell, 1.0, 0, 1.0, _NO_BOX, _NO_F, -1,
-                                0.0, 0.0, _NO_I64, _NO_I32, _NO_PORTALS, _NO_F, _NO_I32, _NO_FIELDS, cs.seen, stamp,
+                                0.0, 0.0, _NO_I64, _NO_I32, _NO_PORTALS, _NO_F, _NO_I32, _NO_FIELDS, _NO_TRANSIT,
+                                cs.seen, stamp,
                                 cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr, SECOND_SLICE)
         if code == K.FOUND:
             kc = K.trace_cells(cs.parent, s_cell, t_cell, cs.out)
@@ -599,7 +602,7 @@ def _guided(start, goal, cost: float, p: Any) -> int:
         # nearly straight (clutter): the octile distance does better, route guidance only bends it
         straight = math.hypot(goal[0] - start[0], goal[1] - start[1])
         return 3 if cost > p.winding_above * max(straight, 1e-9) else 0
-    return {"octile": 0, "route": 1, "portals": 2, "fields": 3}[p.corridor_heuristic]
+    return {"octile": 0, "route": 1, "portals": 2, "fields": 3, "transit": 4}[p.corridor_heuristic]
 
 
 #: components whose fields (``corridor_heuristic="fields"``) are made between two calls of stop() before
@@ -688,8 +691,16 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
         # FIELD_SLICE components at a time under stop(); stopped: no expansion, the start the best cell
         cs.ctr[2] = s_cell
         return K.BUDGET
+    tf = _NO_TRANSIT
+    if guided == 4:
+        if rs.transit is None:
+            rs.transit = TransitSpace(cm)
+        if rs.transit.search(cm, grid.blocked, rs.cmark, rs.cstamp, s_cell, t_cell, stop) is None:
+            cs.ctr[2] = s_cell  # stopped before the first expansion, as above
+            return K.BUDGET
+        tf = rs.transit.arrays()
     pending = [first_answer]
-    code = _run_local(grid, cm, rs, cs, s_cell, t_cell, tc, goal, guided, fl, stamp, p, stop, limit, pending)
+    code = _run_local(grid, cm, rs, cs, s_cell, t_cell, tc, goal, guided, fl, stamp, p, stop, limit, pending, tf)
     if code == K.BUDGET and int(cs.ctr[0]) >= limit and not (stop is not None and stop()):
         _fill_guidance(cm, rs, tc, goal, 3)
         fl = _fields(grid, cm, rs, t_cell)
@@ -698,7 +709,8 @@ def _local_astar(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellS
             return K.BUDGET  # out of time: the best cell so far (cs.ctr[2]) as after any budget
         K.rekey_open(grid.blocked, cm.label, rs.cmark, rs.cstamp, t_cell, p.corridor_weight, p.field_guide,
                      rs.exit_box, rs.hrest, tc, cm.indptr, fl, cs.g, cs.pos, cs.hkey, cs.hcell, cs.ctr, cs.out)
-        code = _run_local(grid, cm, rs, cs, s_cell, t_cell, tc, goal, 3, fl, stamp, p, stop, 1 << 62, pending)
+        code = _run_local(grid, cm, rs, cs, s_cell, t_cell, tc, goal, 3, fl, stamp, p, stop, 1 << 62, pending,
+                          _NO_TRANSIT)
     return code
 
 
@@ -721,7 +733,7 @@ def _resolve_fields(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, tc: int
 
 def _run_local(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSpace, s_cell: int, t_cell: int,
                tc: int, goal, guided: int, fl: tuple, stamp: int, p: Any, stop: Callable[[], bool] | None,
-               limit: int, pending: list) -> int:
+               limit: int, pending: list, tf: tuple) -> int:
     """The local A* (estimate ``guided``, its tables filled) until it ends, ``stop`` says stop or it has
     made ``limit`` expansions in all (then BUDGET); ``pending[0]``: the first answer as in
     ``_local_astar`` (None once made)."""
@@ -731,8 +743,8 @@ def _run_local(grid: CSpaceGrid, cm: ComponentMap, rs: _RouteSpace, cs: _CellSpa
         code = K.corridor_astar(grid.blocked, cm.label, rs.cmark, rs.cstamp, s_cell, t_cell,
                                 p.corridor_weight, guided, p.field_guide if guided == 3 else p.route_guide,
                                 rs.exit_box, rs.hrest, tc, goal[0], goal[1], cm.indptr, cm.pid, cm.portals, rs.hp,
-                                rs.toward, fl, cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell,
-                                cs.ctr, min(budget, limit - int(cs.ctr[0])))
+                                rs.toward, fl, tf, cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey,
+                                cs.hcell, cs.ctr, min(budget, limit - int(cs.ctr[0])))
         if code == K.BUDGET and pending[0] is not None and int(cs.ctr[0]) >= FIRST_AFTER:
             if not pending[0]():
                 return PAUSED
@@ -931,6 +943,7 @@ def _flat_search(grid: CSpaceGrid, cm: ComponentMap | None, s_cell: int, t_cell:
                 raise SearchStopped(f"stopped after {int(cs.ctr[0])} expansions")
             code = K.corridor_astar(grid.blocked, label, mark, 0, s_cell, t_cell, 1.0, 0, 1.0, _NO_BOX, _NO_F, -1,
                                     goal[0], goal[1], _NO_I64, _NO_I32, _NO_PORTALS, _NO_F, _NO_I32, _NO_FIELDS,
+                                    _NO_TRANSIT,
                                     cs.seen, stamp, cs.closed, cs.g, cs.parent, cs.pos, cs.hkey, cs.hcell, cs.ctr,
                                     budget)
             if code != K.BUDGET:
@@ -952,6 +965,7 @@ _NO_PORTALS = np.empty((0, 6), np.int32)
 _NO_FIELDS = (np.empty(0), _NO_I64, _NO_I32, _NO_I64, _NO_F, _NO_I32, _NO_I32, _NO_F, _NO_I32, _NO_F, _NO_F,
               _NO_I32, _NO_I32, np.zeros(5, np.int64), _NO_I32, _NO_I32, np.empty(0, np.uint8), _NO_BOX,
               _NO_F, np.empty(0, np.uint8), _NO_I64)
+_NO_TRANSIT = (np.zeros(2, np.int64), _NO_I32, _NO_I32, _NO_I64, _NO_I32, _NO_I32, _NO_F, _NO_I64, _NO_I32, _NO_F)
 
 
 def _taut(grid: CSpaceGrid, flat: np.ndarray, start, goal, stop: Callable[[], bool] | None = None

@@ -143,7 +143,9 @@ class HMNHSParams:
     #: x the cost along the generation-1 route from the exit of the cell's component: it steers the
     #: search where the route winds), "portals" (the same over every portal of the reduced set),
     #: "fields" (as "route", but inside a component of a mostly blocked chunk the exact distance to its
-    #: exit, and the cost on from there through those distances: ``field_guide`` x that) or "auto"
+    #: exit, and the cost on from there through those distances: ``field_guide`` x that), "transit"
+    #: (``route_guide`` x the cost to the goal through HPA*'s transition points, at most 8 border cells
+    #: apart, with exact distances inside each component, kept per map: ``hierarchy.transit``) or "auto"
     #: (fields where the route winds, see ``winding_above``; octile elsewhere)
     corridor_heuristic: str = "auto"
     #: components engine, ``corridor_heuristic="auto"``: "route" when the generation-1 route is longer
@@ -309,7 +311,7 @@ _CHOICES = {"waypoints": ("portals", "centres"), "endpoints": ("exact", "centres
             "literal_fmax": ("free_cells", "octile"), "fitness": ("log", "literal", "distance"),
             "engine": ("components", "leaves"), "goal_neuron": ("any", "best"),
             "route_fitness": (None, "log", "literal", "distance"),
-            "corridor_heuristic": ("auto", "octile", "route", "portals", "fields")}
+            "corridor_heuristic": ("auto", "octile", "route", "portals", "fields", "transit")}
 
 #: the paper's reading of every setting where our default deviates (README, "Where we deviate")
 PAPER = {"engine": "leaves", "fitness": "literal", "refine_free": True, "refine_depth": 1, "shorten": False, "waypoints": "centres",
