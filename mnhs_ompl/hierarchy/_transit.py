@@ -59,6 +59,16 @@ def transit_points(label, crossings, ncross, nx, spacing, cells):
     return n
 
 
+@njit(cache=True, inline="always")
+def _pair(vertical, x0, y0, i, nx):
+    """The i-th cell pair across a border segment starting at (x0, y0): (left or upper cell, the other)."""
+    if vertical:
+        p = (y0 + i) * nx + x0 - 1
+        return p, p + 1
+    p = (y0 - 1) * nx + x0 + i
+    return p, p + nx
+
+
 @njit(cache=True)
 def _points_of(label, crossings, x, nx, spacing, cells, k):
     """Points of crossing ``x``: its runs of free cell pairs between its two components, each cut into
@@ -77,12 +87,7 @@ def _points_of(label, crossings, x, nx, spacing, cells, k):
     for i in range(count + 1):
         ok = False
         if i < count:
-            if vertical:
-                p = (y0 + i) * nx + x0 - 1
-                q = p + 1
-            else:
-                p = (y0 - 1) * nx + x0 + i
-                q = p + nx
+            p, q = _pair(vertical, x0, y0, i, nx)
             lp = label[p]
             lq = label[q]
             ok = (lp == a and lq == b) or (lp == b and lq == a)
@@ -96,12 +101,7 @@ def _points_of(label, crossings, x, nx, spacing, cells, k):
                 hi = run0 + (j + 1) * length // pieces
                 mid = (lo + hi - 1) // 2
                 if k + n < cells.shape[0]:
-                    if vertical:
-                        p = (y0 + mid) * nx + x0 - 1
-                        q = p + 1
-                    else:
-                        p = (y0 - 1) * nx + x0 + mid
-                        q = p + nx
+                    p, q = _pair(vertical, x0, y0, mid, nx)
                     if label[p] == a:
                         cells[k + n, 0] = p
                         cells[k + n, 1] = q
@@ -223,26 +223,24 @@ def transit_search(blocked, label, cmark, cstamp, comp_chunk, mx, chunk, vcell, 
             d = arena[off + lidx[s]] if off >= 0 else _octile(vcell[u], s, nx)
             if hu + d < res[2]:
                 res[2] = hu + d
-        # the step across the point: the other vertex, in the neighbouring component
-        w = u ^ 1
-        if cmark[vcomp[w]] == cstamp and closed[w] != qstamp:
-            nh = hu + 1.0
-            seen = hst[w] == qstamp
-            if not seen or nh < H[w]:
-                if not seen:
-                    hst[w] = qstamp
-                    touched[n] = w
-                    n += 1
-                H[w] = nh
-                via[w] = 1
-                size = _heap_put(hkey, hnode, hpos, size, seen, nh + weight * _octile(vcell[w], s, nx), w)
-        for e in range(vindptr[c], vindptr[c + 1]):
-            w = vlist[e]
-            if w == u or closed[w] == qstamp:
+        # first the step across the point (the other vertex, in the neighbouring component), then the
+        # other vertices of u's component through u's field
+        for e in range(vindptr[c] - 1, vindptr[c + 1]):
+            if e < vindptr[c]:
+                w = u ^ 1
+                if cmark[vcomp[w]] != cstamp:
+                    continue
+                nh = hu + 1.0
+                flag = 1
+            else:
+                w = vlist[e]
+                if w == u:
+                    continue
+                cw = vcell[w]
+                nh = hu + (arena[off + lidx[cw]] if off >= 0 else _octile(vcell[u], cw, nx))
+                flag = 0 if off >= 0 else 1  # through a sibling's exact field: dominated by it
+            if closed[w] == qstamp:
                 continue
-            cw = vcell[w]
-            d = arena[off + lidx[cw]] if off >= 0 else _octile(vcell[u], cw, nx)
-            nh = hu + d
             seen = hst[w] == qstamp
             if not seen or nh < H[w]:
                 if not seen:
@@ -250,8 +248,8 @@ def transit_search(blocked, label, cmark, cstamp, comp_chunk, mx, chunk, vcell, 
                     touched[n] = w
                     n += 1
                 H[w] = nh
-                via[w] = 0 if off >= 0 else 1  # through a sibling's exact field: dominated by it
-                size = _heap_put(hkey, hnode, hpos, size, seen, nh + weight * _octile(cw, s, nx), w)
+                via[w] = flag
+                size = _heap_put(hkey, hnode, hpos, size, seen, nh + weight * _octile(vcell[w], s, nx), w)
     res[1] = n
     res[4] = size
     return DONE
