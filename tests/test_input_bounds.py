@@ -412,3 +412,27 @@ def test_malformed_yaml_names_its_line(tmp_path, text, line):
     with pytest.raises(WorldError, match="malformed YAML") as ei:
         load_world(f)
     assert ei.value.field == f"line {line}" and "\n" not in str(ei.value)
+
+
+@pytest.mark.parametrize("option, value", [("--alpha", "4097"), ("--alpha", "2147483648"), ("--beta", "100001"),
+                                           ("--chunk", "65537"), ("--chunk", str(2**31))])
+@pytest.mark.parametrize("planner", ["hmnhs", "mnhs"])
+def test_huge_search_settings_are_one_line(option, value, planner, capsys, tmp_path):
+    """--alpha 2^31 ran for ever under a 2 s limit, --chunk 10^5 asked for 37 GiB: bounded and named."""
+    assert main(["plan", "small", "--planner", planner, option, value, "--time-limit", "1", "-o",
+                 str(tmp_path / "p.png")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and option in err[0] and value in err[0], err
+
+
+def test_a_chunk_larger_than_the_map_plans_as_one_chunk():
+    from mnhs_ompl.cells.components import component_map
+    from mnhs_ompl.hierarchy import HMNHSParams, hmnhs
+    world = load_world("small")
+    grid = world.cspace
+    side = max(grid.blocked.shape)
+    assert component_map(grid, 1 << 16, cache=False).chunk == side
+    s, g = grid.to_units(*world.start.xy), grid.to_units(*world.goal.xy)
+    big = hmnhs(grid, s, g, HMNHSParams(chunk=1 << 16))
+    whole = hmnhs(grid, s, g, HMNHSParams(chunk=side))
+    assert big.certain and whole.certain and abs(big.length - whole.length) < 1e-9

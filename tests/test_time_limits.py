@@ -566,3 +566,23 @@ def test_unit_planners_stopped_in_the_shortening_return_the_cell_path(monkeypatc
     assert polyline_free(b, pts) and np.allclose(pts[0], (0.5, 0.5)) and np.allclose(pts[-1], (239.5, 239.5))
     assert len(pts) > len(ref.waypoints)  # not shortened
     assert out.length == pytest.approx(ref.raw_length, rel=1e-9)
+
+
+@pytest.mark.parametrize("alpha", [64, 4096])
+def test_many_neurons_poll_stop_as_often_as_few(alpha):
+    """A round expands up to alpha cells: with many neurons the rounds between two polls shrink, so a
+    time limit holds (alpha 1024 overshot a 0.5 s limit by 0.3 s, alpha 10^5 by 1.8 s)."""
+    from mnhs_ompl.search.mnhs import POLL_ALPHA
+    b = _maze(300)
+    stop = CountingStop()
+    res = mnhs_grid(CSpaceGrid(b), (0, 0), (299, 299), alpha=alpha, stop=stop)
+    # at most 256 x POLL_ALPHA expansions between two polls, as with alpha = POLL_ALPHA
+    assert stop.calls >= res.expanded // (256 * POLL_ALPHA)
+    ref = mnhs_grid(CSpaceGrid(b), (0, 0), (299, 299), alpha=alpha)  # the cut search is the uncut one
+    assert np.array_equal(ref.cells, res.cells) and ref.expanded == res.expanded
+
+
+def test_alpha_beyond_the_bound_is_a_value_error():
+    from mnhs_ompl.search.mnhs import MAX_ALPHA
+    with pytest.raises(ValueError, match=f"alpha must be in 1..{MAX_ALPHA}"):
+        mnhs_grid(CSpaceGrid(_maze(40)), (0, 0), (39, 39), alpha=MAX_ALPHA + 1)

@@ -138,6 +138,7 @@ class ComponentMap:
         chunk = int(chunk)
         if chunk < 1:
             raise ValueError(f"chunk size must be >= 1, got {chunk}")
+        chunk = fit_chunk(grid, chunk)
         b = _build if _build is not None else _Build(grid, chunk)
         b.run(stop)
         self.grid = grid
@@ -211,6 +212,13 @@ PARTIAL_KEEP = 2
 _partial: "dict[tuple[int, int], _Build]" = {}
 
 
+def fit_chunk(grid: CSpaceGrid, chunk: int) -> int:
+    """``chunk`` no larger than the grid's longer side: a larger chunk labels the same single chunk, and
+    the per-chunk work arrays (chunk x chunk cells) would grow with the number, not the map (a
+    chunk of 10^5 asked for 37 GiB)."""
+    return max(1, min(int(chunk), max(grid.blocked.shape)))
+
+
 def component_map(grid: CSpaceGrid, chunk: int, *, cache: bool = True,
                   stop: Callable[[], bool] | None = None) -> ComponentMap:
     """The ComponentMap of ``grid`` at ``chunk``, from the cache when it was built before.
@@ -222,6 +230,8 @@ def component_map(grid: CSpaceGrid, chunk: int, *, cache: bool = True,
     """
     if not cache:
         return ComponentMap(grid, chunk, stop=stop)
+    if int(chunk) >= 1:
+        chunk = fit_chunk(grid, chunk)
     with _lock:
         per = _cache.get(grid)
         if per is not None and chunk in per:
@@ -252,6 +262,8 @@ def component_map(grid: CSpaceGrid, chunk: int, *, cache: bool = True,
 
 def cached_component_map(grid: CSpaceGrid, chunk: int) -> ComponentMap | None:
     """The finished ComponentMap of ``grid`` at ``chunk`` when the cache holds one; never builds one."""
+    if int(chunk) >= 1:
+        chunk = fit_chunk(grid, chunk)
     with _lock:
         per = _cache.get(grid)
         return None if per is None else per.get(chunk)

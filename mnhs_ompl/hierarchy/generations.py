@@ -84,7 +84,7 @@ from mnhs_ompl.hierarchy.fitness import path_fitness
 from mnhs_ompl.hierarchy.trace import GenerationTrace, PlanResult
 from mnhs_ompl.hierarchy.transfer import reduced_graph_set, select_beta, traced_cells
 from mnhs_ompl.pathgeom import geometric_path, polyline_free, polyline_length, raw_path
-from mnhs_ompl.search.mnhs import SearchResult, SearchState, Transfer, fitness_bound
+from mnhs_ompl.search.mnhs import MAX_ALPHA, SearchResult, SearchState, Transfer, fitness_bound
 
 
 @dataclass(frozen=True)
@@ -229,6 +229,8 @@ class HMNHSParams:
             v = getattr(self, name)
             if v is not None and v < low:
                 raise ValueError(f"{name} must be >= {low}{' or None' if name in _OPTIONAL else ''}, got {v}")
+            if v is not None and name in _MAXIMA and v > _MAXIMA[name]:
+                raise ValueError(f"{name} must be <= {_MAXIMA[name]}, got {v}")
         for name, allowed in _CHOICES.items():
             if getattr(self, name) not in allowed:
                 shown = ", ".join(str(a) for a in allowed)
@@ -305,6 +307,10 @@ class HMNHSParams:
 _MINIMA = {"alpha": 1, "beta": 0, "chunk": 1, "refine_depth": 1, "max_generations": 1, "tighten_passes": 1,
            "tighten_max_vertices": 0, "corridor_ring": 0, "route_regions": 2}
 _OPTIONAL = {"refine_depth", "route_regions"}
+#: the largest value of a whole-number setting where a larger one only costs memory or time: alpha as
+#: the search's MAX_ALPHA; beta points each carry a local A* (10^5 took seconds on bundled small); a chunk
+#: over the grid's side is the whole grid (``components.fit_chunk``), and 2^16 covers any map we load
+_MAXIMA = {"alpha": MAX_ALPHA, "beta": 100_000, "chunk": 1 << 16}
 #: the values each choice setting accepts
 _CHOICES = {"waypoints": ("portals", "centres"), "endpoints": ("exact", "centres"),
             "beta_spacing": ("rank", "cost"), "local_search": ("reduced", "entire"),

@@ -35,6 +35,11 @@ from mnhs_ompl.search._openlist import sl_to_array
 from mnhs_ompl.search.vertex_arrays import VertexArrays
 
 MODES = {"distance": 0, "log": 1, "literal": 2}
+#: the most neurons a search takes: every round walks all alpha bands, and past a few thousand bands
+#: MNHS is the breadth-first search of alpha -> infinity (paper section 7) at the cost of the walk
+MAX_ALPHA = 4096
+#: up to this many neurons a ``run_until`` call runs ``budget`` rounds between two polls of stop()
+POLL_ALPHA = 8
 
 
 __all__ = ["MODES", "LeafPath", "SearchResult", "SearchState", "SearchStopped", "Transfer", "fitness_bound",
@@ -77,8 +82,8 @@ class SearchState(VertexArrays):
     def __init__(self, cmap: CellMap, start_uv, goal_uv, *, alpha: int = 1, mode: str = "distance",
                  fitness_scale: float = 1.0, fmax: float = 1.0, endpoints: str = "exact",
                  enter_blocked: bool = False, corner_rule: bool = True):
-        if alpha < 1:
-            raise ValueError(f"alpha must be >= 1, got {alpha}")
+        if not 1 <= alpha <= MAX_ALPHA:
+            raise ValueError(f"alpha must be in 1..{MAX_ALPHA}, got {alpha}")
         if mode not in MODES:
             raise ValueError(f"unknown fitness mode {mode!r}; expected one of {sorted(MODES)}")
         if not fitness_scale > 0:
@@ -179,13 +184,15 @@ class SearchState(VertexArrays):
         return int(K.unpark(self.cmap.n, self.state, self.key, self.tie, self.fwd, self.lvl, self.rng))
 
     def run_until(self, stop: Callable[[], bool] | None, *, budget: int = 256) -> SearchResult:
-        """Run to the goal or exhaustion, asking ``stop`` before every ``budget`` rounds."""
+        """Run to the goal or exhaustion, asking ``stop`` before every ``budget`` rounds (fewer with more
+        than ``POLL_ALPHA`` neurons: a round expands up to alpha cells, and a time limit must hold)."""
         if stop is None:
             return self.run()
+        rounds = max(1, budget * POLL_ALPHA // max(self.alpha, POLL_ALPHA))
         while True:
             if stop():
                 return SearchResult.STOPPED
-            code = self.run(max_rounds=budget)
+            code = self.run(max_rounds=rounds)
             if code != SearchResult.STOPPED:
                 return code
 
